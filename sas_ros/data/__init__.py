@@ -1,0 +1,1 @@
+"""Demonstration data: the in-memory type, bag I/O, readers and scripted experts (ROS-free)."""

@@ -1,0 +1,212 @@
+"""The one adapter between sas_ros and rosbag2 bags (rosbags), ROS-free.
+
+Always an explicit typestore (ROS 2 Kilted) and writer version; rosbags errors
+are re-raised as :class:`~sas_ros.errors.BagError` naming the bag.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import TYPE_CHECKING, Any
+
+import yaml
+from rosbags.rosbag2 import Reader, ReaderError, Writer, WriterError
+from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
+from rosbags.typesys import Stores, get_typestore
+
+from sas_ros.errors import BagError
+
+if TYPE_CHECKING:
+    from rosbags.interfaces import Connection
+    from rosbags.typesys.store import Typestore
+
+BAG_VERSION = 9
+METADATA_KEY = "sas_ros"
+"""Key of the bag's custom data holding sas_ros metadata as JSON."""
+
+_TYPESTORE: Typestore | None = None
+
+
+def typestore() -> Typestore:
+    """The ROS 2 Kilted typestore (message definitions of common_interfaces etc.)."""
+    global _TYPESTORE  # noqa: PLW0603 - an immutable cache, built once
+    if _TYPESTORE is None:
+        _TYPESTORE = get_typestore(Stores.ROS2_KILTED)
+    return _TYPESTORE
+
+
+class BagWriter:
+    """Write a rosbag2 directory (MCAP by default) from raw CDR bytes or rosbags messages.
+
+    Example::
+
+        with BagWriter(path) as bag:
+            bag.add_topic("/skill_id", "std_msgs/msg/Int32")
+            bag.write_raw("/skill_id", stamp_ns, cdr_bytes)
+    """
+
+    def __init__(self, path: Path | str, *, storage: str = "mcap", compression: str | None = None) -> None:
+        self.path = Path(path)
+        plugins = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
+        if storage not in plugins:
+            msg = f"bag storage {storage!r}: use one of {sorted(plugins)}"
+            raise BagError(msg)
+        if compression not in (None, "", "none", "zstd"):
+            msg = f"bag compression {compression!r}: use 'zstd' or none"
+            raise BagError(msg)
+        try:
+            self._writer = Writer(self.path, version=BAG_VERSION, storage_plugin=plugins[storage])
+            if compression == "zstd":
+                self._writer.set_compression(CompressionMode.FILE, CompressionFormat.ZSTD)
+        except WriterError as err:
+            msg = f"cannot create bag {self.path}: {err}"
+            raise BagError(msg) from err
+        self._connections: dict[str, Connection] = {}
+        self.message_counts: dict[str, int] = {}
+        self._open = False
+
+    def open(self) -> BagWriter:
+        try:
+            self._writer.open()
+        except WriterError as err:
+            msg = f"cannot open bag {self.path} for writing: {err}"
+            raise BagError(msg) from err
+        self._open = True
+        return self
+
+    def close(self) -> None:
+        if self._open:
+            self._writer.close()
+            self._open = False
+
+    def __enter__(self) -> BagWriter:
+        return self.open()
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    @property
+    def topics(self) -> dict[str, str]:
+        """Topic name -> message type of every connection added so far."""
+        return {topic: conn.msgtype for topic, conn in self._connections.items()}
+
+    def add_topic(self, topic: str, msgtype: str) -> None:
+        """Add a connection for ``topic`` of ROS type ``msgtype`` (e.g. ``std_msgs/msg/Int32``)."""
+        if topic in self._connections:
+            return
+        if msgtype not in typestore().types:
+            msg = f"topic {topic}: message type {msgtype} is not in the ROS 2 Kilted typestore"
+            raise BagError(msg)
+        try:
+            self._connections[topic] = self._writer.add_connection(topic, msgtype, typestore=typestore())
+        except WriterError as err:
+            msg = f"bag {self.path}: cannot add topic {topic}: {err}"
+            raise BagError(msg) from err
+        self.message_counts[topic] = 0
+
+    def write_raw(self, topic: str, timestamp_ns: int, data: bytes | memoryview) -> None:
+        """Append one CDR-serialized message (as received by a ``raw=True`` subscription)."""
+        connection = self._connections.get(topic)
+        if connection is None:
+            msg = f"bag {self.path}: topic {topic} was never added"
+            raise BagError(msg)
+        self._writer.write(connection, int(timestamp_ns), data)
+        self.message_counts[topic] += 1
+
+    def write(self, topic: str, timestamp_ns: int, message: object) -> None:
+        """Serialize a rosbags message object (see :func:`typestore`) and append it."""
+        msgtype = self._connections[topic].msgtype
+        self.write_raw(topic, timestamp_ns, typestore().serialize_cdr(message, msgtype))
+
+    def set_metadata(self, metadata: dict[str, Any]) -> None:
+        """Store sas_ros metadata (JSON) in the bag's ``custom_data`` (metadata.yaml)."""
+        self._writer.set_custom_data(METADATA_KEY, json.dumps(metadata, sort_keys=True))
+
+
+@dataclass(frozen=True)
+class BagMessage:
+    """One deserialized message read from a bag."""
+
+    topic: str
+    msgtype: str
+    timestamp_ns: int
+    message: Any
+
+
+def read_metadata(path: Path | str) -> dict[str, Any]:
+    """The sas_ros metadata stored by :meth:`BagWriter.set_metadata` ({} if none)."""
+    yaml_path = Path(path) / "metadata.yaml"
+    if not yaml_path.is_file():
+        return {}  # a bare .mcap file has no rosbag2 metadata
+    try:
+        info = yaml.safe_load(yaml_path.read_text())["rosbag2_bagfile_information"]
+    except (yaml.YAMLError, KeyError, TypeError) as err:
+        msg = f"bag {path}: malformed metadata.yaml: {err}"
+        raise BagError(msg) from err
+    raw = (info.get("custom_data") or {}).get(METADATA_KEY)
+    return json.loads(raw) if raw else {}
+
+
+def bag_topics(path: Path | str) -> dict[str, tuple[str, int]]:
+    """Topic -> (message type, message count) of a bag."""
+    with _open_reader(path) as reader:
+        return {c.topic: (c.msgtype, c.msgcount) for c in reader.connections}
+
+
+def read_messages(path: Path | str, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
+    """Yield the messages of ``topics`` (all if None) in bag time order.
+
+    Raises:
+        BagError: the bag is missing or corrupt, or a requested topic is absent.
+    """
+    wanted = None if topics is None else set(topics)
+    with _open_reader(path) as reader:
+        available = {c.topic for c in reader.connections}
+        if wanted is not None and wanted - available:
+            msg = f"bag {path}: topic(s) {sorted(wanted - available)} not found; it has {sorted(available)}"
+            raise BagError(msg)
+        connections = [c for c in reader.connections if wanted is None or c.topic in wanted]
+        store = typestore()
+        try:
+            for connection, timestamp, data in reader.messages(connections=connections):
+                yield BagMessage(
+                    connection.topic,
+                    connection.msgtype,
+                    int(timestamp),
+                    store.deserialize_cdr(data, connection.msgtype),
+                )
+        except (ReaderError, ValueError, KeyError, AssertionError) as err:
+            msg = f"bag {path}: corrupt or unreadable message data: {err}"
+            raise BagError(msg) from err
+
+
+class _open_reader:  # noqa: N801 - used like a function
+    def __init__(self, path: Path | str) -> None:
+        self.path = Path(path)
+        if not self.path.exists():
+            msg = f"bag not found: {self.path}"
+            raise BagError(msg)
+        try:
+            self.reader = Reader(self.path)
+            self.reader.open()
+        except ReaderError as err:
+            msg = f"cannot read bag {self.path}: {err}"
+            raise BagError(msg) from err
+        except Exception as err:  # rosbags raises plain errors on some corrupt files
+            msg = f"cannot read bag {self.path} (corrupt?): {type(err).__name__}: {err}"
+            raise BagError(msg) from err
+
+    def __enter__(self) -> Reader:
+        return self.reader
+
+    def __exit__(self, *exc: object) -> None:
+        self.reader.close()

@@ -1,0 +1,31 @@
+"""Exceptions raised by sas_ros; every message names the offending input."""
+
+from __future__ import annotations
+
+
+class SasError(Exception):
+    """Base class of every sas_ros error."""
+
+
+class ConfigError(SasError, ValueError):
+    """A parameter, parameter file or task definition is invalid."""
+
+
+class DemonstrationError(SasError, ValueError):
+    """Demonstration data is malformed (NaN, wrong dimensions, too short...)."""
+
+
+class BagError(SasError):
+    """A bag cannot be read or written (missing, corrupt, missing topic...)."""
+
+
+class SkillVocabError(SasError, ValueError):
+    """A skill vocabulary is malformed, of the wrong version, or unusable."""
+
+
+class NotFittedError(SasError, RuntimeError):
+    """A model is used before it was trained or loaded."""
+
+
+class CheckpointError(SasError):
+    """A checkpoint or weight blob is malformed or incompatible."""

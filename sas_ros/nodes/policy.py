@@ -1,0 +1,2 @@
+def main(args=None):
+    print("hello")

@@ -1,0 +1,1 @@
+"""MuJoCo maze tasks (gymnasium-robotics), ROS-free."""

@@ -1,0 +1,135 @@
+"""Sparse-reward maze tasks from gymnasium-robotics, with a flat observation vector.
+
+The task observation is ``observation ⊕ achieved_goal ⊕ desired_goal`` of the
+gymnasium-robotics goal dict (PointMaze: 4 + 2 + 2 = 8 values; AntMaze with
+contact forces: 105 + 2 + 2). Start and goal cells are fixed per task, as in the
+paper's sparse tasks (bottom-left to top-right), unless a reset overrides them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
+
+from sas_ros.errors import ConfigError
+
+FloatArray = npt.NDArray[np.float64]
+Cell = tuple[int, int]
+
+_registered = False
+
+
+def _register() -> None:
+    global _registered  # noqa: PLW0603 - gymnasium's registry is process-global anyway
+    if not _registered:
+        import gymnasium_robotics
+
+        gym.register_envs(gymnasium_robotics)
+        _registered = True
+
+
+@dataclass(frozen=True)
+class MazeTask:
+    """A sparse maze task: which environment, where it starts, where the goal is."""
+
+    env_id: str = "PointMaze_Medium-v3"
+    """gymnasium-robotics id: PointMaze_{UMaze,Medium,Large}-v3 or AntMaze_{UMaze,Medium,Large}-v5."""
+    start_cell: Cell | None = (6, 1)
+    """(row, col) of the start cell; None lets the env draw one. Default: Medium's bottom-left."""
+    goal_cell: Cell | None = (1, 6)
+    """(row, col) of the goal cell; None lets the env draw one. Default: Medium's top-right."""
+    max_episode_steps: int = 600
+    """Primitive steps before truncation."""
+    include_cfrc_ext_in_observation: bool = True
+    """AntMaze only: keep the 78 contact-force values in the observation."""
+
+    def __post_init__(self) -> None:
+        if not (self.env_id.startswith("PointMaze_") or self.env_id.startswith("AntMaze_")):
+            msg = f"env_id {self.env_id!r}: only PointMaze_* and AntMaze_* tasks are supported"
+            raise ConfigError(msg)
+        if self.max_episode_steps < 1:
+            msg = f"max_episode_steps must be >= 1, got {self.max_episode_steps}"
+            raise ConfigError(msg)
+
+    @property
+    def is_ant(self) -> bool:
+        return self.env_id.startswith("AntMaze_")
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> MazeTask:
+        """Build from a parameter mapping; cells may be lists, an empty list means None."""
+        known = set(cls.__dataclass_fields__)
+        unknown = sorted(set(values) - known)
+        if unknown:
+            msg = f"unknown task key(s) {unknown}; known: {sorted(known)}"
+            raise ConfigError(msg)
+        kwargs = dict(values)
+        for key in ("start_cell", "goal_cell"):
+            if key in kwargs:
+                kwargs[key] = _as_cell(key, kwargs[key])
+        return cls(**kwargs)
+
+
+def _as_cell(name: str, value: Any) -> Cell | None:
+    if value is None or (hasattr(value, "__len__") and len(value) == 0):
+        return None
+    cell = tuple(int(v) for v in value)
+    if len(cell) != 2:  # noqa: PLR2004 - (row, col)
+        msg = f"{name} must be [row, col], got {value!r}"
+        raise ConfigError(msg)
+    return cell  # type: ignore[return-value]
+
+
+def make_env(task: MazeTask) -> gym.Env[Any, Any]:
+    """Create the gymnasium environment of ``task`` (sparse reward, episodes end at the goal)."""
+    _register()
+    kwargs: dict[str, Any] = {
+        "continuing_task": False,  # the default (True) never ends an episode and pays reward every step
+        "reward_type": "sparse",
+        "max_episode_steps": task.max_episode_steps,
+    }
+    if task.is_ant:
+        kwargs["include_cfrc_ext_in_observation"] = task.include_cfrc_ext_in_observation
+    env = gym.make(task.env_id, **kwargs)
+    maze_map = env.unwrapped.maze.maze_map  # type: ignore[attr-defined]
+    for name, cell in (("start_cell", task.start_cell), ("goal_cell", task.goal_cell)):
+        if cell is None:
+            continue
+        row, col = cell
+        if not (0 <= row < len(maze_map) and 0 <= col < len(maze_map[0])) or maze_map[row][col] == 1:
+            env.close()
+            msg = f"{name} {list(cell)} is a wall or outside the {task.env_id} maze"
+            raise ConfigError(msg)
+    return env
+
+
+def reset_options(task: MazeTask, start_cell: Cell | None = None, goal_cell: Cell | None = None) -> dict[str, Any]:
+    """Reset options placing start and goal (overrides first, then the task's cells)."""
+    options: dict[str, Any] = {}
+    start = start_cell if start_cell is not None else task.start_cell
+    goal = goal_cell if goal_cell is not None else task.goal_cell
+    if start is not None:
+        options["reset_cell"] = np.asarray(start)
+    if goal is not None:
+        options["goal_cell"] = np.asarray(goal)
+    return options
+
+
+def flatten_observation(obs: dict[str, Any]) -> FloatArray:
+    """``observation ⊕ achieved_goal ⊕ desired_goal`` as one float64 vector."""
+    return np.concatenate(
+        [np.asarray(obs["observation"]), np.asarray(obs["achieved_goal"]), np.asarray(obs["desired_goal"])],
+    ).astype(np.float64)
+
+
+def observation_dim(task: MazeTask) -> int:
+    """Length of the flat observation of ``task``."""
+    env = make_env(task)
+    try:
+        return int(sum(int(np.prod(space.shape)) for space in env.observation_space.spaces.values()))  # type: ignore[attr-defined]
+    finally:
+        env.close()

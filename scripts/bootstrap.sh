@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Idempotent set-up: the project virtual environment in .venv with every pinned
+# dependency and sas_ros itself (editable). Fast when nothing changed.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+venv="$root/.venv"
+python="${PYTHON:-python3}"
+
+if [ ! -x "$venv/bin/python" ]; then
+    echo "[bootstrap] creating $venv"
+    "$python" -m venv "$venv"
+fi
+
+stamp="$venv/.sas_ros-installed"
+want="$(cat "$root/requirements.txt" "$root/setup.py" "$root/setup.cfg" | sha256sum | cut -d' ' -f1)"
+if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
+    exit 0
+fi
+
+echo "[bootstrap] installing pinned dependencies (first run takes a few minutes)"
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$root/requirements.txt"
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e "$root"
+echo "$want" > "$stamp"
+echo "[bootstrap] ready: $venv"
