@@ -1,0 +1,164 @@
+"""The array layouts carried in std_msgs/Float64MultiArray on sas_ros topics (ROS-free).
+
+Standard message types only: structured records travel as Float64MultiArray
+whose ``layout.dim`` lists the record's fields in order, one entry per field
+(``label`` = field name, ``size`` = number of values, ``stride`` = size), with
+``data_offset`` 0. The same layout is used live and in bags, so a recorded run
+reads back as demonstrations. docs/interfaces.md documents each record.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from sas_ros.errors import SasError
+
+FloatArray = npt.NDArray[np.float64]
+Fields = list[tuple[str, int]]
+
+# Topic names shared by the sim bridge, the scripted experts' bags and the readers.
+TASK_STATE_TOPIC = "/task/state"
+TASK_GOAL_TOPIC = "/task/goal"
+COMMAND_TOPIC = "/command"
+JOINT_STATES_TOPIC = "/joint_states"
+CLOCK_TOPIC = "/clock"
+TRANSITION_TOPIC = "/transitions"
+BAG_LAYOUT = "sas_ros/v1"
+"""Value of ``layout`` in the sas_ros bag metadata of bags in this layout."""
+
+TASK_STATE_HEADER = ("episode", "step", "reward", "terminated", "truncated", "success")
+
+
+class LayoutError(SasError, ValueError):
+    """A Float64MultiArray does not hold the record its topic promises."""
+
+
+def fields_of(values: dict[str, FloatArray | float]) -> tuple[FloatArray, Fields]:
+    """Flatten named fields (in insertion order) into ``(data, [(label, size), ...])``."""
+    parts = [np.atleast_1d(np.asarray(v, dtype=np.float64)).ravel() for v in values.values()]
+    fields = [(name, int(part.size)) for name, part in zip(values, parts, strict=True)]
+    return np.concatenate(parts) if parts else np.zeros(0), fields
+
+
+def split_fields(data: FloatArray, fields: Fields, expected: tuple[str, ...], what: str) -> dict[str, FloatArray]:
+    """Cut ``data`` into the named fields, checking names and total length."""
+    names = tuple(label for label, _ in fields)
+    if names != expected:
+        msg = f"{what}: fields {list(names)} but expected {list(expected)}"
+        raise LayoutError(msg)
+    total = sum(size for _, size in fields)
+    if total != len(data):
+        msg = f"{what}: layout promises {total} values but data holds {len(data)}"
+        raise LayoutError(msg)
+    out: dict[str, FloatArray] = {}
+    offset = 0
+    for label, size in fields:
+        out[label] = np.asarray(data[offset : offset + size], dtype=np.float64)
+        offset += size
+    return out
+
+
+@dataclass(frozen=True)
+class TaskState:
+    """What the simulator reports after a reset (step 0) and after every step."""
+
+    episode: int
+    step: int
+    """Steps taken in this episode (0 right after a reset)."""
+    reward: float
+    """Reward of the step that led here (0 after a reset)."""
+    terminated: bool
+    truncated: bool
+    success: bool
+    observation: FloatArray
+
+    def pack(self) -> tuple[FloatArray, Fields]:
+        return fields_of(
+            {
+                "episode": float(self.episode),
+                "step": float(self.step),
+                "reward": float(self.reward),
+                "terminated": float(self.terminated),
+                "truncated": float(self.truncated),
+                "success": float(self.success),
+                "observation": self.observation,
+            },
+        )
+
+    @classmethod
+    def unpack(cls, data: FloatArray, fields: Fields) -> TaskState:
+        parts = split_fields(data, fields, (*TASK_STATE_HEADER, "observation"), TASK_STATE_TOPIC)
+        return cls(
+            episode=int(parts["episode"][0]),
+            step=int(parts["step"][0]),
+            reward=float(parts["reward"][0]),
+            terminated=bool(parts["terminated"][0]),
+            truncated=bool(parts["truncated"][0]),
+            success=bool(parts["success"][0]),
+            observation=parts["observation"],
+        )
+
+    @property
+    def done(self) -> bool:
+        return self.terminated or self.truncated
+
+
+TRANSITION_FIELDS = ("obs", "skill", "length", "terminated", "truncated", "next_obs", "rewards")
+
+
+@dataclass(frozen=True)
+class SkillTransition:
+    """One SMDP transition: a skill of ``length`` primitive steps from ``obs`` to ``next_obs``.
+
+    ``rewards`` holds the per-step rewards so that the learner, which owns γ,
+    computes the discounted return Σ γ^t r_t and the bootstrap factor γ^L itself.
+    """
+
+    obs: FloatArray
+    skill: int
+    terminated: bool
+    truncated: bool
+    next_obs: FloatArray
+    rewards: FloatArray
+
+    @property
+    def length(self) -> int:
+        return len(self.rewards)
+
+    def pack(self) -> tuple[FloatArray, Fields]:
+        return fields_of(
+            {
+                "obs": self.obs,
+                "skill": float(self.skill),
+                "length": float(self.length),
+                "terminated": float(self.terminated),
+                "truncated": float(self.truncated),
+                "next_obs": self.next_obs,
+                "rewards": self.rewards,
+            },
+        )
+
+    @classmethod
+    def unpack(cls, data: FloatArray, fields: Fields) -> SkillTransition:
+        parts = split_fields(data, fields, TRANSITION_FIELDS, TRANSITION_TOPIC)
+        if len(parts["obs"]) != len(parts["next_obs"]):
+            msg = f"{TRANSITION_TOPIC}: obs has {len(parts['obs'])} values but next_obs {len(parts['next_obs'])}"
+            raise LayoutError(msg)
+        length = int(parts["length"][0])
+        if length < 1 or length != len(parts["rewards"]):
+            msg = f"{TRANSITION_TOPIC}: length {length} but {len(parts['rewards'])} rewards"
+            raise LayoutError(msg)
+        if not np.isfinite(data).all():
+            msg = f"{TRANSITION_TOPIC}: non-finite values"
+            raise LayoutError(msg)
+        return cls(
+            obs=parts["obs"],
+            skill=int(parts["skill"][0]),
+            terminated=bool(parts["terminated"][0]),
+            truncated=bool(parts["truncated"][0]),
+            next_obs=parts["next_obs"],
+            rewards=parts["rewards"],
+        )
