@@ -119,6 +119,13 @@ def reset_options(task: MazeTask, start_cell: Cell | None = None, goal_cell: Cel
     return options
 
 
+def control_dt(env: gym.Env[Any, Any]) -> float:
+    """Seconds of simulated time per primitive step (0.01 PointMaze, 0.05 AntMaze)."""
+    inner = env.unwrapped
+    robot = getattr(inner, "point_env", None) or getattr(inner, "ant_env", None)
+    return float(robot.dt)  # type: ignore[union-attr]
+
+
 def flatten_observation(obs: dict[str, Any]) -> FloatArray:
     """``observation ⊕ achieved_goal ⊕ desired_goal`` as one float64 vector."""
     return np.concatenate(
@@ -133,3 +140,91 @@ def observation_dim(task: MazeTask) -> int:
         return int(sum(int(np.prod(space.shape)) for space in env.observation_space.spaces.values()))  # type: ignore[attr-defined]
     finally:
         env.close()
+
+
+@dataclass(frozen=True)
+class RobotJoints:
+    """The robot part of the state, as a sensor_msgs/JointState would carry it."""
+
+    names: list[str]
+    position: FloatArray
+    velocity: FloatArray
+    effort: FloatArray
+
+
+class MazeSim:
+    """A maze task stepped one primitive action at a time, reporting :class:`TaskState` records.
+
+    Keeps the episode counter and a sim clock that runs on over episodes
+    (``sim_time_ns = total steps · dt``), as the bridge publishes on /clock.
+    """
+
+    def __init__(self, task: MazeTask, seed: int = 0) -> None:
+        from sas_ros.data.layout import TaskState  # ROS-free; imported here to keep mazes import-light
+
+        self._state_cls = TaskState
+        self.task = task
+        self.env = make_env(task)
+        self.seed = seed
+        self.dt = control_dt(self.env)
+        space = self.env.action_space
+        self.action_low = np.asarray(space.low, dtype=np.float64)  # type: ignore[attr-defined]
+        self.action_high = np.asarray(space.high, dtype=np.float64)  # type: ignore[attr-defined]
+        self.action_dim = int(self.action_low.shape[0])
+        self.episode = -1
+        self.step_in_episode = 0
+        self.total_steps = 0
+        self.last_action = np.zeros(self.action_dim)
+        self.goal = np.zeros(2)
+        self.state = None
+
+    @property
+    def sim_time_ns(self) -> int:
+        return round(self.total_steps * self.dt * 1e9)
+
+    def reset(self, start_cell: Cell | None = None, goal_cell: Cell | None = None) -> Any:  # noqa: ANN401
+        """Start the next episode (the first reset uses ``seed``; later ones continue its RNG)."""
+        self.episode += 1
+        seed = self.seed if self.episode == 0 else None
+        obs, _ = self.env.reset(seed=seed, options=reset_options(self.task, start_cell, goal_cell))
+        self.step_in_episode = 0
+        self.last_action = np.zeros(self.action_dim)
+        self.goal = np.asarray(obs["desired_goal"], dtype=np.float64)
+        self.state = self._state_cls(self.episode, 0, 0.0, False, False, False, flatten_observation(obs))
+        return self.state
+
+    def step(self, action: FloatArray) -> Any:  # noqa: ANN401
+        """Apply one action (clipped to the action space) and return the new state."""
+        if self.state is None or self.state.done:
+            msg = "step() after the episode ended: reset() first"
+            raise RuntimeError(msg)
+        clipped = np.clip(np.asarray(action, dtype=np.float64), self.action_low, self.action_high)
+        obs, reward, terminated, truncated, info = self.env.step(clipped)
+        self.step_in_episode += 1
+        self.total_steps += 1
+        self.last_action = clipped
+        self.state = self._state_cls(
+            self.episode,
+            self.step_in_episode,
+            float(reward),
+            bool(terminated),
+            bool(truncated),
+            bool(info.get("success", terminated)),
+            flatten_observation(obs),
+        )
+        return self.state
+
+    def joints(self) -> RobotJoints:
+        """Joint positions/velocities of the robot and the last applied action as effort."""
+        data = self.env.unwrapped.data  # type: ignore[attr-defined]
+        if self.task.is_ant:
+            import mujoco
+
+            model = self.env.unwrapped.model  # type: ignore[attr-defined]
+
+            names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(1, 9)]
+            return RobotJoints(names, data.qpos[7:15].copy(), data.qvel[6:14].copy(), self.last_action.copy())
+        return RobotJoints(["ball_x", "ball_y"], data.qpos[:2].copy(), data.qvel[:2].copy(), self.last_action.copy())
+
+    def close(self) -> None:
+        self.env.close()

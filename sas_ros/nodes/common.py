@@ -1,0 +1,157 @@
+"""What every sas_ros node shares: typed parameters from a dataclass, QoS profiles, and main()."""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+import typing
+from collections.abc import Callable, Sequence
+from typing import Any, TypeVar
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from sas_ros.errors import ConfigError, SasError
+
+P = TypeVar("P")
+
+# Streams run at >= 100 Hz in lockstep: deep queues so bursts are never dropped.
+STREAM_QOS = QoSProfile(
+    depth=1000,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+# Latched, like robot_description: late joiners get the last message.
+LATCHED_QOS = QoSProfile(
+    depth=1,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
+
+def param(default: Any, doc: str, *, read_only: bool = False) -> Any:  # noqa: ANN401 - dataclass field
+    """A dataclass field that is also a ROS parameter with a description."""
+    if isinstance(default, list | tuple):
+        value = list(default)
+        return dataclasses.field(default_factory=lambda: list(value), metadata={"doc": doc, "read_only": read_only})
+    return dataclasses.field(default=default, metadata={"doc": doc, "read_only": read_only})
+
+
+_ARRAY_TYPES = {
+    int: ParameterType.PARAMETER_INTEGER_ARRAY,
+    float: ParameterType.PARAMETER_DOUBLE_ARRAY,
+    str: ParameterType.PARAMETER_STRING_ARRAY,
+    bool: ParameterType.PARAMETER_BOOL_ARRAY,
+}
+_SCALAR_TYPES = {
+    int: ParameterType.PARAMETER_INTEGER,
+    float: ParameterType.PARAMETER_DOUBLE,
+    str: ParameterType.PARAMETER_STRING,
+    bool: ParameterType.PARAMETER_BOOL,
+}
+
+
+def _ros_type(annotation: Any) -> int:  # noqa: ANN401
+    origin = typing.get_origin(annotation)
+    if origin is list:
+        (item,) = typing.get_args(annotation)
+        return _ARRAY_TYPES[item]
+    return _SCALAR_TYPES[annotation]
+
+
+def declare_params(node: Node, params_cls: type[P]) -> P:
+    """Declare every field of ``params_cls`` as a typed ROS parameter and read them once.
+
+    Raises:
+        ConfigError: a parameter given on the command line or in a params file
+            is not one of this node's, or a value fails the dataclass checks.
+    """
+    hints = typing.get_type_hints(params_cls)
+    values: dict[str, Any] = {}
+    for field in dataclasses.fields(params_cls):  # type: ignore[arg-type]
+        default = field.default_factory() if field.default is dataclasses.MISSING else field.default  # type: ignore[misc]
+        descriptor = ParameterDescriptor(
+            name=field.name,
+            type=_ros_type(hints[field.name]),
+            description=field.metadata.get("doc", ""),
+            read_only=field.metadata.get("read_only", False),
+        )
+        value = node.declare_parameter(field.name, default, descriptor).value
+        if hints[field.name] is float and isinstance(value, int):
+            value = float(value)
+        values[field.name] = list(value) if isinstance(value, list | tuple) else value
+    unknown = sorted(set(node._parameter_overrides) - set(values) - {"use_sim_time"})  # noqa: SLF001
+    if unknown:
+        known = ", ".join(sorted(values))
+        msg = f"unknown parameter(s) {', '.join(unknown)} for node {node.get_name()}; known: {known}"
+        raise ConfigError(msg)
+    try:
+        return params_cls(**values)
+    except (TypeError, ValueError) as err:
+        msg = f"node {node.get_name()}: {err}"
+        raise ConfigError(msg) from err
+
+
+def defaults_of(params_cls: type[Any]) -> dict[str, Any]:
+    """Default value of every parameter (what config/<node>.yaml documents)."""
+    out = {}
+    for field in dataclasses.fields(params_cls):
+        out[field.name] = field.default_factory() if field.default is dataclasses.MISSING else field.default
+    return out
+
+
+def run_node(
+    node_factory: Callable[[], Node],
+    args: Sequence[str] | None = None,
+    *,
+    events_executor: bool = True,
+) -> int:
+    """demo_nodes_py-style lifecycle: init, build the node, spin, close cleanly.
+
+    Start-up errors (bad parameter, missing bag...) print one line naming the
+    problem and return exit code 2. SIGINT/SIGTERM end the spin through
+    ``ExternalShutdownException``; the node's ``close()`` (if any) flushes
+    its outputs before the context shuts down.
+    """
+    args = list(sys.argv if args is None else args)
+    rclpy.init(args=args)
+    node: Node | None = None
+    code = 0
+    try:
+        node = node_factory()
+        if events_executor:
+            from rclpy.experimental import EventsExecutor
+
+            executor = EventsExecutor()
+        else:
+            executor = rclpy.executors.SingleThreadedExecutor()
+        executor.add_node(node)
+        finished = getattr(node, "finished", None)  # a Future for nodes that end by themselves
+        try:
+            if finished is None:
+                executor.spin()
+            else:
+                executor.spin_until_future_complete(finished)
+                code = int(finished.result() or 0)
+        finally:
+            executor.shutdown()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except SasError as err:
+        name = node.get_name() if node is not None else args[0].rsplit("/", 1)[-1]
+        print(f"[{name}] error: {err}", file=sys.stderr, flush=True)  # noqa: T201 - the logger may be gone
+        code = 2
+    finally:
+        if node is not None:
+            close = getattr(node, "close", None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code

@@ -1,0 +1,81 @@
+"""The one converter per message type between ROS messages and numpy / sas_ros records."""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PointStamped
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from sas_ros.data.layout import Fields, SkillTransition, TaskState, fields_of
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def time_msg(nanoseconds: int) -> Time:
+    return Time(sec=int(nanoseconds // 1_000_000_000), nanosec=int(nanoseconds % 1_000_000_000))
+
+
+def to_float64_array(data: FloatArray, fields: Fields) -> Float64MultiArray:
+    """A Float64MultiArray whose ``layout.dim`` lists the record's fields."""
+    msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label=label, size=size, stride=size) for label, size in fields]
+    msg.layout.data_offset = 0
+    msg.data = np.asarray(data, dtype=np.float64).tolist()
+    return msg
+
+
+def fields_from(msg: Float64MultiArray) -> tuple[FloatArray, Fields]:
+    return np.asarray(msg.data, dtype=np.float64), [(d.label, int(d.size)) for d in msg.layout.dim]
+
+
+def action_msg(action: FloatArray) -> Float64MultiArray:
+    """A forward-command-controller style command (``layout.dim`` = [("action", A)])."""
+    data, fields = fields_of({"action": action})
+    return to_float64_array(data, fields)
+
+
+def action_from(msg: Float64MultiArray) -> FloatArray:
+    return np.asarray(msg.data, dtype=np.float64)
+
+
+def task_state_msg(state: TaskState) -> Float64MultiArray:
+    return to_float64_array(*state.pack())
+
+
+def task_state_from(msg: Float64MultiArray) -> TaskState:
+    return TaskState.unpack(*fields_from(msg))
+
+
+def transition_msg(transition: SkillTransition) -> Float64MultiArray:
+    return to_float64_array(*transition.pack())
+
+
+def transition_from(msg: Float64MultiArray) -> SkillTransition:
+    return SkillTransition.unpack(*fields_from(msg))
+
+
+def joint_state_msg(
+    stamp_ns: int,
+    names: list[str],
+    position: FloatArray,
+    velocity: FloatArray,
+    effort: FloatArray,
+) -> JointState:
+    msg = JointState()
+    msg.header.stamp = time_msg(stamp_ns)
+    msg.name = list(names)
+    msg.position = np.asarray(position, dtype=np.float64).tolist()
+    msg.velocity = np.asarray(velocity, dtype=np.float64).tolist()
+    msg.effort = np.asarray(effort, dtype=np.float64).tolist()
+    return msg
+
+
+def goal_msg(stamp_ns: int, goal_xy: FloatArray, frame_id: str = "world") -> PointStamped:
+    msg = PointStamped()
+    msg.header.stamp = time_msg(stamp_ns)
+    msg.header.frame_id = frame_id
+    msg.point.x, msg.point.y = float(goal_xy[0]), float(goal_xy[1])
+    return msg
