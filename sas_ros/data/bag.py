@@ -140,6 +140,7 @@ class BagMessage:
     msgtype: str
     timestamp_ns: int
     message: Any
+    """The decoded rosbags message, or the CDR bytes for :func:`read_raw_messages`."""
 
 
 def read_metadata(path: Path | str) -> dict[str, Any]:
@@ -163,11 +164,23 @@ def bag_topics(path: Path | str) -> dict[str, tuple[str, int]]:
 
 
 def read_messages(path: Path | str, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
-    """Yield the messages of ``topics`` (all if None) in bag time order.
+    """Yield the messages of ``topics`` (all if None) in bag time order, deserialized.
 
     Raises:
         BagError: the bag is missing or corrupt, or a requested topic is absent.
     """
+    store = typestore()
+    for message in read_raw_messages(path, topics):
+        try:
+            decoded = store.deserialize_cdr(message.message, message.msgtype)
+        except (ValueError, KeyError, AssertionError, IndexError) as err:
+            msg = f"bag {path}: topic {message.topic} at t={message.timestamp_ns / 1e9:.6f}: undecodable: {err}"
+            raise BagError(msg) from err
+        yield BagMessage(message.topic, message.msgtype, message.timestamp_ns, decoded)
+
+
+def read_raw_messages(path: Path | str, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
+    """Like :func:`read_messages`, but ``message`` is the serialized CDR bytes (for replay)."""
     wanted = None if topics is None else set(topics)
     with _open_reader(path) as reader:
         available = {c.topic for c in reader.connections}
@@ -175,15 +188,9 @@ def read_messages(path: Path | str, topics: Iterable[str] | None = None) -> Iter
             msg = f"bag {path}: topic(s) {sorted(wanted - available)} not found; it has {sorted(available)}"
             raise BagError(msg)
         connections = [c for c in reader.connections if wanted is None or c.topic in wanted]
-        store = typestore()
         try:
             for connection, timestamp, data in reader.messages(connections=connections):
-                yield BagMessage(
-                    connection.topic,
-                    connection.msgtype,
-                    int(timestamp),
-                    store.deserialize_cdr(data, connection.msgtype),
-                )
+                yield BagMessage(connection.topic, connection.msgtype, int(timestamp), bytes(data))
         except (ReaderError, ValueError, KeyError, AssertionError) as err:
             msg = f"bag {path}: corrupt or unreadable message data: {err}"
             raise BagError(msg) from err
