@@ -1,0 +1,519 @@
+"""SAC-discrete (Christodoulou 2019) over a discrete skill vocabulary, built for small CPUs.
+
+Read top to bottom: config → networks → the agent (``update`` = critic step,
+actor step, temperature step) → weights for the policy → checkpoints.
+
+Discrete SAC takes every expectation over the policy's action probabilities
+exactly instead of sampling. With SMDP transitions (see :mod:`sas_ros.rl.smdp`)
+the critic target is ``y = R + d · Σ_a π(a|s') (min_i Q̄_i(s', a) − α log π(a|s'))``
+where ``d`` is the stored bootstrap factor (γ^L, or 0 on termination).
+
+Efficiency (the update is matmul-bound; see bench/learning.py):
+
+- the twin critics are one stacked module: each layer is one ``baddbmm`` over a
+  (2, in, out) weight instead of two separate linear layers;
+- the actor loss reuses the detached Q(s, ·) of the critic pass instead of a
+  second critic forward (the critic weights differ by one Adam step; the usual
+  trade in fast SAC implementations);
+- Polyak averaging and Adam use fused / multi-tensor kernels;
+- inference for one observation runs in numpy without autograd (:class:`SkillPolicy`).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import zipfile
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import numpy.typing as npt
+import torch
+from torch import nn
+
+from sas_ros.errors import CheckpointError, ConfigError
+from sas_ros.rl.replay import Batch, ReplayBuffer
+
+if TYPE_CHECKING:
+    from typing_extensions import Self
+
+CHECKPOINT_FORMAT = "sas_ros.sac_discrete/v1"
+WEIGHTS_FORMAT = 1
+"""Version of the :meth:`SacDiscrete.policy_weights` blob, checked by :meth:`SkillPolicy.from_weights`."""
+
+
+# ---------------------------------------------------------------------------------------------
+# Config
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SacConfig:
+    """Hyperparameters of SAC-discrete. Defaults are the Subwords-as-Skills paper's where it states them."""
+
+    gamma: float = 0.99
+    """Discount per primitive step (an SMDP transition of L steps bootstraps with γ^L)."""
+    lr: float = 3e-4
+    """Adam learning rate of the actor, the critics and the temperature."""
+    tau: float = 0.005
+    """Polyak factor of the target critics: θ̄ ← (1 − τ) θ̄ + τ θ."""
+    batch_size: int = 256
+    """Transitions per update."""
+    hidden: tuple[int, ...] = (256, 256, 256, 256)
+    """Hidden layer widths of the actor and of each critic (the paper's 4 × 256)."""
+    target_entropy_scale: float = 0.98
+    """Target entropy = scale · log|V|. 0.98 is Christodoulou (2019), "Soft Actor-Critic for Discrete
+    Action Settings", §4 (CleanRL's sac_atari uses 0.89)."""
+    initial_alpha: float = 1.0
+    """Temperature before any update (log α starts at log of this)."""
+    autotune: bool = True
+    """Tune the temperature toward the target entropy; False keeps ``initial_alpha``."""
+    buffer_size: int = 1_000_000
+    """Replay capacity in SMDP transitions."""
+    learning_starts: int = 1_000
+    """Transitions collected (with uniformly random skills) before the first update."""
+    updates_per_transition: int = 1
+    """Gradient updates per collected SMDP transition once learning has started."""
+    target_update_interval: int = 1
+    """Updates between Polyak steps of the target critics."""
+    device: str = "cpu"
+    """Torch device of training (``cpu``, ``cuda``, ``cuda:1``...). Inference blobs are CPU numpy."""
+    authors_release_returns: bool = False
+    """Reproduce the authors' release: undiscounted skill reward sum and a fixed γ bootstrap instead of
+    Σ γ^t r_t and γ^L (for comparison only)."""
+
+    def __post_init__(self) -> None:
+        checks = [
+            (0.0 <= self.gamma <= 1.0, f"gamma must be in [0, 1], got {self.gamma}"),
+            (self.lr > 0.0, f"lr must be > 0, got {self.lr}"),
+            (0.0 < self.tau <= 1.0, f"tau must be in (0, 1], got {self.tau}"),
+            (self.batch_size >= 1, f"batch_size must be >= 1, got {self.batch_size}"),
+            (len(self.hidden) >= 1 and all(int(h) >= 1 for h in self.hidden),
+             f"hidden must be one or more positive widths, got {self.hidden}"),
+            (0.0 < self.target_entropy_scale <= 1.0,
+             f"target_entropy_scale must be in (0, 1], got {self.target_entropy_scale}"),
+            (self.initial_alpha > 0.0, f"initial_alpha must be > 0, got {self.initial_alpha}"),
+            (self.buffer_size >= 1, f"buffer_size must be >= 1, got {self.buffer_size}"),
+            (self.learning_starts >= 0, f"learning_starts must be >= 0, got {self.learning_starts}"),
+            (self.updates_per_transition >= 0,
+             f"updates_per_transition must be >= 0, got {self.updates_per_transition}"),
+            (self.target_update_interval >= 1,
+             f"target_update_interval must be >= 1, got {self.target_update_interval}"),
+        ]
+        for ok, msg in checks:
+            if not ok:
+                raise ConfigError(msg)
+        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
+        try:
+            torch.device(self.device)
+        except (RuntimeError, TypeError) as err:
+            msg = f"device {self.device!r} is not a torch device"
+            raise ConfigError(msg) from err
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values (the hidden tuple as a list), e.g. for checkpoints and logs."""
+        d = asdict(self)
+        d["hidden"] = list(self.hidden)
+        return d
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> SacConfig:
+        """Build from a parameter mapping; unknown keys raise ConfigError."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            msg = f"unknown SAC key(s) {unknown}; known: {sorted(known)}"
+            raise ConfigError(msg)
+        kwargs = dict(values)
+        if "hidden" in kwargs:
+            kwargs["hidden"] = tuple(kwargs["hidden"])
+        return cls(**kwargs)
+
+
+# ---------------------------------------------------------------------------------------------
+# Networks
+# ---------------------------------------------------------------------------------------------
+def _uniform(gen: torch.Generator, shape: tuple[int, ...], fan_in: int) -> nn.Parameter:
+    # nn.Linear's default init (kaiming_uniform with a=√5 gives this bound), from an explicit generator.
+    bound = 1.0 / math.sqrt(fan_in)
+    return nn.Parameter((torch.rand(shape, generator=gen) * 2.0 - 1.0) * bound)
+
+
+class StackedMLP(nn.Module):
+    """``n`` independent ReLU MLPs ``in → hidden... → out`` evaluated together, with a hand-written backward.
+
+    Each layer is one ``baddbmm`` over an (n, in, out) weight. ``forward(x)`` maps a shared
+    input (B, in) to (n, B, out). Training uses :meth:`forward_train` + :meth:`backward`, which
+    keep the activations and write parameter gradients directly: on CPU this avoids autograd's
+    bookkeeping and its non-contiguous ReLU-backward path, which made the plain autograd version
+    of this stacked network slower than two separate ones. A test checks it against autograd.
+    """
+
+    def __init__(self, n: int, in_dim: int, hidden: tuple[int, ...], out_dim: int, gen: torch.Generator) -> None:
+        super().__init__()
+        dims = (in_dim, *hidden, out_dim)
+        self.n = n
+        self.weights = nn.ParameterList(_uniform(gen, (n, a, b), a) for a, b in zip(dims[:-1], dims[1:]))
+        self.biases = nn.ParameterList(_uniform(gen, (n, 1, b), a) for a, b in zip(dims[:-1], dims[1:]))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.forward_train(x)[0]
+
+    def forward_train(self, x: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
+        """Output (n, B, out) and the inputs of every layer (for :meth:`backward`); no autograd graph."""
+        with torch.no_grad():
+            h = x.unsqueeze(0).expand(self.n, -1, -1)
+            inputs = []
+            last = len(self.weights) - 1
+            for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+                inputs.append(h)
+                h = torch.baddbmm(b, h, w)
+                if i < last:
+                    h = torch.relu_(h)
+            return h, inputs
+
+    def backward(self, grad_out: torch.Tensor, inputs: list[torch.Tensor]) -> None:
+        """Set ``.grad`` of every parameter from d loss / d output (n, B, out) of :meth:`forward_train`."""
+        with torch.no_grad():
+            g = grad_out
+            for i in range(len(self.weights) - 1, -1, -1):
+                w, b, h = self.weights[i], self.biases[i], inputs[i]
+                w.grad = torch.bmm(h.transpose(1, 2), g)
+                b.grad = g.sum(1, keepdim=True)
+                if i > 0:
+                    g = torch.bmm(g, w.transpose(1, 2)).contiguous()
+                    g = torch.ops.aten.threshold_backward(g, h, 0.0)  # ReLU': h = relu(z) > 0 iff z > 0
+
+
+# ---------------------------------------------------------------------------------------------
+# Agent
+# ---------------------------------------------------------------------------------------------
+class SacDiscrete:
+    """SAC-discrete with twin critics, target critics and automatic temperature.
+
+    Args:
+        obs_dim: length of the flat observation.
+        n_actions: number of discrete actions (skills in the vocabulary).
+        config: hyperparameters.
+        seed: seeds the weight initialisation and action sampling (nothing global is seeded).
+    """
+
+    def __init__(self, obs_dim: int, n_actions: int, config: SacConfig | None = None, seed: int = 0) -> None:
+        if obs_dim < 1 or n_actions < 1:
+            msg = f"obs_dim and n_actions must be >= 1, got {obs_dim} and {n_actions}"
+            raise ConfigError(msg)
+        self.config = cfg = config if config is not None else SacConfig()
+        self.obs_dim = int(obs_dim)
+        self.n_actions = int(n_actions)
+        self.seed = int(seed)
+        self.device = torch.device(cfg.device)
+        gen = torch.Generator().manual_seed(self.seed)
+        self.actor = StackedMLP(1, obs_dim, cfg.hidden, n_actions, gen).to(self.device)
+        self.critic = StackedMLP(2, obs_dim, cfg.hidden, n_actions, gen).to(self.device)
+        self.critic_target = StackedMLP(2, obs_dim, cfg.hidden, n_actions, gen).to(self.device)
+        self.critic_target.load_state_dict(self.critic.state_dict())
+        self.critic_target.requires_grad_(False)
+        self.actor.requires_grad_(False)  # gradients are written by StackedMLP.backward, not autograd
+        self.critic.requires_grad_(False)
+        self.log_alpha = torch.tensor(math.log(cfg.initial_alpha), device=self.device)
+        self.target_entropy = cfg.target_entropy_scale * math.log(n_actions)
+        fused = self.device.type in ("cpu", "cuda")
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr, fused=fused)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr, fused=fused)
+        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.lr)
+        self._online = list(self.critic.parameters())
+        self._target = list(self.critic_target.parameters())
+        self.sample_gen = torch.Generator(device=self.device).manual_seed(self.seed + 1)
+        self.num_updates = 0
+
+    # -- acting -------------------------------------------------------------------------------
+    @property
+    def alpha(self) -> float:
+        return float(self.log_alpha.exp())
+
+    def predict(self, obs: npt.ArrayLike, deterministic: bool = False) -> int | npt.NDArray[np.int64]:  # noqa: FBT001, FBT002
+        """Action for one observation (obs_dim,) -> int, or a batch (B, obs_dim) -> (B,) int64."""
+        x = np.asarray(obs, dtype=np.float32)
+        single = x.ndim == 1
+        if x.shape[-1] != self.obs_dim or x.ndim not in (1, 2):
+            msg = f"obs must have shape ({self.obs_dim},) or (B, {self.obs_dim}), got {x.shape}"
+            raise ConfigError(msg)
+        with torch.inference_mode():
+            logits = self.actor(torch.from_numpy(x.reshape(-1, self.obs_dim)).to(self.device))[0]
+            if deterministic:
+                a = logits.argmax(-1)
+            else:
+                a = torch.multinomial(torch.softmax(logits, -1), 1, generator=self.sample_gen).squeeze(-1)
+        out = a.cpu().numpy().astype(np.int64)
+        return int(out[0]) if single else out
+
+    # -- learning -----------------------------------------------------------------------------
+    def update(self, batch: Batch) -> dict[str, float]:
+        """One gradient step on critics, actor and temperature; returns CleanRL-style ``losses/*`` metrics.
+
+        Gradients are computed in closed form (the networks are plain ReLU MLPs, see
+        :class:`StackedMLP`); ``test_sac_discrete`` checks them against autograd.
+        """
+        obs, action, reward, discount, next_obs = batch
+        n = obs.shape[0]
+        with torch.no_grad():
+            alpha = self.log_alpha.exp()
+
+            # critic step: y = r + d · Σ_a π(a|s') (min_i Q̄_i(s', a) − α log π(a|s'))
+            next_logp = torch.log_softmax(self.actor(next_obs)[0], dim=-1)
+            q_next = self.critic_target(next_obs).amin(0)
+            v_next = (next_logp.exp() * (q_next - alpha * next_logp)).sum(-1)
+            y = reward + discount * v_next
+            q, q_inputs = self.critic.forward_train(obs)  # (2, B, A)
+            index = action.view(1, -1, 1).expand(2, -1, 1)
+            q_taken = q.gather(2, index).squeeze(-1)  # (2, B)
+            td = q_taken - y
+            qf_losses = td.square().mean(1)  # (2,); qf_loss = qf1_loss + qf2_loss
+            grad_q = torch.zeros_like(q).scatter_(2, index, (td * (2.0 / n)).unsqueeze(-1))
+            self.critic.backward(grad_q, q_inputs)
+            self.critic_opt.step()
+
+            # actor step: L = E_s Σ_a π(a|s) (α log π(a|s) − min_i Q_i(s, a)) with c = α log π − Q,
+            # dL/dlogits = π ⊙ (c − Σ_a π c) / B (the α-term's own gradient sums to zero).
+            logits, a_inputs = self.actor.forward_train(obs)
+            logp = torch.log_softmax(logits[0], dim=-1)
+            probs = logp.exp()
+            c = alpha * logp - q.amin(0)
+            per_state = (probs * c).sum(-1, keepdim=True)
+            actor_loss = per_state.mean()
+            self.actor.backward((probs * (c - per_state) * (1.0 / n)).unsqueeze(0), a_inputs)
+            self.actor_opt.step()
+
+            # temperature step: J(log α) = α (H(π) − H̄), so dJ/dlog α = α (H − H̄)
+            entropy = -(probs * logp).sum(-1).mean()
+            alpha_loss = alpha * (entropy - self.target_entropy)
+            if self.config.autotune:
+                self.log_alpha.grad = alpha_loss.reshape(())
+                self.alpha_opt.step()
+
+            self.num_updates += 1
+            if self.num_updates % self.config.target_update_interval == 0:
+                torch._foreach_lerp_(self._target, self._online, self.config.tau)  # noqa: SLF001
+
+            values = torch.stack(
+                [qf_losses[0], qf_losses[1], qf_losses.sum(), actor_loss, alpha, alpha_loss, entropy,
+                 q_taken[0].mean(), q_taken[1].mean()],
+            ).cpu().tolist()
+        return dict(zip(_METRIC_KEYS, values))
+
+    def learn(self, buffer: ReplayBuffer, num_updates: int) -> Self:
+        """Run ``num_updates`` updates on batches drawn from ``buffer`` (SB3-style, returns self)."""
+        for _ in range(num_updates):
+            self.update(buffer.sample(self.config.batch_size))
+        return self
+
+    # -- weights for the policy -------------------------------------------------------------
+    def policy_weights(self) -> bytes:
+        """Actor weights as an ``.npz`` blob (no pickle) for :meth:`SkillPolicy.from_weights`.
+
+        Holds ``format`` (:data:`WEIGHTS_FORMAT`), ``obs_dim``, ``n_actions``, ``version``
+        (= ``num_updates``, increasing over training) and ``w{i}``/``b{i}`` per layer.
+        """
+        arrays: dict[str, npt.NDArray[Any]] = {
+            "format": np.array(WEIGHTS_FORMAT, dtype=np.int64),
+            "obs_dim": np.array(self.obs_dim, dtype=np.int64),
+            "n_actions": np.array(self.n_actions, dtype=np.int64),
+            "version": np.array(self.num_updates, dtype=np.int64),
+        }
+        with torch.no_grad():
+            for i, (w, b) in enumerate(zip(self.actor.weights, self.actor.biases)):
+                arrays[f"w{i}"] = w[0].cpu().numpy().astype(np.float32)
+                arrays[f"b{i}"] = b[0, 0].cpu().numpy().astype(np.float32)
+        out = io.BytesIO()
+        np.savez(out, **arrays)  # type: ignore[arg-type]
+        return out.getvalue()
+
+    # -- checkpoints ------------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to resume: weights, optimisers, temperature, counters, RNG state."""
+        return {
+            "format": CHECKPOINT_FORMAT,
+            "obs_dim": self.obs_dim,
+            "n_actions": self.n_actions,
+            "seed": self.seed,
+            "config": self.config.to_dict(),
+            "num_updates": self.num_updates,
+            "actor": self.actor.state_dict(),
+            "critic": self.critic.state_dict(),
+            "critic_target": self.critic_target.state_dict(),
+            "log_alpha": self.log_alpha.detach().cpu(),
+            "actor_opt": self.actor_opt.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "alpha_opt": self.alpha_opt.state_dict(),
+            "sample_gen": self.sample_gen.get_state(),
+        }
+
+    def save(self, path: str | os.PathLike[str], replay: ReplayBuffer | None = None, *,
+             extra: dict[str, Any] | None = None) -> None:
+        """Write a checkpoint (``torch.save`` of tensors and plain values only) atomically.
+
+        Args:
+            path: file to write.
+            replay: also store this replay buffer (resuming training needs it).
+            extra: plain values (numbers, strings, lists, dicts) stored alongside, e.g. trainer state.
+        """
+        state = {"agent": self.state_dict(), "replay": replay.state_dict() if replay is not None else None,
+                 "extra": extra or {}}
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp")
+        torch.save(state, tmp)
+        tmp.replace(path)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str], *, device: str | None = None) -> tuple[SacDiscrete, ReplayBuffer | None]:
+        """Read a checkpoint written by :meth:`save` (a new agent; not in place).
+
+        Loading uses ``torch.load(weights_only=True)``: no arbitrary pickle is executed.
+
+        Returns:
+            ``(agent, replay)`` where replay is None if the checkpoint holds none.
+
+        Raises:
+            CheckpointError: the file is missing, not a checkpoint, of another format, or inconsistent.
+        """
+        agent, replay, _ = cls.load_with_extra(path, device=device)
+        return agent, replay
+
+    @classmethod
+    def load_with_extra(cls, path: str | os.PathLike[str], *, device: str | None = None,
+                        ) -> tuple[SacDiscrete, ReplayBuffer | None, dict[str, Any]]:
+        """:meth:`load` that also returns the ``extra`` values given to :meth:`save`."""
+        path = Path(path)
+        try:
+            state = torch.load(path, map_location="cpu", weights_only=True)
+        except FileNotFoundError:
+            msg = f"checkpoint {path} does not exist"
+            raise CheckpointError(msg) from None
+        except Exception as err:  # noqa: BLE001 - torch/pickle/zip raise many kinds for corrupt files
+            msg = f"{path} is not a readable sas_ros checkpoint: {err}"
+            raise CheckpointError(msg) from err
+        try:
+            a = state["agent"]
+            if a["format"] != CHECKPOINT_FORMAT:
+                msg = f"{path}: checkpoint format {a['format']!r}, expected {CHECKPOINT_FORMAT!r}"
+                raise CheckpointError(msg)
+            cfg_values = dict(a["config"])
+            if device is not None:
+                cfg_values["device"] = device
+            cfg = SacConfig.from_dict(cfg_values)
+            agent = cls(int(a["obs_dim"]), int(a["n_actions"]), cfg, seed=int(a["seed"]))
+            agent.actor.load_state_dict(a["actor"])
+            agent.critic.load_state_dict(a["critic"])
+            agent.critic_target.load_state_dict(a["critic_target"])
+            with torch.no_grad():
+                agent.log_alpha.copy_(a["log_alpha"])
+            agent.actor_opt.load_state_dict(a["actor_opt"])
+            agent.critic_opt.load_state_dict(a["critic_opt"])
+            agent.alpha_opt.load_state_dict(a["alpha_opt"])
+            if agent.device.type == "cpu":
+                agent.sample_gen.set_state(a["sample_gen"])
+            agent.num_updates = int(a["num_updates"])
+            replay = None
+            if state.get("replay") is not None:
+                replay = ReplayBuffer.from_state_dict(state["replay"], device=agent.device)
+                if replay.obs_dim != agent.obs_dim:
+                    msg = f"{path}: replay obs_dim {replay.obs_dim} != agent obs_dim {agent.obs_dim}"
+                    raise CheckpointError(msg)
+            extra = dict(state.get("extra") or {})
+        except CheckpointError:
+            raise
+        except (KeyError, TypeError, ValueError, RuntimeError, AttributeError) as err:
+            msg = f"{path}: malformed checkpoint: {err!r}"
+            raise CheckpointError(msg) from err
+        return agent, replay, extra
+
+
+_METRIC_KEYS = (
+    "losses/qf1_loss",
+    "losses/qf2_loss",
+    "losses/qf_loss",
+    "losses/actor_loss",
+    "losses/alpha",
+    "losses/alpha_loss",
+    "losses/entropy",
+    "losses/qf1_values",
+    "losses/qf2_values",
+)
+
+
+# ---------------------------------------------------------------------------------------------
+# Inference
+# ---------------------------------------------------------------------------------------------
+class SkillPolicy:
+    """Fast numpy inference of a trained actor (no torch, no autograd), for the policy node.
+
+    Build with :meth:`from_weights` from a :meth:`SacDiscrete.policy_weights` blob.
+    """
+
+    def __init__(self, weights: list[npt.NDArray[np.float32]], biases: list[npt.NDArray[np.float32]],
+                 version: int, seed: int = 0) -> None:
+        self.weights = weights
+        self.biases = biases
+        self.version = int(version)
+        self.obs_dim = int(weights[0].shape[0])
+        self.n_actions = int(weights[-1].shape[1])
+        self.rng = np.random.default_rng(seed)
+
+    @classmethod
+    def from_weights(cls, blob: bytes, seed: int = 0) -> SkillPolicy:
+        """Parse a weights blob; anything malformed raises CheckpointError."""
+        try:
+            with np.load(io.BytesIO(blob), allow_pickle=False) as z:
+                arrays = {k: z[k] for k in z.files}
+        except (ValueError, OSError, zipfile.BadZipFile, EOFError) as err:
+            msg = f"policy weights are not a readable npz blob: {err}"
+            raise CheckpointError(msg) from err
+        for key in ("format", "obs_dim", "n_actions", "version", "w0", "b0"):
+            if key not in arrays:
+                msg = f"policy weights lack {key!r}"
+                raise CheckpointError(msg)
+        if int(arrays["format"]) != WEIGHTS_FORMAT:
+            msg = f"policy weights format {int(arrays['format'])}, expected {WEIGHTS_FORMAT}"
+            raise CheckpointError(msg)
+        n_layers = sum(1 for k in arrays if k.startswith("w"))
+        weights, biases = [], []
+        prev = int(arrays["obs_dim"])
+        for i in range(n_layers):
+            w, b = arrays.get(f"w{i}"), arrays.get(f"b{i}")
+            if w is None or b is None or w.ndim != 2 or w.shape[0] != prev or b.shape != (w.shape[1],):  # noqa: PLR2004
+                msg = f"policy weights: layer {i} missing or of inconsistent shape"
+                raise CheckpointError(msg)
+            if not (np.isfinite(w).all() and np.isfinite(b).all()):
+                msg = f"policy weights: layer {i} holds non-finite values"
+                raise CheckpointError(msg)
+            weights.append(np.ascontiguousarray(w, dtype=np.float32))
+            biases.append(np.ascontiguousarray(b, dtype=np.float32))
+            prev = w.shape[1]
+        if prev != int(arrays["n_actions"]):
+            msg = f"policy weights: output width {prev} != n_actions {int(arrays['n_actions'])}"
+            raise CheckpointError(msg)
+        return cls(weights, biases, int(arrays["version"]), seed=seed)
+
+    def logits(self, obs: npt.ArrayLike) -> npt.NDArray[np.float32]:
+        """Actor logits for (obs_dim,) or (B, obs_dim)."""
+        x = np.asarray(obs, dtype=np.float32)
+        if x.shape[-1] != self.obs_dim:
+            msg = f"obs must have {self.obs_dim} values, got shape {x.shape}"
+            raise ConfigError(msg)
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            x = x @ w
+            x += b
+            if i < last:
+                np.maximum(x, 0.0, out=x)
+        return x
+
+    def act(self, obs: npt.ArrayLike, deterministic: bool = True) -> int:  # noqa: FBT001, FBT002
+        """Skill id for one observation: the most probable one, or a sample from π(·|obs)."""
+        z = self.logits(obs).ravel().astype(np.float64)
+        if deterministic:
+            return int(np.argmax(z))
+        p = np.exp(z - z.max())
+        p /= p.sum()
+        return int(self.rng.choice(len(p), p=p))
