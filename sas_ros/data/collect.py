@@ -1,0 +1,361 @@
+"""Run a scripted expert for N episodes and write the run as a sas_ros/v1 bag (ROS-free).
+
+The bag holds exactly the topics the live ``sim_bridge`` publishes (see the
+"Bag layout (sas_ros/v1)" section of docs/interfaces.md), so an expert bag and a
+recorded run read back the same way with :func:`sas_ros.data.reader.load_demonstrations`.
+Messages are built as rosbags dataclasses and serialized directly; no rclpy.
+"""
+
+from __future__ import annotations
+
+import struct
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from dataclasses import replace as dataclasses_replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from sas_ros.data.bag import BagWriter, typestore
+from sas_ros.data.experts import free_cells, make_expert, sim_dt
+from sas_ros.data.layout import (
+    BAG_LAYOUT,
+    CLOCK_TOPIC,
+    COMMAND_TOPIC,
+    JOINT_STATES_TOPIC,
+    TASK_GOAL_TOPIC,
+    TASK_STATE_TOPIC,
+    Fields,
+    TaskState,
+)
+from sas_ros.errors import ConfigError
+from sas_ros.sim.mazes import Cell, MazeTask, flatten_observation, make_env, reset_options
+
+FloatArray = npt.NDArray[np.float64]
+
+MODES = ("fixed", "diverse")
+
+TOPIC_TYPES = {
+    TASK_STATE_TOPIC: "std_msgs/msg/Float64MultiArray",
+    COMMAND_TOPIC: "std_msgs/msg/Float64MultiArray",
+    JOINT_STATES_TOPIC: "sensor_msgs/msg/JointState",
+    TASK_GOAL_TOPIC: "geometry_msgs/msg/PointStamped",
+    CLOCK_TOPIC: "rosgraph_msgs/msg/Clock",
+}
+"""Every topic of a sas_ros/v1 bag and its message type."""
+
+
+@dataclass(frozen=True)
+class CollectConfig:
+    """What to collect and how to store it."""
+
+    env_id: str = "PointMaze_Medium-v3"
+    """gymnasium-robotics maze id (PointMaze_*-v3 or AntMaze_*-v5)."""
+    episodes: int = 50
+    """Number of episodes to run."""
+    mode: str = "diverse"
+    """'diverse': random start and goal cell per episode (D4RL diverse); 'fixed': the task's cells."""
+    noise: float = 0.0
+    """Gaussian action noise σ of the expert."""
+    seed: int = 0
+    """Seeds the env (first reset), the cell draws and the expert noise."""
+    max_episode_steps: int | None = None
+    """Truncate episodes after this many steps; None: the env's default (PointMaze_Medium 600, AntMaze 700...)."""
+    storage: str = "mcap"
+    """rosbag2 storage: 'mcap' or 'sqlite3'."""
+    compression: str | None = "zstd"
+    """'zstd' (file compression) or None."""
+
+    def __post_init__(self) -> None:
+        if self.episodes < 1:
+            msg = f"episodes must be >= 1, got {self.episodes}"
+            raise ConfigError(msg)
+        if self.mode not in MODES:
+            msg = f"mode {self.mode!r}: use one of {list(MODES)}"
+            raise ConfigError(msg)
+        if self.noise < 0:
+            msg = f"noise must be >= 0, got {self.noise}"
+            raise ConfigError(msg)
+        if self.max_episode_steps is not None and self.max_episode_steps < 1:
+            msg = f"max_episode_steps must be >= 1, got {self.max_episode_steps}"
+            raise ConfigError(msg)
+
+
+@dataclass
+class CollectSummary:
+    """What a collection run produced."""
+
+    path: Path
+    episodes: int = 0
+    transitions: int = 0
+    successes: int = 0
+    seconds: float = 0.0
+    episode_info: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / self.episodes if self.episodes else 0.0
+
+    @property
+    def transitions_per_s(self) -> float:
+        return self.transitions / self.seconds if self.seconds > 0 else 0.0
+
+
+def default_task(env_id: str, max_episode_steps: int | None = None) -> MazeTask:
+    """The task of ``env_id`` with the env's own step limit unless given (cells drawn per episode)."""
+    steps = max_episode_steps
+    if steps is None:
+        from gymnasium import spec
+
+        from sas_ros.sim.mazes import _register
+
+        _register()
+        steps = spec(env_id).max_episode_steps or 1000
+    return MazeTask(env_id=env_id, start_cell=None, goal_cell=None, max_episode_steps=int(steps))
+
+
+class CdrTemplate:
+    """Fast CDR serialization of messages whose shape never changes (fixed labels, names, array sizes).
+
+    The message is serialized once with rosbags; the byte offsets of its float64
+    arrays (and of ``header.stamp`` / ``clock``, right after the 4-byte CDR
+    header) are located, and :meth:`fill` patches new values into a copy of
+    those bytes. Valid only while every string and array length stays the same,
+    which :meth:`fill` checks for the arrays.
+    """
+
+    _STAMP = struct.Struct("<iI")
+
+    def __init__(self, message: Any, msgtype: str, arrays: tuple[str, ...], *, stamped: bool) -> None:
+        store = typestore()
+        self.msgtype = msgtype
+        self.stamped = stamped
+        self.template = bytes(store.serialize_cdr(message, msgtype))
+        self.slots: list[tuple[int, int]] = []  # (byte offset, number of float64s) per array
+        for index, name in enumerate(arrays):
+            size = len(getattr(message, name))
+            sentinel = np.full(size, -7.25e-300 * (index + 2), dtype=np.float64)  # a value no real message holds
+            probe = dataclasses_replace(message, **{name: sentinel})
+            offset = bytes(store.serialize_cdr(probe, msgtype)).find(sentinel.tobytes())
+            if size == 0 or offset < 0:
+                offset = len(self.template)  # an empty array: nothing to patch
+            self.slots.append((offset, size))
+
+    def fill(self, t_ns: int | None, *arrays: FloatArray) -> bytes:
+        buffer = bytearray(self.template)
+        if self.stamped and t_ns is not None:
+            self._STAMP.pack_into(buffer, 4, t_ns // 1_000_000_000, t_ns % 1_000_000_000)
+        for (offset, size), values in zip(self.slots, arrays, strict=True):
+            data = np.ascontiguousarray(values, dtype=np.float64)
+            if data.size != size:
+                msg = f"{self.msgtype} template holds {size} values, got {data.size}"
+                raise ValueError(msg)
+            buffer[offset : offset + 8 * size] = data.tobytes()
+        return bytes(buffer)
+
+
+class _Messages:
+    """Builds the rosbags message objects of the layout (one place for every conversion)."""
+
+    def __init__(self, joint_names: list[str]) -> None:
+        store = typestore()
+        self.types = store.types
+        self.joint_names = joint_names
+        self._dims: dict[tuple[tuple[str, int], ...], Any] = {}
+
+    def multiarray(self, data: FloatArray, fields: Fields) -> Any:
+        key = tuple(fields)
+        layout = self._dims.get(key)
+        if layout is None:
+            dim = self.types["std_msgs/msg/MultiArrayDimension"]
+            layout = self.types["std_msgs/msg/MultiArrayLayout"](
+                dim=[dim(label=label, size=size, stride=size) for label, size in fields],
+                data_offset=0,
+            )
+            self._dims[key] = layout
+        return self.types["std_msgs/msg/Float64MultiArray"](layout=layout, data=np.asarray(data, dtype=np.float64))
+
+    def stamp(self, t_ns: int) -> Any:
+        return self.types["builtin_interfaces/msg/Time"](sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
+
+    def header(self, t_ns: int, frame_id: str = "") -> Any:
+        return self.types["std_msgs/msg/Header"](stamp=self.stamp(t_ns), frame_id=frame_id)
+
+    def joint_state(self, t_ns: int, position: FloatArray, velocity: FloatArray, effort: FloatArray) -> Any:
+        return self.types["sensor_msgs/msg/JointState"](
+            header=self.header(t_ns),
+            name=self.joint_names,
+            position=np.asarray(position, dtype=np.float64),
+            velocity=np.asarray(velocity, dtype=np.float64),
+            effort=np.asarray(effort, dtype=np.float64),
+        )
+
+    def goal(self, t_ns: int, xy: FloatArray) -> Any:
+        point = self.types["geometry_msgs/msg/Point"](x=float(xy[0]), y=float(xy[1]), z=0.0)
+        return self.types["geometry_msgs/msg/PointStamped"](header=self.header(t_ns, "world"), point=point)
+
+    def clock(self, t_ns: int) -> Any:
+        return self.types["rosgraph_msgs/msg/Clock"](clock=self.stamp(t_ns))
+
+
+def joint_layout(env: Any) -> tuple[list[str], Callable[[], tuple[FloatArray, FloatArray]]]:
+    """Joint names of ``/joint_states`` and a function reading (position, velocity) from the sim."""
+    unwrapped = env.unwrapped
+    if hasattr(unwrapped, "ant_env"):
+        model, data = unwrapped.ant_env.model, unwrapped.ant_env.data
+        names = [model.joint(j).name for j in range(model.njnt) if model.jnt_type[j] == 3]  # mjJNT_HINGE
+        return names, lambda: (data.qpos[7:15].copy(), data.qvel[6:14].copy())
+    data = unwrapped.point_env.data
+    return ["ball_x", "ball_y"], lambda: (data.qpos[:2].copy(), data.qvel[:2].copy())
+
+
+def collect(
+    config: CollectConfig,
+    out: Path | str,
+    *,
+    progress: Callable[[CollectSummary], None] | None = None,
+) -> CollectSummary:
+    """Run the scripted expert of ``config.env_id`` and write a sas_ros/v1 bag at ``out``.
+
+    Args:
+        config: what to collect.
+        out: the rosbag2 directory to create (must not exist).
+        progress: called after each episode with the running summary.
+
+    Returns:
+        The summary (episodes, transitions, success rate, throughput).
+
+    Raises:
+        BagError: ``out`` exists or cannot be written.
+        ConfigError: an invalid configuration.
+    """
+    task = default_task(config.env_id, config.max_episode_steps)
+    env = make_env(task)
+    rng = np.random.default_rng(config.seed)
+    expert = make_expert(env, noise=config.noise, rng=np.random.default_rng([config.seed, 1]))
+    maze = env.unwrapped.maze
+    cells = free_cells(maze.maze_map)
+    dt_ns = round(sim_dt(env) * 1e9)
+    names, read_joints = joint_layout(env)
+    build = _Messages(names)
+    summary = CollectSummary(path=Path(out))
+    started = time.perf_counter()
+    total_steps = 0
+    obs_dim = action_dim = 0
+    try:
+        with BagWriter(out, storage=config.storage, compression=config.compression) as bag:
+            for topic, msgtype in TOPIC_TYPES.items():
+                bag.add_topic(topic, msgtype)
+
+            templates: dict[str, CdrTemplate] = {}
+
+            def write_fast(topic: str, t_ns: int, build_message: Callable[[], Any], *arrays: FloatArray) -> None:
+                template = templates.get(topic)
+                if template is None:
+                    message = build_message()
+                    names = {TASK_STATE_TOPIC: ("data",), COMMAND_TOPIC: ("data",), CLOCK_TOPIC: ()}
+                    template = CdrTemplate(
+                        message,
+                        TOPIC_TYPES[topic],
+                        names.get(topic, ("position", "velocity", "effort")),
+                        stamped=topic in (JOINT_STATES_TOPIC, CLOCK_TOPIC),
+                    )
+                    templates[topic] = template
+                bag.write_raw(topic, t_ns, template.fill(t_ns, *arrays))
+
+            def write_state(state: TaskState, effort: FloatArray) -> None:
+                t_ns = total_steps * dt_ns
+                if TASK_STATE_TOPIC in templates:  # same fields as state.pack(), without its per-call overhead
+                    header = (state.episode, state.step, state.reward, state.terminated, state.truncated, state.success)
+                    data, fields = np.concatenate((np.asarray(header, dtype=np.float64), state.observation)), []
+                else:
+                    data, fields = state.pack()
+                write_fast(TASK_STATE_TOPIC, t_ns, lambda: build.multiarray(data, fields), data)
+                position, velocity = read_joints()
+                write_fast(
+                    JOINT_STATES_TOPIC, t_ns, lambda: build.joint_state(t_ns, position, velocity, effort),
+                    position, velocity, effort,
+                )
+                write_fast(CLOCK_TOPIC, t_ns, lambda: build.clock(t_ns))
+
+            for episode in range(config.episodes):
+                start_cell: Cell | None
+                goal_cell: Cell | None
+                if config.mode == "diverse":
+                    i, j = rng.choice(len(cells), size=2, replace=False)
+                    start_cell, goal_cell = cells[int(i)], cells[int(j)]
+                else:
+                    start_cell, goal_cell = _fixed_cells(config.env_id)
+                obs, _ = env.reset(
+                    seed=config.seed if episode == 0 else None,
+                    options=reset_options(task, start_cell, goal_cell),
+                )
+                expert.reset(obs)
+                flat = flatten_observation(obs)
+                obs_dim = len(flat)
+                action_dim = int(env.action_space.shape[0])
+                t_ns = total_steps * dt_ns
+                bag.write(TASK_GOAL_TOPIC, t_ns, build.goal(t_ns, obs["desired_goal"]))
+                write_state(TaskState(episode, 0, 0.0, False, False, False, flat), np.zeros(action_dim))
+                steps, success = 0, False
+                while True:
+                    action = expert.act(obs)
+                    t_ns = total_steps * dt_ns
+                    write_fast(COMMAND_TOPIC, t_ns, lambda: build.multiarray(action, [("action", action_dim)]), action)
+                    obs, reward, terminated, truncated, info = env.step(action)
+                    steps += 1
+                    total_steps += 1
+                    success = bool(info.get("success", False))
+                    state = TaskState(
+                        episode, steps, float(reward), bool(terminated), bool(truncated), success,
+                        flatten_observation(obs),
+                    )
+                    write_state(state, action)
+                    if terminated or truncated:
+                        break
+                summary.episodes += 1
+                summary.transitions += steps
+                summary.successes += int(success)
+                summary.episode_info.append(
+                    {"success": success, "steps": steps, "start_cell": list(start_cell), "goal_cell": list(goal_cell)},
+                )
+                summary.seconds = time.perf_counter() - started
+                if progress is not None:
+                    progress(summary)
+            bag.set_metadata(
+                {
+                    "layout": BAG_LAYOUT,
+                    "env_id": config.env_id,
+                    "task": asdict(task),
+                    "seed": config.seed,
+                    "mode": config.mode,
+                    "expert": expert.params(),
+                    "dt": dt_ns / 1e9,
+                    "obs_dim": obs_dim,
+                    "action_dim": action_dim,
+                    "episodes": summary.episode_info,
+                },
+            )
+    finally:
+        env.close()
+    summary.seconds = time.perf_counter() - started
+    return summary
+
+
+_FIXED_CELLS: dict[str, tuple[Cell, Cell]] = {
+    "UMaze": ((3, 1), (1, 1)),
+    "Medium": ((6, 1), (1, 6)),
+    "Large": ((7, 1), (1, 10)),
+}
+
+
+def _fixed_cells(env_id: str) -> tuple[Cell, Cell]:
+    """The sparse task's start and goal cells (bottom-left to top-right; UMaze: around the U)."""
+    for size, cells in _FIXED_CELLS.items():
+        if f"_{size}" in env_id and "Diverse" not in env_id and "Open" not in env_id:
+            return cells
+    msg = f"no fixed start/goal cells for {env_id}; use mode 'diverse'"
+    raise ConfigError(msg)

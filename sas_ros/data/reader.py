@@ -1,0 +1,667 @@
+"""Read demonstrations from bags, Minari/D4RL HDF5 files and ``.npz`` into :class:`Demonstrations` (ROS-free).
+
+Sources (picked from the path by :func:`load_demonstrations`):
+
+* **rosbag2 bags**: a bag directory (``metadata.yaml`` + MCAP or sqlite3 files,
+  zstd-compressed or not) or a bare ``.mcap`` / ``.db3`` file. Which topics and
+  fields hold the action and the observation is a :class:`TopicMapping`; a bag
+  in the sas_ros/v1 layout (expert bags, recorded runs) needs none.
+* **Minari datasets**: a dataset directory (``data/main_data.hdf5``) or the HDF5
+  file itself, with groups ``episode_N`` holding ``observations`` (an array, or
+  a group of arrays: a dict observation), ``actions``, ``rewards``,
+  ``terminations`` and ``truncations``. Observations have one more row than
+  actions (the final observation), which is dropped.
+* **Flat D4RL-style arrays**, in an HDF5 file with top-level datasets or in a
+  ``.npz``: ``observations`` (N, D) and ``actions`` (N, A), plus the episode
+  boundaries as one of ``episode_lengths`` (E,), ``episode_starts`` (N, bool:
+  step starts an episode) or ``terminals``/``timeouts`` (N, bool: episode ends
+  after the step); optional ``rewards`` (N,) and ``timestamps_ns`` (N,). With
+  no boundary key the whole file is one episode.
+
+Alignment (bags): every message of the action field is one step. Each step is
+paired, per observation field, with the latest message at or before the
+action's time (ties: the one written last); the observation is their
+concatenation in mapping order. Time is the message's ``header.stamp`` where
+the type has a header with a non-zero stamp, otherwise the bag (receive) time.
+Actions before the first message of some observation field have no
+observation and are skipped (counted in the log).
+
+Episodes (bags) start at every action after a marker message (``episode_marker``
+topic: any message), when the episode field's value changes
+(``episode_field``), after a time gap longer than ``time_gap_s`` between
+actions, or where consecutive observations jump by more than ``reset_jump``
+(Euclidean). The last episode is kept even if it never ended.
+
+Each episode is validated (finite values, constant dimensions, monotonic
+time, at least 2 steps); the error names the bag, topic, episode and time.
+``drop_invalid=True`` drops such episodes instead and logs each one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from sas_ros.data.bag import bag_topics, read_messages, read_metadata
+from sas_ros.data.demos import Demonstrations, Episode
+from sas_ros.data.layout import BAG_LAYOUT, COMMAND_TOPIC, TASK_STATE_TOPIC
+from sas_ros.errors import BagError, ConfigError, DemonstrationError
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+
+logger = logging.getLogger(__name__)
+
+_SKIP_FIELDS = {"header", "__msgtype__"}
+
+
+# ---------------------------------------------------------------------------
+# Topic mapping
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class FieldSpec:
+    """One topic and the field of its messages that holds numbers.
+
+    ``field`` is:
+
+    * for ``*MultiArray`` messages: ``None`` or ``"data"`` for the whole array,
+      or a ``layout.dim`` label (sas_ros records: one dim per named field, e.g.
+      ``"observation"`` of ``/task/state``);
+    * otherwise a dotted attribute path (``"effort"``, ``"velocity"``,
+      ``"position"`` of JointState; ``"linear"``/``"angular"`` of Twist;
+      ``"twist.linear"`` of TwistStamped; ``"pose.pose.position"`` of Odometry),
+      or ``None`` for every numeric field of the message except its header,
+      in definition order (Twist: linear x, y, z then angular x, y, z).
+    """
+
+    topic: str
+    field: str | None = None
+
+    @classmethod
+    def parse(cls, text: str) -> FieldSpec:
+        """``"/topic"`` or ``"/topic:field"`` (ROS names never contain ``:``)."""
+        topic, _, name = text.partition(":")
+        if not topic:
+            msg = f"field spec {text!r}: expected '/topic' or '/topic:field'"
+            raise ConfigError(msg)
+        return cls(topic, name or None)
+
+    def __str__(self) -> str:
+        return self.topic if self.field is None else f"{self.topic}:{self.field}"
+
+
+@dataclass(frozen=True)
+class TopicMapping:
+    """Where a bag keeps actions, observations and episode boundaries."""
+
+    action: FieldSpec
+    """The field holding the action; each of its messages is one step."""
+    observations: tuple[FieldSpec, ...]
+    """Fields concatenated (in this order) into the observation."""
+    episode_marker: str | None = None
+    """A topic whose every message starts a new episode (e.g. a reset or goal topic)."""
+    episode_field: FieldSpec | None = None
+    """A scalar field (paired like an observation) whose change of value starts a new episode."""
+    time_gap_s: float | None = None
+    """Start a new episode when consecutive actions are further apart than this."""
+    reset_jump: float | None = None
+    """Start a new episode when consecutive observations differ by more than this (L2 norm)."""
+    reward: FieldSpec | None = None
+    """Optional scalar reward: the first message strictly after each action (the step's outcome)."""
+    success: FieldSpec | None = None
+    """Optional scalar success flag, read from the first message after the episode's last action."""
+    use_header_stamp: bool = True
+    """Time messages by ``header.stamp`` where they have one; False: always bag time."""
+
+    def __post_init__(self) -> None:
+        if not self.observations:
+            msg = "TopicMapping needs at least one observation field"
+            raise ConfigError(msg)
+        for name, value in (("time_gap_s", self.time_gap_s), ("reset_jump", self.reset_jump)):
+            if value is not None and value <= 0:
+                msg = f"TopicMapping.{name} must be > 0, got {value}"
+                raise ConfigError(msg)
+
+    @classmethod
+    def sas_layout(cls) -> TopicMapping:
+        """The sas_ros/v1 bag layout: ``/command`` actions, ``/task/state`` observations and episodes."""
+        return cls(
+            action=FieldSpec(COMMAND_TOPIC, "action"),
+            observations=(FieldSpec(TASK_STATE_TOPIC, "observation"),),
+            episode_field=FieldSpec(TASK_STATE_TOPIC, "episode"),
+            reward=FieldSpec(TASK_STATE_TOPIC, "reward"),
+            success=FieldSpec(TASK_STATE_TOPIC, "success"),
+        )
+
+    def topics(self) -> list[str]:
+        specs = [self.action, *self.observations, self.episode_field, self.reward, self.success]
+        names = [s.topic for s in specs if s is not None]
+        if self.episode_marker is not None:
+            names.append(self.episode_marker)
+        return list(dict.fromkeys(names))
+
+
+# ---------------------------------------------------------------------------
+# Message -> numbers
+# ---------------------------------------------------------------------------
+
+
+def extract_field(message: Any, msgtype: str, field: str | None) -> FloatArray:
+    """The numbers of ``field`` (see :class:`FieldSpec`) of a deserialized rosbags message.
+
+    Raises:
+        ConfigError: the message type has no such field, or it holds no numbers.
+    """
+    if msgtype.endswith("MultiArray"):
+        data = np.asarray(message.data, dtype=np.float64).ravel()
+        if field in (None, "data"):
+            return data
+        offset = int(message.layout.data_offset)
+        for dim in message.layout.dim:
+            if dim.label == field:
+                return data[offset : offset + int(dim.size)]
+            offset += int(dim.size)
+        labels = [d.label for d in message.layout.dim]
+        msg = f"{msgtype} has no layout field {field!r} (labels {labels}); use 'data' or a label"
+        raise ConfigError(msg)
+    value = message
+    if field:
+        for part in field.split("."):
+            if not hasattr(value, part) or part == "__msgtype__":
+                msg = f"{msgtype} has no field {field!r}"
+                raise ConfigError(msg)
+            value = getattr(value, part)
+    numbers = _flatten(value)
+    if numbers is None:
+        msg = f"{msgtype} field {field or '(whole message)'!r} holds no numbers"
+        raise ConfigError(msg)
+    return numbers
+
+
+def _flatten(value: Any) -> FloatArray | None:
+    if isinstance(value, np.ndarray):
+        return value.astype(np.float64).ravel() if value.dtype.kind in "biuf" else None
+    if isinstance(value, bool | int | float):
+        return np.array([float(value)])
+    if dataclasses.is_dataclass(value):
+        parts = [_flatten(getattr(value, f.name)) for f in dataclasses.fields(value) if f.name not in _SKIP_FIELDS]
+        kept = [p for p in parts if p is not None]
+        return np.concatenate(kept) if kept else None
+    if isinstance(value, list | tuple) and value and all(isinstance(v, bool | int | float) for v in value):
+        return np.asarray(value, dtype=np.float64)
+    return None
+
+
+def message_time(message: Any, bag_time_ns: int, *, use_header: bool = True) -> int:
+    """``header.stamp`` in ns where the message has a non-zero one, else the bag time."""
+    header = getattr(message, "header", None) if use_header else None
+    if header is not None:
+        stamp = header.stamp
+        ns = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+        if ns != 0:
+            return ns
+    return int(bag_time_ns)
+
+
+@dataclass
+class _Series:
+    """The values of one field over a bag, in bag order."""
+
+    spec: FieldSpec
+    times: list[int] = dataclasses.field(default_factory=list)
+    values: list[FloatArray] = dataclasses.field(default_factory=list)
+
+    def finish(self) -> tuple[IntArray, FloatArray, dict[int, str]]:
+        """(times, values (N, D), issues: row -> reason), rows sorted by time (stable)."""
+        times = np.asarray(self.times, dtype=np.int64)
+        issues: dict[int, str] = {}
+        dim = len(self.values[0]) if self.values else 0
+        for row, value in enumerate(self.values):
+            if len(value) != dim:
+                issues[row] = f"{len(value)} values where the first message had {dim}"
+        back = np.nonzero(np.diff(times) < 0)[0] + 1 if len(times) > 1 else np.zeros(0, dtype=np.int64)
+        for row in back:
+            issues.setdefault(int(row), f"time goes backwards ({times[row - 1] / 1e9:.6f} s before it)")
+        matrix = np.full((len(self.values), dim), np.nan)
+        for row, value in enumerate(self.values):
+            if len(value) == dim:
+                matrix[row] = value
+        order = np.argsort(times, kind="stable")
+        rank = np.empty_like(order)
+        rank[order] = np.arange(len(order))
+        return times[order], matrix[order], {int(rank[row]): why for row, why in issues.items()}
+
+
+# ---------------------------------------------------------------------------
+# Bags
+# ---------------------------------------------------------------------------
+
+
+def is_sas_bag(path: Path | str) -> bool:
+    """Whether a bag is in the sas_ros/v1 layout (by its metadata, else by its topics)."""
+    meta = read_metadata(path)
+    if meta.get("layout") == BAG_LAYOUT:
+        return True
+    topics = bag_topics(path)
+    return topics.get(COMMAND_TOPIC, ("",))[0].endswith("Float64MultiArray") and TASK_STATE_TOPIC in topics
+
+
+def load_bag(path: Path | str, mapping: TopicMapping | None = None, *, drop_invalid: bool = False) -> Demonstrations:
+    """Read a rosbag2 bag (directory or bare ``.mcap``/``.db3``) into demonstrations; see the module doc."""
+    path = Path(path)
+    if mapping is None:
+        if not is_sas_bag(path):
+            topics = sorted(bag_topics(path))
+            msg = (
+                f"bag {path} is not in the {BAG_LAYOUT} layout (topics {topics}); "
+                "pass a TopicMapping naming the action and observation topics"
+            )
+            raise BagError(msg)
+        mapping = TopicMapping.sas_layout()
+    available = bag_topics(path)
+    missing = [t for t in mapping.topics() if t not in available]
+    if missing:
+        msg = f"bag {path}: mapped topic(s) {missing} not found; it has {sorted(available)}"
+        raise BagError(msg)
+
+    specs: list[FieldSpec] = [mapping.action, *mapping.observations]
+    for extra in (mapping.episode_field, mapping.reward, mapping.success):
+        if extra is not None:
+            specs.append(extra)
+    series = {spec: _Series(spec) for spec in dict.fromkeys(specs)}
+    by_topic: dict[str, list[_Series]] = {}
+    for s in series.values():
+        by_topic.setdefault(s.spec.topic, []).append(s)
+    marker_times: list[int] = []
+    for item in read_messages(path, mapping.topics()):
+        stamp = message_time(item.message, item.timestamp_ns, use_header=mapping.use_header_stamp)
+        if item.topic == mapping.episode_marker:
+            marker_times.append(stamp)
+        for s in by_topic.get(item.topic, []):
+            try:
+                value = extract_field(item.message, item.msgtype, s.spec.field)
+            except ConfigError as err:
+                msg = f"bag {path}: topic {item.topic} at t={stamp / 1e9:.6f} s: {err}"
+                raise BagError(msg) from err
+            s.times.append(stamp)
+            s.values.append(value)
+
+    act_times, actions, act_issues = series[mapping.action].finish()
+    if len(act_times) == 0:
+        msg = f"bag {path}: no messages on the action topic {mapping.action.topic}"
+        raise DemonstrationError(msg)
+    keep = np.ones(len(act_times), dtype=bool)
+    issues: dict[int, tuple[str, str]] = {row: (mapping.action.topic, why) for row, why in act_issues.items()}
+    obs_parts: list[FloatArray] = []
+    obs_columns: list[tuple[int, int, str]] = []  # (start, stop, topic) of each observation field
+    column = 0
+    for spec in mapping.observations:
+        times, values, topic_issues = series[spec].finish()
+        if len(times) == 0:
+            msg = f"bag {path}: no messages on the observation topic {spec.topic}"
+            raise DemonstrationError(msg)
+        index = np.searchsorted(times, act_times, side="right") - 1
+        keep &= index >= 0
+        index = np.maximum(index, 0)
+        obs_parts.append(values[index])
+        for row in np.nonzero(np.isin(index, list(topic_issues)))[0]:
+            issues.setdefault(int(row), (spec.topic, topic_issues[int(index[row])]))
+        obs_columns.append((column, column + values.shape[1], str(spec)))
+        column += values.shape[1]
+    observations = np.concatenate(obs_parts, axis=1)
+
+    starts = np.zeros(len(act_times), dtype=bool)
+    starts[0] = True
+    if mapping.episode_field is not None:
+        times, values, _ = series[mapping.episode_field].finish()
+        index = np.maximum(np.searchsorted(times, act_times, side="right") - 1, 0)
+        ids = values[index, 0] if values.shape[1] else np.zeros(len(index))
+        starts[1:] |= ids[1:] != ids[:-1]
+    if marker_times:
+        marks = np.sort(np.asarray(marker_times, dtype=np.int64))
+        epoch = np.searchsorted(marks, act_times, side="right")
+        starts[1:] |= epoch[1:] != epoch[:-1]
+    if mapping.time_gap_s is not None:
+        starts[1:] |= np.diff(act_times) > mapping.time_gap_s * 1e9
+    rewards = next_values = None
+    if mapping.reward is not None:
+        times, values, _ = series[mapping.reward].finish()
+        next_values = np.searchsorted(times, act_times, side="right")
+        rewards = np.where(next_values < len(times), values[np.minimum(next_values, len(times) - 1), 0], 0.0)
+    success_times, success_values = (None, None)
+    if mapping.success is not None:
+        success_times, success_values, _ = series[mapping.success].finish()
+
+    skipped = int((~keep).sum())
+    if skipped:
+        logger.info("bag %s: %d action(s) before the first observation skipped", path, skipped)
+    rows = np.nonzero(keep)[0]
+    if len(rows) == 0:
+        msg = f"bag {path}: every action on {mapping.action.topic} precedes the first observation"
+        raise DemonstrationError(msg)
+    starts = starts[rows]
+    starts[0] = True
+    if mapping.reset_jump is not None:
+        jump = np.linalg.norm(np.diff(observations[rows], axis=0), axis=1)
+        starts[1:] |= np.nan_to_num(jump, nan=0.0) > mapping.reset_jump
+    episode_of = np.cumsum(starts) - 1
+    meta_episodes = read_metadata(path).get("episodes") or []
+
+    episodes: list[Episode] = []
+    bounds = np.nonzero(np.r_[starts, True])[0]
+    for number, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
+        sel = rows[lo:hi]
+        problem = _check_rows(sel, act_times, actions, observations, issues, mapping.action.topic, obs_columns)
+        if problem is None and len(sel) < 2:  # noqa: PLR2004
+            problem = (mapping.action.topic, int(sel[0]), f"{len(sel)} step(s); an episode needs at least 2")
+        if problem is not None:
+            topic, row, why = problem
+            msg = f"bag {path}: topic {topic}, episode {number}, t={act_times[row] / 1e9:.6f} s: {why}"
+            if not drop_invalid:
+                raise DemonstrationError(msg)
+            logger.warning("dropping invalid episode: %s", msg)
+            continue
+        success = None
+        if success_times is not None and success_values is not None and len(success_times):
+            after = int(np.searchsorted(success_times, act_times[sel[-1]], side="right"))
+            success = bool(success_values[min(after, len(success_times) - 1), 0])
+        elif len(meta_episodes) == int(episode_of[-1]) + 1 and "success" in meta_episodes[number]:
+            success = bool(meta_episodes[number]["success"])
+        episodes.append(
+            Episode(
+                actions=actions[sel],
+                observations=observations[sel],
+                timestamps_ns=act_times[sel],
+                rewards=None if rewards is None else rewards[sel],
+                success=success,
+            ),
+        )
+    if not episodes:
+        msg = f"bag {path}: every episode was invalid and dropped"
+        raise DemonstrationError(msg)
+    provenance = {
+        "source": "bag",
+        "path": str(path),
+        "mapping": {
+            "action": str(mapping.action),
+            "observations": [str(s) for s in mapping.observations],
+            "episode_marker": mapping.episode_marker,
+            "episode_field": None if mapping.episode_field is None else str(mapping.episode_field),
+            "time_gap_s": mapping.time_gap_s,
+            "reset_jump": mapping.reset_jump,
+        },
+        "observation_fields": [{"field": name, "start": a, "stop": b} for a, b, name in obs_columns],
+        "dropped_episodes": int(bounds.size - 1 - len(episodes)),
+        "metadata": read_metadata(path),
+    }
+    return Demonstrations(tuple(episodes), provenance)
+
+
+def _check_rows(
+    sel: IntArray,
+    times: IntArray,
+    actions: FloatArray,
+    observations: FloatArray,
+    issues: dict[int, tuple[str, str]],
+    action_topic: str,
+    obs_columns: list[tuple[int, int, str]],
+) -> tuple[str, int, str] | None:
+    """The first problem (topic, row, reason) among the rows of one episode, if any."""
+    found: list[tuple[int, str, str]] = [(row, *issues[int(row)]) for row in sel if int(row) in issues]
+    bad = ~np.isfinite(actions[sel]).all(axis=1)
+    if bad.any():
+        row = int(sel[np.argmax(bad)])
+        found.append((row, action_topic, f"non-finite action {actions[row].tolist()}"))
+    for start, stop, name in obs_columns:
+        bad = ~np.isfinite(observations[sel, start:stop]).all(axis=1)
+        if bad.any():
+            row = int(sel[np.argmax(bad)])
+            found.append((row, name.partition(":")[0], f"non-finite observation field {name}"))
+    back = np.nonzero(np.diff(times[sel]) < 0)[0]
+    if len(back):
+        found.append((int(sel[back[0] + 1]), action_topic, "time goes backwards"))
+    if not found:
+        return None
+    row, topic, why = min(found, key=lambda item: item[0])
+    return topic, row, why
+
+
+# ---------------------------------------------------------------------------
+# Minari / D4RL HDF5 and npz
+# ---------------------------------------------------------------------------
+
+_GOAL_KEYS = ("observation", "achieved_goal", "desired_goal")
+
+
+def _obs_keys(keys: Sequence[str]) -> list[str]:
+    """Order of dict-observation keys: observation, achieved_goal, desired_goal first (as sas_ros), then sorted."""
+    first = [k for k in _GOAL_KEYS if k in keys]
+    return first + sorted(k for k in keys if k not in first)
+
+
+def _hdf5_observations(node: Any, where: str) -> FloatArray:
+    import h5py
+
+    if isinstance(node, h5py.Dataset):
+        values = np.asarray(node[()], dtype=np.float64)
+        return values.reshape(len(values), -1)
+    parts = [_hdf5_observations(node[key], f"{where}/{key}") for key in _obs_keys(list(node.keys()))]
+    if not parts:
+        msg = f"{where}: empty observation group"
+        raise DemonstrationError(msg)
+    return np.concatenate(parts, axis=1)
+
+
+def find_minari_file(path: Path) -> Path | None:
+    """The HDF5 file of a Minari dataset directory (``data/main_data.hdf5``), if there is one."""
+    for candidate in (path / "data" / "main_data.hdf5", path / "main_data.hdf5"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def load_hdf5(path: Path | str, *, drop_invalid: bool = False) -> Demonstrations:
+    """Read a Minari dataset (dir or ``main_data.hdf5``) or a flat D4RL-style HDF5 file."""
+    import h5py
+
+    path = Path(path)
+    file_path = find_minari_file(path) if path.is_dir() else path
+    if file_path is None or not file_path.is_file():
+        msg = f"no Minari data file (data/main_data.hdf5) under {path}"
+        raise DemonstrationError(msg)
+    try:
+        handle = h5py.File(file_path, "r")
+    except OSError as err:
+        msg = f"cannot read HDF5 file {file_path} (corrupt or not HDF5?): {err}"
+        raise DemonstrationError(msg) from err
+    with handle:
+        names = sorted((k for k in handle if k.startswith("episode_")), key=lambda k: int(k.split("_")[1]))
+        if not names:
+            if "actions" in handle and "observations" in handle:
+                arrays = {k: handle[k] for k in handle if isinstance(handle[k], h5py.Dataset)}
+                observations = _hdf5_observations(handle["observations"], f"{file_path}:observations")
+                flat = {k: np.asarray(v[()]) for k, v in arrays.items() if k != "observations"}
+                flat["observations"] = observations
+                return _from_flat_arrays(flat, file_path, "hdf5", drop_invalid=drop_invalid)
+            msg = f"{file_path}: no episode_N groups and no top-level actions/observations"
+            raise DemonstrationError(msg)
+        episodes: list[tuple[str, Episode]] = []
+        for name in names:
+            group = handle[name]
+            where = f"{file_path}:{name}"
+            for key in ("observations", "actions"):
+                if key not in group:
+                    msg = f"{where}: missing {key!r}"
+                    raise DemonstrationError(msg)
+            actions = np.asarray(group["actions"][()], dtype=np.float64)
+            actions = actions.reshape(len(actions), -1)
+            observations = _hdf5_observations(group["observations"], f"{where}/observations")
+            if len(observations) == len(actions) + 1:
+                observations = observations[:-1]
+            rewards = np.asarray(group["rewards"][()], dtype=np.float64).ravel() if "rewards" in group else None
+            success = None
+            if "infos" in group and "success" in group["infos"]:
+                success = bool(np.asarray(group["infos"]["success"][()]).any())
+            elif "terminations" in group:
+                success = bool(np.asarray(group["terminations"][()]).any())
+            episodes.append((where, Episode(actions, observations, None, rewards, success)))
+        metadata: dict[str, Any] = {}
+        meta_file = file_path.parent / "metadata.json"
+        if meta_file.is_file():
+            metadata = json.loads(meta_file.read_text())
+        return _finish(episodes, {"source": "minari", "path": str(path), "metadata": metadata}, drop_invalid)
+
+
+def load_npz(path: Path | str, *, drop_invalid: bool = False) -> Demonstrations:
+    """Read a ``.npz`` of flat D4RL-style arrays (keys: see the module doc)."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: np.asarray(data[k]) for k in data.files}
+    except (OSError, ValueError) as err:
+        msg = f"cannot read {path} (corrupt or not .npz?): {err}"
+        raise DemonstrationError(msg) from err
+    return _from_flat_arrays(arrays, path, "npz", drop_invalid=drop_invalid)
+
+
+def _from_flat_arrays(
+    arrays: dict[str, npt.NDArray[Any]], path: Path, source: str, *, drop_invalid: bool
+) -> Demonstrations:
+    for key in ("observations", "actions"):
+        if key not in arrays:
+            msg = f"{path}: missing array {key!r} (has {sorted(arrays)})"
+            raise DemonstrationError(msg)
+    actions = np.asarray(arrays["actions"], dtype=np.float64)
+    actions = actions.reshape(len(actions), -1)
+    observations = np.asarray(arrays["observations"], dtype=np.float64)
+    observations = observations.reshape(len(observations), -1)
+    n = len(actions)
+    if len(observations) != n:
+        msg = f"{path}: {n} actions but {len(observations)} observations"
+        raise DemonstrationError(msg)
+    if "episode_lengths" in arrays:
+        lengths = np.asarray(arrays["episode_lengths"], dtype=np.int64).ravel()
+        if lengths.sum() != n or (lengths < 0).any():
+            msg = f"{path}: episode_lengths sum to {int(lengths.sum())} but there are {n} steps"
+            raise DemonstrationError(msg)
+        ends = np.cumsum(lengths)
+    elif "episode_starts" in arrays:
+        starts = np.asarray(arrays["episode_starts"], dtype=bool).ravel()
+        ends = np.r_[np.nonzero(starts[1:])[0] + 1, n]
+    elif "terminals" in arrays or "timeouts" in arrays:
+        done = np.zeros(n, dtype=bool)
+        for key in ("terminals", "timeouts"):
+            if key in arrays:
+                done |= np.asarray(arrays[key], dtype=bool).ravel()
+        ends = np.nonzero(done)[0] + 1
+        if len(ends) == 0 or ends[-1] != n:
+            ends = np.r_[ends, n]  # the last episode is never dropped
+    else:
+        ends = np.array([n])
+    rewards = np.asarray(arrays["rewards"], dtype=np.float64).ravel() if "rewards" in arrays else None
+    stamps = np.asarray(arrays["timestamps_ns"], dtype=np.int64).ravel() if "timestamps_ns" in arrays else None
+    terminals = np.asarray(arrays["terminals"], dtype=bool).ravel() if "terminals" in arrays else None
+    episodes: list[tuple[str, Episode]] = []
+    lo = 0
+    for number, hi in enumerate(int(e) for e in ends):
+        if hi <= lo:
+            continue
+        where = f"{path}: episode {number} (steps {lo}..{hi - 1})"
+        episodes.append(
+            (
+                where,
+                Episode(
+                    actions=actions[lo:hi],
+                    observations=observations[lo:hi],
+                    timestamps_ns=None if stamps is None else stamps[lo:hi],
+                    rewards=None if rewards is None else rewards[lo:hi],
+                    success=None if terminals is None else bool(terminals[lo:hi].any()),
+                ),
+            ),
+        )
+        lo = hi
+    return _finish(episodes, {"source": source, "path": str(path)}, drop_invalid)
+
+
+def _finish(episodes: list[tuple[str, Episode]], provenance: dict[str, Any], drop_invalid: bool) -> Demonstrations:
+    """Validate each episode alone (error naming it), optionally dropping the invalid ones."""
+    kept: list[Episode] = []
+    for where, episode in episodes:
+        try:
+            Demonstrations((episode,))
+            if kept:
+                Demonstrations((kept[0], episode))
+        except DemonstrationError as err:
+            msg = f"{where}: {str(err).removeprefix('episode 0: ').removeprefix('episode 1: ')}"
+            if not drop_invalid:
+                raise DemonstrationError(msg) from None
+            logger.warning("dropping invalid episode: %s", msg)
+            continue
+        kept.append(episode)
+    if not kept:
+        msg = f"{provenance['path']}: no valid episode"
+        raise DemonstrationError(msg)
+    provenance["dropped_episodes"] = len(episodes) - len(kept)
+    return Demonstrations(tuple(kept), provenance)
+
+
+# ---------------------------------------------------------------------------
+# Entry point
+# ---------------------------------------------------------------------------
+
+
+def load_demonstrations(
+    path: Path | str,
+    mapping: TopicMapping | None = None,
+    *,
+    drop_invalid: bool = False,
+) -> Demonstrations:
+    """Read demonstrations from a bag, a Minari dataset, a D4RL-style HDF5 file or a ``.npz``.
+
+    Args:
+        path: a rosbag2 directory, a bare ``.mcap``/``.db3`` file, a Minari dataset
+            directory, an ``.hdf5``/``.h5`` file or an ``.npz`` file.
+        mapping: bags only: where actions, observations and episode boundaries are;
+            None means the sas_ros/v1 layout.
+        drop_invalid: drop (and log) invalid episodes instead of raising.
+
+    Returns:
+        The demonstrations; ``provenance`` says where they came from.
+
+    Raises:
+        BagError: a missing, unreadable or corrupt bag, or a mapped topic it lacks.
+        DemonstrationError: invalid data (naming topic, episode and time), unless dropped.
+    """
+    path = Path(path)
+    if not path.exists():
+        msg = f"demonstrations not found: {path}"
+        raise BagError(msg)
+    suffix = path.suffix.lower()
+    if suffix == ".npz":
+        return load_npz(path, drop_invalid=drop_invalid)
+    if suffix in (".hdf5", ".h5") or (path.is_dir() and find_minari_file(path) is not None):
+        return load_hdf5(path, drop_invalid=drop_invalid)
+    return load_bag(path, mapping, drop_invalid=drop_invalid)
+
+
+def summarize(demos: Demonstrations) -> dict[str, Any]:
+    """:meth:`Demonstrations.summary` plus the action rate (Hz) and duration where times are known."""
+    info = demos.summary()
+    stamps = [e.timestamps_ns for e in demos.episodes if e.timestamps_ns is not None and len(e.timestamps_ns) > 1]
+    if stamps:
+        steps = sum(len(s) - 1 for s in stamps)
+        seconds = sum(float(s[-1] - s[0]) for s in stamps) / 1e9
+        info["action_rate_hz"] = steps / seconds if seconds > 0 else None
+        info["duration_s"] = seconds
+    info["source"] = demos.provenance.get("source")
+    return info
