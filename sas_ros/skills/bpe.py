@@ -1,0 +1,383 @@
+"""Step 2 of Algorithm 1: byte-pair merging of primitive-label sequences (paper Section 3.3).
+
+Two layers, minbpe style:
+
+* ``get_stats`` / ``merge``: small pure helpers on Python lists, the definition of
+  what is counted and how a merge retokenises (used by the docs and tests);
+* :func:`train_merges`: the fast engine. It keeps, for every token value, the sorted
+  start steps of its occurrences, and after each merge recounts only the pairs whose
+  tokens or run parity can have changed (the merged occurrences, their neighbours and
+  the runs of equal tokens around them), instead of the whole corpus.
+
+Counting rule: within one episode, occurrences of a pair are taken left to right
+without overlap, so a run ``a a a a`` holds two ``(a, a)`` and ``a a a`` one. Pairs
+never span two episodes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+Pair = tuple[int, int]
+
+
+def get_stats(episodes: Sequence[Sequence[int]]) -> dict[Pair, int]:
+    """Non-overlapping left-to-right occurrence count of every adjacent pair.
+
+    Example:
+        >>> get_stats([[0, 0, 0, 0, 1], [1, 0]])
+        {(0, 0): 2, (0, 1): 1, (1, 0): 1}
+
+    The run ``0 0 0 0`` holds two ``(0, 0)``; ``(0, 1)`` at the end of the first
+    episode and ``1`` at the start of the second do not form a pair.
+    """
+    counts: dict[Pair, int] = {}
+    for ids in episodes:
+        last_taken: dict[Pair, int] = {}  # pair -> index of the last occurrence taken
+        for i in range(len(ids) - 1):
+            pair = (ids[i], ids[i + 1])
+            if pair[0] == pair[1] and last_taken.get(pair, -2) == i - 1:
+                continue  # overlaps the occurrence taken at i - 1
+            last_taken[pair] = i
+            counts[pair] = counts.get(pair, 0) + 1
+    return counts
+
+
+def merge(ids: Sequence[int], pair: Pair, new_id: int) -> list[int]:
+    """Replace every non-overlapping occurrence of ``pair`` in ``ids``, left to right, by ``new_id``.
+
+    Example:
+        >>> merge([0, 0, 0, 1, 0, 1], (0, 1), 2)
+        [0, 0, 2, 2]
+        >>> merge([0, 0, 0], (0, 0), 2)
+        [2, 0]
+    """
+    out: list[int] = []
+    i = 0
+    while i < len(ids):
+        if i < len(ids) - 1 and ids[i] == pair[0] and ids[i + 1] == pair[1]:
+            out.append(new_id)
+            i += 2
+        else:
+            out.append(ids[i])
+            i += 1
+    return out
+
+
+@dataclass(frozen=True)
+class Merge:
+    """One merge: tokens ``left`` and ``right`` became ``new_id``."""
+
+    left: int
+    right: int
+    new_id: int
+    count: int
+    """Non-overlapping occurrences of the pair when it was merged."""
+    length: int
+    """Primitive steps of the new subword."""
+    q: FloatArray
+    """Mean over those occurrences of (1/L) * sum_r (o_{s+r} - o_s)."""
+    score: float
+    """The selection criterion: ``count`` (freq) or the Mahalanobis distance d (dist)."""
+
+
+ProgressFn = Callable[[int, int], None]
+
+
+def episode_ends(lengths: Sequence[int] | IntArray) -> IntArray:
+    """For every step of the concatenated episodes, the (exclusive) end step of its episode.
+
+    Example:
+        >>> episode_ends([2, 3]).tolist()
+        [2, 2, 5, 5, 5]
+    """
+    lengths = np.asarray(lengths, dtype=np.int64)
+    ends = np.cumsum(lengths)
+    return np.repeat(ends, lengths)
+
+
+def occurrence_q(prefix: FloatArray, obs: FloatArray, starts: IntArray, length: IntArray | int) -> FloatArray:
+    """q of each occurrence: (1/L) * sum_{r<L} (o_{s+r} - o_s), from a prefix sum of ``obs``.
+
+    ``prefix[t]`` is ``obs[:t].sum(0)``. Example (obs = 0, 1, 3, 6 in one dimension,
+    the occurrence of length 3 at step 1 has q = ((1-1) + (3-1) + (6-1)) / 3 = 7/3):
+
+        >>> o = np.array([[0.0], [1.0], [3.0], [6.0]])
+        >>> p = np.concatenate([np.zeros((1, 1)), np.cumsum(o, axis=0)])
+        >>> occurrence_q(p, o, np.array([1]), 3).round(6).tolist()
+        [[2.333333]]
+    """
+    length_arr = np.asarray(length, dtype=np.int64)
+    window = prefix[starts + length_arr] - prefix[starts]
+    return window / np.broadcast_to(length_arr, starts.shape)[:, None] - obs[starts]
+
+
+def mahalanobis(q: FloatArray, mean: FloatArray, cov: FloatArray, epsilon: float) -> FloatArray:
+    """d = (q - mean)^T (cov + epsilon I)^-1 (q - mean) for each row of ``q``.
+
+    Example (identity covariance, so d = |q|^2 / (1 + epsilon)):
+        >>> mahalanobis(np.array([[3.0, 4.0]]), np.zeros(2), np.eye(2), 0.0).tolist()
+        [25.0]
+    """
+    diff = q - mean
+    precision = np.linalg.inv(cov + epsilon * np.eye(len(mean)))
+    return np.einsum("ij,jk,ik->i", diff, precision, diff)
+
+
+def population_cov(q: FloatArray) -> FloatArray:
+    """Covariance with divisor n (zero for a single row), as the mean of outer products."""
+    centred = q - q.mean(axis=0)
+    return centred.T @ centred / len(q)
+
+
+class _Corpus:
+    """Token sequences of all episodes, indexed by the first primitive step of each token."""
+
+    def __init__(self, labels: IntArray, lengths: IntArray, vocab_cap: int, obs: FloatArray | None) -> None:
+        n = len(labels)
+        self.V = vocab_cap
+        self.tok = labels.astype(np.int64, copy=True)  # meaningful only at token starts
+        self.tlen = np.zeros(vocab_cap, dtype=np.int64)  # token id -> primitive steps
+        self.ep_end = episode_ends(lengths)
+        starts = np.cumsum(lengths) - lengths
+        self.prev = np.arange(-1, n - 1, dtype=np.int64)  # start of the previous token, -1 at episode start
+        self.prev[starts] = -1
+        self.obs = obs
+        self.prefix: FloatArray | None = None
+        if obs is not None:
+            self.prefix = np.concatenate([np.zeros((1, obs.shape[1])), np.cumsum(obs, axis=0)])
+        order = np.argsort(self.tok, kind="stable")
+        bounds = np.searchsorted(self.tok[order], np.arange(vocab_cap + 1))
+        self.pos: list[IntArray] = [order[bounds[t] : bounds[t + 1]] for t in range(vocab_cap)]
+
+    def pairs(self, tokens: IntArray) -> tuple[IntArray, IntArray]:
+        """Counted pair occurrences among ``tokens`` (sorted starts): (left starts, pair codes).
+
+        A pair (t, next(t)) is examined when both tokens are in ``tokens`` and in one
+        episode; equal-token pairs are counted at even offsets of their run, which must
+        begin inside ``tokens`` (the callers guarantee it).
+        """
+        tok, tlen = self.tok, self.tlen
+        nxt = tokens + tlen[tok[tokens]]
+        idx = np.searchsorted(tokens, nxt)
+        inside = idx < len(tokens)
+        inside[inside] = tokens[idx[inside]] == nxt[inside]
+        keep = inside & (nxt < self.ep_end[tokens])
+        left, right = tokens[keep], nxt[keep]
+        lt, rt = tok[left], tok[right]
+        same = lt == rt
+        if same.any():
+            # Runs of equal pairs: a pair continues the previous run if both are equal-token
+            # pairs and the previous pair's right token is this pair's left token.
+            cont = np.zeros(len(left), dtype=bool)
+            cont[1:] = same[1:] & same[:-1] & (right[:-1] == left[1:])
+            j = np.arange(len(left))
+            run_start = np.maximum.accumulate(np.where(cont, 0, j))
+            counted = ~same | ((j - run_start) % 2 == 0)
+            left, lt, rt = left[counted], lt[counted], rt[counted]
+        return left, lt * self.V + rt
+
+    def occurrences(self, a: int, b: int) -> IntArray:
+        """Start steps of the non-overlapping left-to-right occurrences of (a, b)."""
+        starts = self.pos[a]
+        after = starts + self.tlen[a]
+        ok = after < self.ep_end[starts]
+        cand = starts[ok]
+        cand = cand[self.tok[after[ok]] == b]
+        if a == b and len(cand) > 1:
+            cont = np.zeros(len(cand), dtype=bool)
+            cont[1:] = cand[1:] == cand[:-1] + self.tlen[a]
+            j = np.arange(len(cand))
+            run_start = np.maximum.accumulate(np.where(cont, 0, j))
+            cand = cand[(j - run_start) % 2 == 0]
+        return cand
+
+    def _runs(self, starts: IntArray, step: int) -> tuple[IntArray, IntArray]:
+        """For sorted starts of one token value, the index of each one's run start and run end."""
+        cont = np.zeros(len(starts), dtype=bool)
+        if len(starts) > 1:
+            cont[1:] = (starts[1:] == starts[:-1] + step) & (starts[1:] < self.ep_end[starts[:-1]])
+        j = np.arange(len(starts))
+        first = np.maximum.accumulate(np.where(cont, 0, j))
+        cont_next = np.append(cont[1:], False)
+        last = np.minimum.accumulate(np.where(cont_next, len(starts), j)[::-1])[::-1]
+        return first, last
+
+    def affected(self, a: int, b: int, occ: IntArray) -> IntArray:
+        """Sorted token starts whose pairs can change when the occurrences ``occ`` of (a, b) merge.
+
+        For each occurrence: the token before the run of ``a`` that ends in it, that run,
+        the run of ``b`` that starts in it, and the token after that run.
+        """
+        la, lb = self.tlen[a], self.tlen[b]
+        a_pos, b_pos = self.pos[a], self.pos[b]
+        a_first, a_last = self._runs(a_pos, la)
+        b_last = a_last if a == b else self._runs(b_pos, lb)[1]
+        i_a = np.searchsorted(a_pos, occ)
+        i_b = np.searchsorted(b_pos, occ + la)
+        lo_a, hi_a = a_first[i_a], i_a + 1  # a-run up to the occurrence
+        lo_b, hi_b = i_b, b_last[i_b] + 1  # b-run from the occurrence
+        if a == b:  # one run holds both: take each run once
+            lo_a = np.unique(lo_a)
+            hi_a = b_last[lo_a] + 1
+            lo_b = hi_b = np.zeros(0, dtype=np.int64)
+        pieces = [_gather(a_pos, lo_a, hi_a), _gather(b_pos, lo_b, hi_b)]
+        before = self.prev[a_pos[lo_a]]
+        pieces.append(before[before >= 0])
+        last_b = b_pos[hi_b - 1] if a != b else a_pos[hi_a - 1]
+        after = last_b + lb
+        pieces.append(after[after < self.ep_end[last_b]])
+        return np.unique(np.concatenate(pieces))
+
+    def apply(self, a: int, b: int, z: int, occ: IntArray) -> None:
+        """Retokenise: every occurrence in ``occ`` becomes token ``z``."""
+        la, lb = self.tlen[a], self.tlen[b]
+        self.tok[occ] = z
+        self.tlen[z] = la + lb
+        after = occ + la + lb
+        ok = after < self.ep_end[occ]
+        self.prev[after[ok]] = occ[ok]
+        gone = occ + la
+        if a == b:
+            self.pos[a] = _remove_sorted(self.pos[a], np.sort(np.concatenate([occ, gone])))
+        else:
+            self.pos[a] = _remove_sorted(self.pos[a], occ)
+            self.pos[b] = _remove_sorted(self.pos[b], gone)
+        self.pos[z] = occ
+
+
+def _gather(values: IntArray, lo: IntArray, hi: IntArray) -> IntArray:
+    """Concatenation of ``values[lo[i]:hi[i]]`` over i, without a Python loop."""
+    sizes = hi - lo
+    total = int(sizes.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    offsets = np.repeat(lo - np.cumsum(sizes) + sizes, sizes)
+    return values[np.arange(total) + offsets]
+
+
+def _remove_sorted(values: IntArray, drop: IntArray) -> IntArray:
+    """``values`` without ``drop`` (both sorted; ``drop`` a subset of ``values``)."""
+    keep = np.ones(len(values), dtype=bool)
+    keep[np.searchsorted(values, drop)] = False
+    return values[keep]
+
+
+class _PairTable:
+    """Occurrence count (and, for dist, sum of occurrence q) of every pair code a * V + b."""
+
+    def __init__(self, vocab_cap: int, q_dims: int | None) -> None:
+        self.count = np.zeros(vocab_cap * vocab_cap, dtype=np.int64)
+        self.qsum = None if q_dims is None else np.zeros((vocab_cap * vocab_cap, q_dims))
+
+    def add(self, corpus: _Corpus, tokens: IntArray, sign: int) -> None:
+        left, codes = corpus.pairs(tokens)
+        if len(codes) == 0:
+            return
+        order = np.argsort(codes, kind="stable")
+        codes = codes[order]
+        first = np.flatnonzero(np.r_[True, codes[1:] != codes[:-1]])
+        uniq = codes[first]
+        self.count[uniq] += sign * np.diff(np.r_[first, len(codes)])
+        if self.qsum is not None:
+            assert corpus.prefix is not None and corpus.obs is not None
+            starts = left[order]
+            lengths = corpus.tlen[uniq // corpus.V] + corpus.tlen[uniq % corpus.V]
+            q = occurrence_q(corpus.prefix, corpus.obs, starts, np.repeat(lengths, np.diff(np.r_[first, len(codes)])))
+            sums = np.add.reduceat(q, first, axis=0)
+            if sign > 0:
+                self.qsum[uniq] += sums
+            else:
+                self.qsum[uniq] -= sums
+
+
+def train_merges(
+    labels: IntArray,
+    lengths: IntArray | Sequence[int],
+    k: int,
+    n_max: int,
+    *,
+    method: str = "freq",
+    obs: FloatArray | None = None,
+    epsilon: float = 1e-6,
+    min_occurrences: int = 1,
+    max_length: int | None = None,
+    progress: ProgressFn | None = None,
+) -> list[Merge]:
+    """Merge pairs of tokens until the vocabulary (k primitives + merges) has ``n_max`` entries.
+
+    Args:
+        labels: primitive label (0..k-1) of every step, episodes concatenated.
+        lengths: steps of each episode, in order.
+        k: number of primitives; merged tokens get ids k, k+1, ...
+        n_max: vocabulary size to reach.
+        method: ``"freq"`` picks the pair with most occurrences, ``"dist"`` the pair whose
+            mean occurrence q is farthest (Mahalanobis, covariance + epsilon I) from the q
+            of the subwords merged so far (mean 0 and covariance I before the first merge).
+        obs: (steps, D) observations feeding q; None gives q of dimension 0.
+        epsilon: ridge of the covariance (dist).
+        min_occurrences: pairs occurring fewer times are never merged.
+        max_length: pairs whose subword would exceed this many steps are never merged.
+        progress: called as ``progress(merges_done, merges_wanted)`` after each merge.
+
+    Returns:
+        The merges in order; fewer than ``n_max - k`` when no pair qualifies any more.
+
+    Ties are broken towards the smallest pair (left id, then right id), so the result is
+    a deterministic function of the input.
+    """
+    labels = np.asarray(labels, dtype=np.int64)
+    lengths = np.asarray(lengths, dtype=np.int64)
+    obs_arr = np.zeros((len(labels), 0)) if obs is None else np.ascontiguousarray(obs, dtype=np.float64)
+    corpus = _Corpus(labels, lengths, n_max, obs_arr)
+    corpus.tlen[:k] = 1
+    table = _PairTable(n_max, obs_arr.shape[1] if method == "dist" else None)
+    table.add(corpus, np.arange(len(labels), dtype=np.int64), +1)
+    q_dims = obs_arr.shape[1]
+    merged_q: list[FloatArray] = []
+    q_mean, q_cov = np.zeros(q_dims), np.eye(q_dims)
+    wanted = n_max - k
+    merges: list[Merge] = []
+    min_count = max(1, min_occurrences)
+    for z in range(k, n_max):
+        eligible = table.count >= min_count
+        if max_length is not None:
+            pair_len = (corpus.tlen[:, None] + corpus.tlen[None, :]).ravel()
+            eligible &= pair_len <= max_length
+        candidates = np.flatnonzero(eligible)
+        if len(candidates) == 0:
+            break
+        if method == "freq":
+            best = int(candidates[np.argmax(table.count[candidates])])  # first max = smallest pair
+        else:
+            assert table.qsum is not None
+            cand_q = table.qsum[candidates] / table.count[candidates, None]
+            d = mahalanobis(cand_q, q_mean, q_cov, epsilon)
+            best = int(candidates[np.argmax(d)])
+        a, b = divmod(best, n_max)
+        occ = corpus.occurrences(a, b)
+        assert len(occ) == table.count[best], (a, b, len(occ), table.count[best])
+        length = int(corpus.tlen[a] + corpus.tlen[b])
+        q = occurrence_q(corpus.prefix, obs_arr, occ, length).mean(axis=0)  # type: ignore[arg-type]
+        if method == "freq":
+            score = float(len(occ))
+        else:
+            score = float(mahalanobis(q[None, :], q_mean, q_cov, epsilon)[0])
+        touched = corpus.affected(a, b, occ)
+        table.add(corpus, touched, -1)
+        corpus.apply(a, b, z, occ)
+        table.add(corpus, _remove_sorted(touched, occ + corpus.tlen[a]), +1)
+        merges.append(Merge(a, b, z, len(occ), length, q, score))
+        if method == "dist":
+            merged_q.append(q)
+            stacked = np.asarray(merged_q)
+            q_mean, q_cov = stacked.mean(axis=0), population_cov(stacked)
+        if progress is not None:
+            progress(len(merges), wanted)
+    return merges

@@ -1,0 +1,81 @@
+"""Step 1 of Algorithm 1: k-means discretisation of demonstration actions (paper Section 3.2)."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from sas_ros.errors import SkillVocabError
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class Discretization:
+    """The primitives (centroids) and the label of every step."""
+
+    centroids: FloatArray
+    """(k, action_dim) cluster centres in the original action scale: primitive ``i`` is ``centroids[i]``."""
+    labels: IntArray
+    """(total_steps,) cluster label of every step, episodes concatenated in order."""
+    inertia: float
+    """k-means objective (sum of squared distances, in the fitted, possibly standardised, scale)."""
+
+
+def discretize(
+    actions: FloatArray,
+    k: int,
+    *,
+    seed: int,
+    standardize: bool = False,
+    n_init: int = 1,
+    max_iter: int = 300,
+) -> Discretization:
+    """Cluster ``actions`` into ``k`` primitives with scikit-learn's KMeans.
+
+    With ``standardize`` each dimension is scaled to zero mean and unit variance
+    before clustering (a constant dimension is only centred) and the centroids are
+    mapped back, so ``centroids[labels]`` always lives in action units.
+
+    Example:
+        >>> acts = np.array([[0.0, 0.0], [0.1, 0.0], [5.0, 5.0], [5.1, 5.0]])
+        >>> d = discretize(acts, 2, seed=0)
+        >>> d.labels[0] == d.labels[1] != d.labels[2] == d.labels[3]
+        True
+
+    Raises:
+        SkillVocabError: fewer steps than ``k`` or fewer than ``k`` distinct labels found.
+    """
+    from sklearn.cluster import KMeans  # noqa: PLC0415 - keeps `import sas_ros.skills` light
+    from sklearn.exceptions import ConvergenceWarning  # noqa: PLC0415
+
+    x = np.ascontiguousarray(actions, dtype=np.float64)
+    if len(x) < k:
+        msg = f"{len(x)} demonstration steps cannot form k={k} clusters"
+        raise SkillVocabError(msg)
+    if standardize:
+        mean = x.mean(axis=0)
+        std = x.std(axis=0)
+        std[std == 0] = 1.0
+        fit_x = (x - mean) / std
+    else:
+        fit_x = x
+    km = KMeans(n_clusters=k, n_init=n_init, max_iter=max_iter, random_state=seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)  # checked below with a clearer message
+        labels = km.fit_predict(fit_x).astype(np.int64)
+    used = np.bincount(labels, minlength=k)
+    if (used == 0).any():
+        msg = (
+            f"k-means found only {int((used > 0).sum())} distinct clusters for k={k}: the demonstrations "
+            f"have too few distinct actions; lower k"
+        )
+        raise SkillVocabError(msg)
+    centroids = np.asarray(km.cluster_centers_, dtype=np.float64)
+    if standardize:
+        centroids = centroids * std + mean
+    return Discretization(centroids=centroids, labels=labels, inertia=float(km.inertia_))

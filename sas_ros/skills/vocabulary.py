@@ -1,0 +1,389 @@
+"""The skill vocabulary: build it from demonstrations (Algorithm 1), save and load it as JSON."""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import numpy.typing as npt
+
+from sas_ros.errors import ConfigError, SkillVocabError
+from sas_ros.skills.bpe import Merge, train_merges
+from sas_ros.skills.config import VocabConfig
+from sas_ros.skills.discretize import discretize
+from sas_ros.skills.prune import Candidate, prune_dist, prune_freq
+
+if TYPE_CHECKING:
+    from sas_ros.data.demos import Demonstrations
+
+FloatArray = npt.NDArray[np.float64]
+ProgressCallback = Callable[[str, int, int], None]
+
+FORMAT = "sas_ros.skill_vocabulary"
+FORMAT_VERSION = 1
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, eq=False)
+class Skill:
+    """One entry of the vocabulary: an open-loop sequence of primitive actions."""
+
+    actions: FloatArray
+    """(length, action_dim) the actions to apply, one per primitive step (k-means centroids)."""
+    primitive_ids: tuple[int, ...]
+    """The k-means cluster of each step."""
+    count: int
+    """Non-overlapping occurrences in the demonstrations when it entered the vocabulary."""
+    q: FloatArray
+    """Mean over those occurrences of (1/L) sum_r (o_{s+r} - o_s) on the chosen obs dims (0 for primitives)."""
+    score: float | None
+    """Selection score when merged (freq: count, dist: Mahalanobis d); None for primitives."""
+    token_id: int
+    """Id during merging (0..k-1 primitives, k.. merges in order); survives pruning unchanged."""
+
+    @property
+    def length(self) -> int:
+        return len(self.primitive_ids)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "token_id": self.token_id,
+            "primitive_ids": list(self.primitive_ids),
+            "length": self.length,
+            "actions": self.actions.tolist(),
+            "count": self.count,
+            "q": self.q.tolist(),
+            "score": self.score,
+        }
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Skill) and self.to_dict() == other.to_dict()
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+@dataclass(frozen=True, eq=False)
+class Vocabulary:
+    """Skills (ids = indices into ``skills``), the primitives they are made of, and how they were built."""
+
+    skills: tuple[Skill, ...]
+    config: VocabConfig
+    centroids: FloatArray
+    """(k, action_dim) the primitives, in action units."""
+    obs_dims: tuple[int, ...]
+    """Observation dimensions that fed q."""
+    merges: tuple[tuple[int, int], ...]
+    """Every merge in order: token ``k + i`` is ``merges[i][0]`` followed by ``merges[i][1]``."""
+    provenance: dict[str, Any] = field(default_factory=dict)
+    """Where the demonstrations came from, their size and content hash."""
+    stage_seconds: dict[str, float] | None = None
+    """Seconds per build stage; only on a freshly built vocabulary (not saved, so files are reproducible)."""
+
+    @property
+    def method(self) -> str:
+        return self.config.method
+
+    @property
+    def action_dim(self) -> int:
+        return int(self.centroids.shape[1])
+
+    @property
+    def k(self) -> int:
+        return int(self.centroids.shape[0])
+
+    def __len__(self) -> int:
+        return len(self.skills)
+
+    def __getitem__(self, skill_id: int) -> Skill:
+        return self.skills[skill_id]
+
+    def stats(self) -> dict[str, Any]:
+        """Summary as the paper's Table 2 (subword count, length mean and std) plus build timings."""
+        lengths = np.asarray([s.length for s in self.skills], dtype=np.float64)
+        return {
+            "method": self.method,
+            "n_skills": len(self.skills),
+            "n_primitives": int(sum(s.length == 1 for s in self.skills)),
+            "k": self.k,
+            "n_merges": len(self.merges),
+            "length_mean": float(lengths.mean()),
+            "length_std": float(lengths.std()),
+            "length_max": int(lengths.max()),
+            "stage_seconds": dict(self.stage_seconds) if self.stage_seconds is not None else None,
+        }
+
+    def decode(self, skill_ids: list[int] | tuple[int, ...]) -> FloatArray:
+        """The concatenated action sequence of ``skill_ids``."""
+        return np.concatenate([self.skills[i].actions for i in skill_ids], axis=0)
+
+    # ---- serialisation -------------------------------------------------------------------------
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "format": FORMAT,
+            "version": FORMAT_VERSION,
+            "method": self.method,
+            "config": self.config.to_dict(),
+            "action_dim": self.action_dim,
+            "k": self.k,
+            "obs_dims": list(self.obs_dims),
+            "centroids": self.centroids.tolist(),
+            "merges": [list(m) for m in self.merges],
+            "skills": [s.to_dict() for s in self.skills],
+            "provenance": self.provenance,
+        }
+
+    def to_json(self) -> str:
+        """Self-describing JSON (floats written with full precision: loading is exact)."""
+        return json.dumps(self.to_dict(), indent=1, allow_nan=False)
+
+    @classmethod
+    def from_json(cls, text: str) -> Vocabulary:
+        """Parse :meth:`to_json` output; anything malformed raises :class:`SkillVocabError`."""
+        try:
+            data = json.loads(text)
+        except (json.JSONDecodeError, TypeError) as err:
+            msg = f"skill vocabulary is not valid JSON: {err}"
+            raise SkillVocabError(msg) from err
+        return cls.from_dict(data)
+
+    @classmethod
+    def from_dict(cls, data: Any) -> Vocabulary:  # noqa: ANN401 - validated here
+        if not isinstance(data, dict) or data.get("format") != FORMAT:
+            msg = f"not a skill vocabulary: expected an object with format {FORMAT!r}"
+            raise SkillVocabError(msg)
+        if data.get("version") != FORMAT_VERSION:
+            msg = f"skill vocabulary format version {data.get('version')!r} is not supported (expected {FORMAT_VERSION})"
+            raise SkillVocabError(msg)
+        try:
+            return _parse(data)
+        except SkillVocabError:
+            raise
+        except (KeyError, TypeError, ValueError, IndexError) as err:
+            msg = f"malformed skill vocabulary: {type(err).__name__}: {err}"
+            raise SkillVocabError(msg) from err
+
+    def save(self, path: str | Path) -> Path:
+        """Write :meth:`to_json` to ``path`` (atomically); returns the path."""
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(self.to_json(), encoding="utf-8")
+        tmp.replace(path)
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> Vocabulary:
+        """Read a file written by :meth:`save` (not in place: returns a new vocabulary)."""
+        try:
+            text = Path(path).read_text(encoding="utf-8")
+        except OSError as err:
+            msg = f"cannot read skill vocabulary {path}: {err}"
+            raise SkillVocabError(msg) from err
+        return cls.from_json(text)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Vocabulary) and self.to_dict() == other.to_dict()
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _parse(data: dict[str, Any]) -> Vocabulary:
+    try:
+        config = VocabConfig.from_dict(data["config"])
+    except ConfigError as err:
+        msg = f"skill vocabulary has an invalid config: {err}"
+        raise SkillVocabError(msg) from err
+    if data["method"] != config.method:
+        msg = f"skill vocabulary method {data['method']!r} differs from its config's {config.method!r}"
+        raise SkillVocabError(msg)
+    centroids = np.asarray(data["centroids"], dtype=np.float64)
+    if centroids.ndim != 2 or centroids.shape != (data["k"], data["action_dim"]) or not np.isfinite(centroids).all():  # noqa: PLR2004
+        msg = f"skill vocabulary centroids must be finite, k x action_dim = {data['k']} x {data['action_dim']}"
+        raise SkillVocabError(msg)
+    obs_dims = tuple(int(d) for d in data["obs_dims"])
+    merges = tuple((int(a), int(b)) for a, b in data["merges"])
+    skills = []
+    for index, entry in enumerate(data["skills"]):
+        ids = tuple(int(i) for i in entry["primitive_ids"])
+        actions = np.asarray(entry["actions"], dtype=np.float64).reshape(len(ids), centroids.shape[1])
+        q = np.asarray(entry["q"], dtype=np.float64).reshape(len(obs_dims))
+        if not ids or min(ids) < 0 or max(ids) >= len(centroids) or entry["length"] != len(ids):
+            msg = f"skill {index}: primitive ids {list(ids)} / length {entry['length']} inconsistent with k={len(centroids)}"
+            raise SkillVocabError(msg)
+        if not np.array_equal(actions, centroids[list(ids)]):
+            msg = f"skill {index}: actions differ from the centroids of its primitive ids"
+            raise SkillVocabError(msg)
+        score = entry["score"]
+        if score is not None and (not isinstance(score, (int, float)) or not math.isfinite(score)):
+            msg = f"skill {index}: score must be a finite number or null, got {score!r}"
+            raise SkillVocabError(msg)
+        skills.append(
+            Skill(
+                actions=actions,
+                primitive_ids=ids,
+                count=int(entry["count"]),
+                q=q,
+                score=None if score is None else float(score),
+                token_id=int(entry["token_id"]),
+            ),
+        )
+    if not skills:
+        msg = "skill vocabulary has no skills"
+        raise SkillVocabError(msg)
+    provenance = data["provenance"]
+    if not isinstance(provenance, dict):
+        msg = "skill vocabulary provenance must be an object"
+        raise SkillVocabError(msg)
+    return Vocabulary(
+        skills=tuple(skills),
+        config=config,
+        centroids=centroids,
+        obs_dims=obs_dims,
+        merges=merges,
+        provenance=provenance,
+    )
+
+
+def _expand(k: int, merges: list[Merge]) -> list[tuple[int, ...]]:
+    """Primitive sequence of every token id (the vocabulary derived from the merges, minbpe style)."""
+    seqs: list[tuple[int, ...]] = [(i,) for i in range(k)]
+    for m in merges:
+        seqs.append(seqs[m.left] + seqs[m.right])
+    return seqs
+
+
+def _tqdm_progress() -> ProgressCallback:
+    from tqdm import tqdm  # noqa: PLC0415
+
+    bars: dict[str, Any] = {}
+
+    def update(stage: str, done: int, total: int) -> None:
+        bar = bars.get(stage)
+        if bar is None:
+            bar = bars[stage] = tqdm(total=total, desc=stage, unit="merge")
+        bar.n = done
+        bar.refresh()
+        if done >= total:
+            bar.close()
+
+    return update
+
+
+def build_vocabulary(
+    demos: Demonstrations,
+    config: VocabConfig,
+    progress: ProgressCallback | bool | None = None,
+) -> Vocabulary:
+    """Algorithm 1: k-means primitives, merge to ``n_max``, prune to ``n_min``.
+
+    Args:
+        demos: the demonstrations (validated on construction).
+        config: the parameters.
+        progress: ``progress(stage, done, total)`` during merging, ``True`` for a tqdm bar, or None.
+
+    Returns:
+        The vocabulary; ``stage_seconds`` holds the time of each stage.
+
+    Raises:
+        ConfigError: k or obs_dims do not fit the data.
+        SkillVocabError: fewer distinct actions than k.
+    """
+    report: ProgressCallback | None = _tqdm_progress() if progress is True else (progress or None)
+    k = config.resolved_k(demos.action_dim)
+    obs_dims = config.resolved_obs_dims(demos.obs_dim)
+    seconds: dict[str, float] = {}
+
+    start = time.perf_counter()
+    disc = discretize(
+        demos.all_actions(),
+        k,
+        seed=config.seed,
+        standardize=config.standardize,
+        n_init=config.kmeans_n_init,
+        max_iter=config.kmeans_max_iter,
+    )
+    seconds["kmeans"] = time.perf_counter() - start
+
+    start = time.perf_counter()
+    lengths = np.asarray([len(e.actions) for e in demos.episodes], dtype=np.int64)
+    obs = np.concatenate([e.observations[:, list(obs_dims)] for e in demos.episodes], axis=0)
+    merges = train_merges(
+        disc.labels,
+        lengths,
+        k,
+        config.n_max,
+        method=config.method,
+        obs=obs,
+        epsilon=config.epsilon,
+        min_occurrences=config.min_occurrences,
+        max_length=config.max_length,
+        progress=None if report is None else (lambda done, total: report("merge", done, total)),
+    )
+    seconds["merge"] = time.perf_counter() - start
+    if len(merges) < config.n_max - k:
+        log.warning(
+            "only %d of %d merges possible (no pair left with >= %d occurrences%s); vocabulary has %d entries, not n_max=%d",
+            len(merges),
+            config.n_max - k,
+            config.min_occurrences,
+            f" within max_length={config.max_length}" if config.max_length else "",
+            k + len(merges),
+            config.n_max,
+        )
+
+    start = time.perf_counter()
+    seqs = _expand(k, merges)
+    primitive_counts = np.bincount(disc.labels, minlength=k)
+    zero_q = np.zeros(len(obs_dims))
+    candidates = [Candidate(i, seqs[i], int(primitive_counts[i]), zero_q) for i in range(k)]
+    candidates += [Candidate(m.new_id, seqs[m.new_id], m.count, m.q) for m in merges]
+    if len(candidates) > config.n_min:
+        if config.method == "freq":
+            kept = prune_freq(candidates, config.n_min)
+        else:
+            kept = prune_dist(candidates, config.n_min, config.epsilon)
+    else:
+        kept = [c.token_id for c in candidates]
+        if len(candidates) < config.n_min:
+            log.warning("vocabulary has %d entries, fewer than n_min=%d; nothing pruned", len(candidates), config.n_min)
+    seconds["prune"] = time.perf_counter() - start
+
+    by_id = {m.new_id: m for m in merges}
+    skills = []
+    for token_id in kept:
+        ids = seqs[token_id]
+        merge = by_id.get(token_id)
+        skills.append(
+            Skill(
+                actions=disc.centroids[list(ids)],
+                primitive_ids=ids,
+                count=int(primitive_counts[token_id]) if merge is None else merge.count,
+                q=zero_q.copy() if merge is None else merge.q,
+                score=None if merge is None else merge.score,
+                token_id=token_id,
+            ),
+        )
+    provenance = dict(demos.provenance)
+    provenance.update(
+        episodes=len(demos.episodes),
+        transitions=demos.num_transitions,
+        content_sha256=demos.content_hash(),
+    )
+    provenance = json.loads(json.dumps(provenance, default=str))  # what a reload will see
+    return Vocabulary(
+        skills=tuple(skills),
+        config=config,
+        centroids=disc.centroids,
+        obs_dims=obs_dims,
+        merges=tuple((m.left, m.right) for m in merges),
+        provenance=provenance,
+        stage_seconds=seconds,
+    )
