@@ -133,6 +133,9 @@ class CdrTemplate:
         store = typestore()
         self.msgtype = msgtype
         self.stamped = stamped
+        message = dataclasses_replace(
+            message, **{name: np.zeros(len(getattr(message, name)), dtype=np.float64) for name in arrays},
+        )
         self.template = bytes(store.serialize_cdr(message, msgtype))
         self.slots: list[tuple[int, int]] = []  # (byte offset, number of float64s) per array
         for index, name in enumerate(arrays):

@@ -1,0 +1,88 @@
+"""Scripted maze experts: planning, and success rates on a few episodes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sas_ros.data.experts import (
+    AntExpertConfig,
+    PointExpertConfig,
+    PointMazeExpert,
+    free_cells,
+    make_expert,
+    plan_waypoints,
+    shortest_path,
+    sim_dt,
+)
+from sas_ros.errors import ConfigError
+from sas_ros.sim.mazes import MazeTask, make_env, reset_options
+
+U_MAZE = [[1, 1, 1, 1, 1], [1, 0, 0, 0, 1], [1, 1, 1, 0, 1], [1, 0, 0, 0, 1], [1, 1, 1, 1, 1]]
+
+
+def test_shortest_path_known_answer() -> None:
+    assert shortest_path(U_MAZE, (3, 1), (1, 1)) == [(3, 1), (3, 2), (3, 3), (2, 3), (1, 3), (1, 2), (1, 1)]
+    assert shortest_path(U_MAZE, (1, 2), (1, 2)) == [(1, 2)]
+    assert len(free_cells(U_MAZE)) == 7
+
+
+def test_shortest_path_errors() -> None:
+    with pytest.raises(ConfigError, match=r"start cell \[0, 0\] is a wall"):
+        shortest_path(U_MAZE, (0, 0), (1, 1))
+    walled = [[1, 1, 1, 1], [1, 0, 1, 0], [1, 1, 1, 1]]
+    with pytest.raises(ConfigError, match=r"goal cell \[1, 3\] is unreachable from \[1, 1\]"):
+        shortest_path(walled, (1, 1), (1, 3))
+
+
+def test_expert_config_errors() -> None:
+    with pytest.raises(ConfigError, match="PointExpertConfig"):
+        PointExpertConfig(noise=-1.0)
+    with pytest.raises(ConfigError, match="AntExpertConfig"):
+        AntExpertConfig(frequency_hz=0.0)
+
+
+def run_episodes(env_id: str, episodes: int, noise: float, seed: int = 0) -> tuple[list[bool], list[float]]:
+    """(success per episode, torso/ball distance travelled per episode) in diverse mode."""
+    env = make_env(MazeTask(env_id=env_id, start_cell=None, goal_cell=None, max_episode_steps=1000 if "Ant" in env_id else 600))
+    rng = np.random.default_rng(seed)
+    expert = make_expert(env, noise=noise, rng=np.random.default_rng(seed + 1))
+    cells = free_cells(env.unwrapped.maze.maze_map)
+    successes, travelled = [], []
+    env.reset(seed=seed)
+    for _ in range(episodes):
+        i, j = rng.choice(len(cells), size=2, replace=False)
+        obs, _ = env.reset(options=reset_options(MazeTask(env_id=env_id), cells[int(i)], cells[int(j)]))
+        start = obs["achieved_goal"].copy()
+        expert.reset(obs)
+        far = 0.0
+        while True:
+            obs, _, terminated, truncated, info = env.step(expert.act(obs))
+            far = max(far, float(np.linalg.norm(obs["achieved_goal"] - start)))
+            if terminated or truncated:
+                break
+        successes.append(bool(info["success"]))
+        travelled.append(far)
+    env.close()
+    return successes, travelled
+
+
+@pytest.mark.parametrize("env_id", ["PointMaze_UMaze-v3", "PointMaze_Medium-v3", "PointMaze_Large-v3"])
+def test_point_expert_reaches_the_goal(env_id: str) -> None:
+    successes, _ = run_episodes(env_id, episodes=12, noise=0.3)
+    assert np.mean(successes) >= 0.95
+
+
+def test_point_expert_waypoints_end_at_the_goal() -> None:
+    env = make_env(MazeTask())
+    obs, _ = env.reset(seed=0, options=reset_options(MazeTask()))
+    assert sim_dt(env) == pytest.approx(0.01)
+    expert = make_expert(env, rng=np.random.default_rng(0))
+    assert isinstance(expert, PointMazeExpert)
+    expert.reset(obs)
+    np.testing.assert_array_equal(expert.waypoints[-1], obs["desired_goal"])
+    waypoints = plan_waypoints(env.unwrapped.maze, obs["achieved_goal"], obs["desired_goal"])
+    assert len(waypoints) == len(shortest_path(env.unwrapped.maze.maze_map, (6, 1), (1, 6))) - 1
+    action = expert.act(obs)
+    assert action.shape == (2,) and np.abs(action).max() <= 1.0
+    env.close()
