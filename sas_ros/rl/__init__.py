@@ -2,6 +2,8 @@
 
 from sas_ros.rl.replay import Batch, ReplayBuffer
 from sas_ros.rl.sac_discrete import SacConfig, SacDiscrete, SkillPolicy
+from sas_ros.rl.skill_env import SkillEnv, primitive_skills, skill_actions
 from sas_ros.rl.smdp import smdp_return
 
-__all__ = ["Batch", "ReplayBuffer", "SacConfig", "SacDiscrete", "SkillPolicy", "smdp_return"]
+__all__ = ["Batch", "ReplayBuffer", "SacConfig", "SacDiscrete", "SkillEnv",
+           "SkillPolicy", "primitive_skills", "skill_actions", "smdp_return"]

@@ -143,19 +143,42 @@ def _uniform(gen: torch.Generator, shape: tuple[int, ...], fan_in: int) -> nn.Pa
 class StackedMLP(nn.Module):
     """``n`` independent ReLU MLPs ``in → hidden... → out`` evaluated together, with a hand-written backward.
 
-    Each layer is one ``baddbmm`` over an (n, in, out) weight. ``forward(x)`` maps a shared
-    input (B, in) to (n, B, out). Training uses :meth:`forward_train` + :meth:`backward`, which
-    keep the activations and write parameter gradients directly: on CPU this avoids autograd's
-    bookkeeping and its non-contiguous ReLU-backward path, which made the plain autograd version
-    of this stacked network slower than two separate ones. A test checks it against autograd.
+    All weights live in one flat parameter ``flat`` (so Adam and Polyak averaging are one kernel
+    each); layer ``i`` is the view ``weight(i)`` (n, in, out) plus ``bias(i)`` (n, 1, out), and one
+    ``baddbmm`` evaluates it for all ``n`` networks. ``forward(x)`` maps a shared input (B, in) to
+    (n, B, out). Training uses :meth:`forward_train` + :meth:`backward`, which keep the layer
+    inputs and write the gradient straight into ``flat.grad``: on CPU this avoids autograd's
+    bookkeeping and its slow non-contiguous ReLU-backward path after ``bmm``. A test checks the
+    gradients against autograd.
     """
 
     def __init__(self, n: int, in_dim: int, hidden: tuple[int, ...], out_dim: int, gen: torch.Generator) -> None:
         super().__init__()
         dims = (in_dim, *hidden, out_dim)
         self.n = n
-        self.weights = nn.ParameterList(_uniform(gen, (n, a, b), a) for a, b in zip(dims[:-1], dims[1:]))
-        self.biases = nn.ParameterList(_uniform(gen, (n, 1, b), a) for a, b in zip(dims[:-1], dims[1:]))
+        self.dims = dims
+        self._spans: list[tuple[int, tuple[int, int, int], int, tuple[int, int, int]]] = []
+        offset, chunks = 0, []
+        for a, b in zip(dims[:-1], dims[1:]):
+            w_shape, b_shape = (n, a, b), (n, 1, b)
+            self._spans.append((offset, w_shape, offset + n * a * b, b_shape))
+            bound = 1.0 / math.sqrt(a)  # nn.Linear's default init, from an explicit generator
+            chunks.append((torch.rand(n * a * b + n * b, generator=gen) * 2.0 - 1.0) * bound)
+            offset += n * a * b + n * b
+        self.flat = nn.Parameter(torch.cat(chunks), requires_grad=False)
+        self.flat.grad = torch.zeros_like(self.flat)
+
+    def _views(self, t: torch.Tensor) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        out = []
+        for w_off, w_shape, b_off, b_shape in self._spans:
+            w = t[w_off : w_off + math.prod(w_shape)].view(w_shape)
+            b = t[b_off : b_off + math.prod(b_shape)].view(b_shape)
+            out.append((w, b))
+        return out
+
+    def layers(self) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        """(weight (n, in, out), bias (n, 1, out)) views of ``flat`` per layer."""
+        return self._views(self.flat)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.forward_train(x)[0]
@@ -165,8 +188,9 @@ class StackedMLP(nn.Module):
         with torch.no_grad():
             h = x.unsqueeze(0).expand(self.n, -1, -1)
             inputs = []
-            last = len(self.weights) - 1
-            for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            layers = self.layers()
+            last = len(layers) - 1
+            for i, (w, b) in enumerate(layers):
                 inputs.append(h)
                 h = torch.baddbmm(b, h, w)
                 if i < last:
@@ -174,15 +198,22 @@ class StackedMLP(nn.Module):
             return h, inputs
 
     def backward(self, grad_out: torch.Tensor, inputs: list[torch.Tensor]) -> None:
-        """Set ``.grad`` of every parameter from d loss / d output (n, B, out) of :meth:`forward_train`."""
+        """Write d loss / d ``flat`` into ``flat.grad`` from d loss / d output (n, B, out) of :meth:`forward_train`.
+
+        ``inputs`` may hold the first rows of a larger forward batch (``grad_out`` then covers those rows).
+        """
+        assert self.flat.grad is not None  # noqa: S101 - set in __init__ and after load
         with torch.no_grad():
             g = grad_out
-            for i in range(len(self.weights) - 1, -1, -1):
-                w, b, h = self.weights[i], self.biases[i], inputs[i]
-                w.grad = torch.bmm(h.transpose(1, 2), g)
-                b.grad = g.sum(1, keepdim=True)
+            rows = g.shape[1]
+            layers = self.layers()
+            grads = self._views(self.flat.grad)
+            for i in range(len(layers) - 1, -1, -1):
+                (w, _), (gw, gb), h = layers[i], grads[i], inputs[i][:, :rows]
+                torch.bmm(h.transpose(1, 2), g, out=gw)
+                torch.sum(g, 1, keepdim=True, out=gb)
                 if i > 0:
-                    g = torch.bmm(g, w.transpose(1, 2)).contiguous()
+                    g = torch.bmm(g, w.transpose(1, 2))
                     g = torch.ops.aten.threshold_backward(g, h, 0.0)  # ReLU': h = relu(z) > 0 iff z > 0
 
 
@@ -214,16 +245,12 @@ class SacDiscrete:
         self.critic_target = StackedMLP(2, obs_dim, cfg.hidden, n_actions, gen).to(self.device)
         self.critic_target.load_state_dict(self.critic.state_dict())
         self.critic_target.requires_grad_(False)
-        self.actor.requires_grad_(False)  # gradients are written by StackedMLP.backward, not autograd
-        self.critic.requires_grad_(False)
         self.log_alpha = torch.tensor(math.log(cfg.initial_alpha), device=self.device)
         self.target_entropy = cfg.target_entropy_scale * math.log(n_actions)
         fused = self.device.type in ("cpu", "cuda")
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr, fused=fused)
         self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr, fused=fused)
         self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.lr)
-        self._online = list(self.critic.parameters())
-        self._target = list(self.critic_target.parameters())
         self.sample_gen = torch.Generator(device=self.device).manual_seed(self.seed + 1)
         self.num_updates = 0
 
@@ -261,7 +288,9 @@ class SacDiscrete:
             alpha = self.log_alpha.exp()
 
             # critic step: y = r + d · Σ_a π(a|s') (min_i Q̄_i(s', a) − α log π(a|s'))
-            next_logp = torch.log_softmax(self.actor(next_obs)[0], dim=-1)
+            # one actor pass over [obs; next_obs]: the obs half is reused by the actor step below
+            logits, a_inputs = self.actor.forward_train(torch.cat([obs, next_obs]))
+            next_logp = torch.log_softmax(logits[0, n:], dim=-1)
             q_next = self.critic_target(next_obs).amin(0)
             v_next = (next_logp.exp() * (q_next - alpha * next_logp)).sum(-1)
             y = reward + discount * v_next
@@ -276,8 +305,7 @@ class SacDiscrete:
 
             # actor step: L = E_s Σ_a π(a|s) (α log π(a|s) − min_i Q_i(s, a)) with c = α log π − Q,
             # dL/dlogits = π ⊙ (c − Σ_a π c) / B (the α-term's own gradient sums to zero).
-            logits, a_inputs = self.actor.forward_train(obs)
-            logp = torch.log_softmax(logits[0], dim=-1)
+            logp = torch.log_softmax(logits[0, :n], dim=-1)
             probs = logp.exp()
             c = alpha * logp - q.amin(0)
             per_state = (probs * c).sum(-1, keepdim=True)
@@ -294,7 +322,7 @@ class SacDiscrete:
 
             self.num_updates += 1
             if self.num_updates % self.config.target_update_interval == 0:
-                torch._foreach_lerp_(self._target, self._online, self.config.tau)  # noqa: SLF001
+                self.critic_target.flat.lerp_(self.critic.flat, self.config.tau)
 
             values = torch.stack(
                 [qf_losses[0], qf_losses[1], qf_losses.sum(), actor_loss, alpha, alpha_loss, entropy,
@@ -322,7 +350,7 @@ class SacDiscrete:
             "version": np.array(self.num_updates, dtype=np.int64),
         }
         with torch.no_grad():
-            for i, (w, b) in enumerate(zip(self.actor.weights, self.actor.biases)):
+            for i, (w, b) in enumerate(self.actor.layers()):
                 arrays[f"w{i}"] = w[0].cpu().numpy().astype(np.float32)
                 arrays[f"b{i}"] = b[0, 0].cpu().numpy().astype(np.float32)
         out = io.BytesIO()

@@ -1,0 +1,244 @@
+"""Headless training loop: SAC-discrete over skills (or primitives) with budgets in primitive env steps.
+
+The loop (``DiscreteTrainer.run``) reads top to bottom: act (uniformly random skills until
+``learning_starts`` transitions, then sampled from the policy), store the SMDP transition,
+update, and every ``eval_every`` primitive steps evaluate the deterministic policy over
+``eval_episodes`` episodes (success rate), log (CSV + TensorBoard) and checkpoint. A
+checkpoint holds the agent, its optimisers, the replay buffer and the loop counters, so
+``resume=True`` continues where it stopped (the interrupted episode restarts).
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sas_ros.errors import ConfigError
+from sas_ros.rl.replay import ReplayBuffer
+from sas_ros.rl.sac_discrete import SacConfig, SacDiscrete
+from sas_ros.rl.skill_env import SkillEnv
+from sas_ros.rl.smdp import smdp_return
+
+EVAL_FIELDS = ("step", "episodes", "updates", "success_rate", "mean_return", "mean_length", "wall_s")
+CHECKPOINT_NAME = "checkpoint.pt"
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """What the headless trainer runs and records."""
+
+    total_steps: int = 1_000_000
+    """Budget in primitive environment steps."""
+    eval_every: int = 10_000
+    """Primitive steps between deterministic evaluations (also at the end)."""
+    eval_episodes: int = 10
+    """Episodes per evaluation."""
+    checkpoint_every: int = 50_000
+    """Primitive steps between checkpoints (also at the end); 0 disables periodic ones."""
+    seed: int = 0
+    """Seeds the agent, the replay sampler, exploration and the environments' resets."""
+    log_dir: str = "runs/sas"
+    """Where progress.csv, TensorBoard events and checkpoint.pt go."""
+    log_every_updates: int = 100
+    """Updates between TensorBoard loss scalars."""
+    progress_bar: bool = True
+    """Show a tqdm bar over primitive steps."""
+    tensorboard: bool = True
+    """Write TensorBoard events next to the CSV."""
+
+    def __post_init__(self) -> None:
+        for name in ("total_steps", "eval_every", "eval_episodes", "log_every_updates"):
+            if getattr(self, name) < 1:
+                msg = f"{name} must be >= 1, got {getattr(self, name)}"
+                raise ConfigError(msg)
+        if self.checkpoint_every < 0:
+            msg = f"checkpoint_every must be >= 0, got {self.checkpoint_every}"
+            raise ConfigError(msg)
+
+
+class RunLogger:
+    """progress.csv (one row per evaluation) plus optional TensorBoard scalars."""
+
+    def __init__(self, log_dir: Path, *, tensorboard: bool, append: bool) -> None:
+        log_dir.mkdir(parents=True, exist_ok=True)
+        self.csv_path = log_dir / "progress.csv"
+        fresh = not (append and self.csv_path.exists())
+        self._csv = self.csv_path.open("w" if fresh else "a", newline="")
+        self._writer = csv.DictWriter(self._csv, fieldnames=EVAL_FIELDS)
+        if fresh:
+            self._writer.writeheader()
+            self._csv.flush()
+        self._tb: Any = None
+        if tensorboard:
+            from torch.utils.tensorboard import SummaryWriter  # lazy: pulls in tensorboard
+
+            self._tb = SummaryWriter(str(log_dir))
+
+    def scalars(self, values: dict[str, float], step: int) -> None:
+        if self._tb is not None:
+            for key, value in values.items():
+                self._tb.add_scalar(key, value, step)
+
+    def evaluation(self, row: dict[str, float]) -> None:
+        self._writer.writerow({k: row[k] for k in EVAL_FIELDS})
+        self._csv.flush()
+        self.scalars({"eval/success_rate": row["success_rate"], "eval/mean_return": row["mean_return"]},
+                     int(row["step"]))
+
+    def close(self) -> None:
+        self._csv.close()
+        if self._tb is not None:
+            self._tb.close()
+
+
+def episode_success(terminated: bool, info: dict[str, Any]) -> bool:  # noqa: FBT001
+    """Goal reached: the env's ``success`` flag if it reports one, else termination."""
+    return bool(info.get("success", terminated))
+
+
+def evaluate(env: SkillEnv, act: Callable[[np.ndarray], int], episodes: int, seed: int,
+             reset_options: dict[str, Any] | None = None) -> dict[str, float]:
+    """Run ``episodes`` deterministic episodes; success rate, mean return, mean primitive length."""
+    successes, returns, lengths = [], [], []
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed + i, options=reset_options)
+        total, steps, done, ok = 0.0, 0, False, False
+        while not done:
+            obs, reward, terminated, truncated, info = env.step(act(obs))
+            total += float(reward)
+            steps += int(info["primitive_steps"])
+            done = terminated or truncated
+            ok = episode_success(terminated, info) if done else ok
+        successes.append(ok)
+        returns.append(total)
+        lengths.append(steps)
+    return {"success_rate": float(np.mean(successes)), "mean_return": float(np.mean(returns)),
+            "mean_length": float(np.mean(lengths))}
+
+
+class DiscreteTrainer:
+    """SAC-discrete on a :class:`SkillEnv` (SaS skills, or length-1 primitives as the baseline).
+
+    Args:
+        make_env: builds a fresh :class:`SkillEnv` (called twice: training and evaluation).
+        sac: agent hyperparameters.
+        config: budgets, logging and checkpoints.
+        reset_options: passed to every ``reset`` (e.g. start and goal cells).
+        resume: continue from ``log_dir/checkpoint.pt`` if it exists.
+    """
+
+    def __init__(self, make_env: Callable[[], SkillEnv], sac: SacConfig, config: TrainConfig, *,
+                 reset_options: dict[str, Any] | None = None, resume: bool = False) -> None:
+        self.config = config
+        self.sac = sac
+        self.reset_options = reset_options
+        self.env = make_env()
+        self.eval_env = make_env()
+        self.log_dir = Path(config.log_dir)
+        self.checkpoint_path = self.log_dir / CHECKPOINT_NAME
+        obs_dim = int(np.prod(self.env.observation_space.shape))  # type: ignore[arg-type]
+        n_actions = int(self.env.action_space.n)
+        self.state: dict[str, Any] = {"step": 0, "episodes": 0, "next_eval": config.eval_every,
+                                      "next_checkpoint": config.checkpoint_every or config.total_steps + 1,
+                                      "explore_rng": None}
+        resumed = False
+        if resume and self.checkpoint_path.exists():
+            agent, buf, extra = SacDiscrete.load_with_extra(self.checkpoint_path, device=sac.device)
+            if (agent.obs_dim, agent.n_actions) != (obs_dim, n_actions) or buf is None:
+                msg = (f"{self.checkpoint_path}: agent is {agent.obs_dim}→{agent.n_actions} with "
+                       f"{'no' if buf is None else 'a'} replay buffer; this run needs {obs_dim}→{n_actions} with one")
+                raise ConfigError(msg)
+            self.agent, self.buffer = agent, buf
+            self.state.update(extra.get("trainer", {}))
+            resumed = True
+        else:
+            self.agent = SacDiscrete(obs_dim, n_actions, sac, seed=config.seed)
+            self.buffer = ReplayBuffer(obs_dim, sac.buffer_size, seed=config.seed, device=sac.device)
+        self.explore_rng = np.random.default_rng(config.seed + 2)
+        if self.state.get("explore_rng") is not None:
+            self.explore_rng.bit_generator.state = self.state["explore_rng"]
+        self.logger = RunLogger(self.log_dir, tensorboard=config.tensorboard, append=resumed)
+        self.resumed = resumed
+
+    def save_checkpoint(self) -> None:
+        self.state["explore_rng"] = dict(self.explore_rng.bit_generator.state)
+        self.agent.save(self.checkpoint_path, replay=self.buffer, extra={"trainer": dict(self.state)})
+
+    def run(self) -> list[dict[str, float]]:
+        """Train until ``total_steps`` primitive steps; returns the evaluation rows of this run."""
+        cfg, sac, st = self.config, self.sac, self.state
+        rows: list[dict[str, float]] = []
+        start = time.perf_counter()
+        bar = None
+        if cfg.progress_bar:
+            from tqdm import tqdm
+
+            bar = tqdm(total=cfg.total_steps, initial=st["step"], unit="step", dynamic_ncols=True)
+        obs, _ = self.env.reset(seed=cfg.seed + 1_000_003 * (st["episodes"] + 1), options=self.reset_options)
+        ep_return, ep_len = 0.0, 0
+        try:
+            while st["step"] < cfg.total_steps:
+                if len(self.buffer) < sac.learning_starts:
+                    skill = int(self.explore_rng.integers(self.agent.n_actions))
+                else:
+                    skill = int(self.agent.predict(obs))
+                next_obs, reward, terminated, truncated, info = self.env.step(skill)
+                r, d = smdp_return(info["rewards"], sac.gamma, terminated,
+                                   authors_release=sac.authors_release_returns)
+                self.buffer.add(obs, skill, r, d, next_obs)
+                n = int(info["primitive_steps"])
+                st["step"] += n
+                ep_return += float(reward)
+                ep_len += n
+                if bar is not None:
+                    bar.update(n)
+                if len(self.buffer) >= max(sac.learning_starts, 1):
+                    for _ in range(sac.updates_per_transition):
+                        metrics = self.agent.update(self.buffer.sample(sac.batch_size))
+                        if self.agent.num_updates % cfg.log_every_updates == 0:
+                            self.logger.scalars(metrics, st["step"])
+                if terminated or truncated:
+                    st["episodes"] += 1
+                    self.logger.scalars({"charts/episode_return": ep_return, "charts/episode_length": ep_len,
+                                         "charts/success": float(episode_success(terminated, info))}, st["step"])
+                    obs, _ = self.env.reset(seed=cfg.seed + 1_000_003 * (st["episodes"] + 1),
+                                            options=self.reset_options)
+                    ep_return, ep_len = 0.0, 0
+                else:
+                    obs = next_obs
+                final = st["step"] >= cfg.total_steps
+                if st["step"] >= st["next_eval"] or final:
+                    rows.append(self._evaluate(start))
+                    while st["next_eval"] <= st["step"]:
+                        st["next_eval"] += cfg.eval_every
+                if st["step"] >= st["next_checkpoint"] or final:
+                    self.save_checkpoint()
+                    while st["next_checkpoint"] <= st["step"] and cfg.checkpoint_every:
+                        st["next_checkpoint"] += cfg.checkpoint_every
+        finally:
+            if bar is not None:
+                bar.close()
+        return rows
+
+    def _evaluate(self, start: float) -> dict[str, float]:
+        st = self.state
+        result = evaluate(self.eval_env, lambda o: int(self.agent.predict(o, deterministic=True)),
+                          self.config.eval_episodes, seed=self.config.seed + 7_919, reset_options=self.reset_options)
+        row = {"step": st["step"], "episodes": st["episodes"], "updates": self.agent.num_updates,
+               **result, "wall_s": time.perf_counter() - start}
+        elapsed = max(row["wall_s"], 1e-9)
+        self.logger.scalars({"charts/updates": self.agent.num_updates}, st["step"])
+        self.logger.evaluation(row)
+        row["sps"] = st["step"] / elapsed
+        return row
+
+    def close(self) -> None:
+        self.logger.close()
+        self.env.close()
+        self.eval_env.close()

@@ -1,0 +1,245 @@
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from torch.nn import functional as F  # noqa: N812
+
+from sas_ros.errors import CheckpointError, ConfigError
+from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete, SkillPolicy
+from sas_ros.rl.sac_discrete import StackedMLP
+
+SMALL = SacConfig(hidden=(32, 32), batch_size=16, learning_starts=0, buffer_size=1000)
+
+
+def _filled_buffer(obs_dim: int, n_actions: int, n: int = 200, seed: int = 0) -> ReplayBuffer:
+    rng = np.random.default_rng(seed)
+    buf = ReplayBuffer(obs_dim, 1000, seed=seed)
+    for _ in range(n):
+        buf.add(rng.normal(size=obs_dim), int(rng.integers(n_actions)), float(rng.random() < 0.2),
+                float(rng.choice([0.0, 0.99, 0.99**4])), rng.normal(size=obs_dim))
+    return buf
+
+
+def _reference_forward(net: StackedMLP, flat: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+    h = x.unsqueeze(0).expand(net.n, -1, -1)
+    layers = net._views(flat)  # noqa: SLF001 - the reference uses the same layout
+    for i, (w, b) in enumerate(layers):
+        h = h @ w + b
+        if i < len(layers) - 1:
+            h = torch.relu(h)
+    return h
+
+
+def test_stacked_mlp_backward_matches_autograd() -> None:
+    net = StackedMLP(2, 5, (7, 6), 3, torch.Generator().manual_seed(0))
+    x = torch.randn(9, 5)
+    grad_out = torch.randn(2, 9, 3)
+    out, inputs = net.forward_train(x)
+    net.backward(grad_out, inputs)
+    flat = net.flat.detach().clone().requires_grad_(True)
+    ref = _reference_forward(net, flat, x)
+    torch.testing.assert_close(out, ref.detach())
+    (ref * grad_out).sum().backward()
+    torch.testing.assert_close(net.flat.grad, flat.grad)
+
+
+def test_update_gradients_match_autograd_sac_discrete_losses() -> None:
+    """The closed-form critic, actor and temperature gradients equal autograd on the textbook losses."""
+    agent = SacDiscrete(4, 3, SMALL, seed=1)
+    buf = _filled_buffer(4, 3)
+    for _ in range(3):  # move away from the initial point
+        agent.update(buf.sample(16))
+    batch = buf.sample(16)
+    obs, action, reward, discount, next_obs = batch
+    actor_flat = agent.actor.flat.detach().clone().requires_grad_(True)
+    critic_flat = agent.critic.flat.detach().clone().requires_grad_(True)
+    target_flat = agent.critic_target.flat.detach().clone()
+    log_alpha = agent.log_alpha.detach().clone().requires_grad_(True)
+    alpha = log_alpha.detach().exp()
+    with torch.no_grad():
+        next_logp = F.log_softmax(_reference_forward(agent.actor, actor_flat, next_obs)[0], -1)
+        q_next = _reference_forward(agent.critic_target, target_flat, next_obs).min(0).values
+        y = reward + discount * (next_logp.exp() * (q_next - alpha * next_logp)).sum(-1)
+    q = _reference_forward(agent.critic, critic_flat, obs)
+    qf_loss = F.mse_loss(q[0].gather(1, action[:, None]).squeeze(1), y) + F.mse_loss(
+        q[1].gather(1, action[:, None]).squeeze(1), y)
+    qf_loss.backward()
+    logp = F.log_softmax(_reference_forward(agent.actor, actor_flat, obs)[0], -1)
+    actor_loss = (logp.exp() * (alpha * logp - q.detach().min(0).values)).sum(-1).mean()
+    actor_loss.backward()
+    entropy = -(logp.exp() * logp).sum(-1).mean().detach()
+    (log_alpha.exp() * (entropy - agent.target_entropy)).backward()
+
+    metrics = agent.update(batch)
+    torch.testing.assert_close(agent.critic.flat.grad, critic_flat.grad, rtol=1e-4, atol=1e-6)
+    torch.testing.assert_close(agent.actor.flat.grad, actor_flat.grad, rtol=1e-4, atol=1e-6)
+    torch.testing.assert_close(agent.log_alpha.grad, log_alpha.grad)
+    assert metrics["losses/qf_loss"] == pytest.approx(qf_loss.item(), rel=1e-5)
+    assert metrics["losses/actor_loss"] == pytest.approx(actor_loss.item(), rel=1e-5, abs=1e-6)
+
+
+def test_update_metrics_and_target_polyak() -> None:
+    cfg = SacConfig(hidden=(16,), batch_size=8, tau=0.5)
+    agent = SacDiscrete(4, 3, cfg, seed=0)
+    before = agent.critic_target.flat.clone()
+    metrics = agent.update(_filled_buffer(4, 3).sample(8))
+    assert set(metrics) >= {"losses/qf1_loss", "losses/qf2_loss", "losses/actor_loss", "losses/alpha",
+                            "losses/alpha_loss", "losses/entropy"}
+    assert all(math.isfinite(v) for v in metrics.values())
+    assert agent.num_updates == 1
+    torch.testing.assert_close(agent.critic_target.flat, 0.5 * before + 0.5 * agent.critic.flat)
+    assert agent.target_entropy == pytest.approx(0.98 * math.log(3))
+
+
+def test_fixed_temperature_stays() -> None:
+    agent = SacDiscrete(4, 3, SacConfig(hidden=(16,), autotune=False, initial_alpha=0.2), seed=0)
+    agent.update(_filled_buffer(4, 3).sample(8))
+    assert agent.alpha == pytest.approx(0.2)
+
+
+def test_predict_single_and_batch() -> None:
+    agent = SacDiscrete(4, 5, SMALL, seed=0)
+    a = agent.predict(np.zeros(4))
+    assert isinstance(a, int) and 0 <= a < 5
+    batch = agent.predict(np.zeros((7, 4)), deterministic=True)
+    assert isinstance(batch, np.ndarray) and batch.shape == (7,)
+    with pytest.raises(ConfigError, match="shape"):
+        agent.predict(np.zeros(3))
+
+
+def _train(seed: int) -> tuple[SacDiscrete, np.ndarray]:
+    agent = SacDiscrete(4, 3, SMALL, seed=seed)
+    buf = _filled_buffer(4, 3, seed=seed)
+    agent.learn(buf, 20)
+    obs = np.random.default_rng(0).normal(size=(50, 4))
+    return agent, np.array([agent.predict(o) for o in obs])
+
+
+def test_same_seed_same_actions() -> None:
+    # SB3-style (tests/test_deterministic.py): train twice from one seed, compare the sampled actions
+    a1, actions1 = _train(3)
+    a2, actions2 = _train(3)
+    assert np.array_equal(actions1, actions2)
+    torch.testing.assert_close(a1.actor.flat, a2.actor.flat, rtol=0, atol=0)
+    _, actions3 = _train(4)
+    assert not np.array_equal(actions1, actions3)
+
+
+def test_policy_weights_roundtrip_matches_agent() -> None:
+    agent = SacDiscrete(4, 6, SMALL, seed=0)
+    agent.learn(_filled_buffer(4, 6), 5)
+    policy = SkillPolicy.from_weights(agent.policy_weights())
+    assert policy.version == agent.num_updates == 5
+    assert (policy.obs_dim, policy.n_actions) == (4, 6)
+    obs = np.random.default_rng(1).normal(size=(20, 4)).astype(np.float32)
+    with torch.no_grad():
+        ref = agent.actor(torch.from_numpy(obs))[0].numpy()
+    np.testing.assert_allclose(policy.logits(obs), ref, rtol=1e-5, atol=1e-5)
+    assert [policy.act(o) for o in obs] == list(agent.predict(obs, deterministic=True))
+    sampled = {policy.act(obs[0], deterministic=False) for _ in range(200)}
+    assert sampled <= set(range(6)) and len(sampled) > 1
+
+
+def _blob(**arrays: np.ndarray) -> bytes:
+    out = io.BytesIO()
+    np.savez(out, **arrays)  # type: ignore[arg-type]
+    return out.getvalue()
+
+
+def test_policy_weights_rejects_malformed() -> None:
+    good = dict(np.load(io.BytesIO(SacDiscrete(4, 3, SMALL).policy_weights())))
+    with pytest.raises(CheckpointError, match="npz"):
+        SkillPolicy.from_weights(b"not a zip")
+    with pytest.raises(CheckpointError, match="format"):
+        SkillPolicy.from_weights(_blob(**{**good, "format": np.array(99)}))
+    with pytest.raises(CheckpointError, match="lack"):
+        SkillPolicy.from_weights(_blob(**{k: v for k, v in good.items() if k != "version"}))
+    with pytest.raises(CheckpointError, match="layer 1"):
+        SkillPolicy.from_weights(_blob(**{**good, "w1": np.zeros((5, 5), dtype=np.float32)}))
+    with pytest.raises(CheckpointError, match="non-finite"):
+        SkillPolicy.from_weights(_blob(**{**good, "b0": np.full_like(good["b0"], np.nan)}))
+    # object arrays need pickle, which the loader refuses
+    with pytest.raises(CheckpointError):
+        SkillPolicy.from_weights(_blob(**{**good, "w0": np.array([object()], dtype=object)}))
+
+
+def test_checkpoint_roundtrip_resumes_identically(tmp_path: Path) -> None:
+    agent = SacDiscrete(4, 3, SMALL, seed=0)
+    buf = _filled_buffer(4, 3)
+    agent.learn(buf, 5)
+    path = tmp_path / "ckpt.pt"
+    agent.save(path, replay=buf, extra={"step": 123})
+    loaded, loaded_buf, extra = SacDiscrete.load_with_extra(path)
+    assert extra == {"step": 123}
+    assert loaded_buf is not None and len(loaded_buf) == len(buf)
+    assert loaded.num_updates == 5 and loaded.config == agent.config
+    # continuing both gives the same weights (optimiser moments, temperature and sampler restored)
+    agent.learn(buf, 3)
+    loaded.learn(loaded_buf, 3)
+    torch.testing.assert_close(loaded.actor.flat, agent.actor.flat, rtol=0, atol=0)
+    torch.testing.assert_close(loaded.critic_target.flat, agent.critic_target.flat, rtol=0, atol=0)
+    assert loaded.alpha == agent.alpha
+    assert loaded.predict(np.zeros(4)) == agent.predict(np.zeros(4))
+
+
+def test_checkpoint_without_replay(tmp_path: Path) -> None:
+    SacDiscrete(4, 3, SMALL).save(tmp_path / "c.pt")
+    agent, buf = SacDiscrete.load(tmp_path / "c.pt")
+    assert buf is None and agent.n_actions == 3
+
+
+def test_load_rejects_malformed(tmp_path: Path) -> None:
+    with pytest.raises(CheckpointError, match="does not exist"):
+        SacDiscrete.load(tmp_path / "missing.pt")
+    (tmp_path / "junk.pt").write_bytes(b"\x00junk")
+    with pytest.raises(CheckpointError, match="not a readable"):
+        SacDiscrete.load(tmp_path / "junk.pt")
+    torch.save({"agent": {"format": "other/v0"}}, tmp_path / "other.pt")
+    with pytest.raises(CheckpointError, match="format"):
+        SacDiscrete.load(tmp_path / "other.pt")
+    state = torch.load(_saved(tmp_path), weights_only=True)
+    del state["agent"]["critic"]
+    torch.save(state, tmp_path / "partial.pt")
+    with pytest.raises(CheckpointError, match="malformed"):
+        SacDiscrete.load(tmp_path / "partial.pt")
+
+
+def _saved(tmp_path: Path) -> Path:
+    path = tmp_path / "ok.pt"
+    SacDiscrete(4, 3, SMALL).save(path)
+    return path
+
+
+class _Evil:
+    def __reduce__(self) -> tuple[object, tuple[str]]:
+        return (print, ("pwned",))
+
+
+def test_load_refuses_arbitrary_pickle(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    torch.save({"agent": _Evil()}, tmp_path / "evil.pt")
+    with pytest.raises(CheckpointError):
+        SacDiscrete.load(tmp_path / "evil.pt")
+    assert "pwned" not in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [({"gamma": 1.5}, "gamma"), ({"tau": 0.0}, "tau"), ({"hidden": ()}, "hidden"),
+     ({"target_entropy_scale": 0.0}, "target_entropy_scale"), ({"batch_size": 0}, "batch_size"),
+     ({"device": "nonsense"}, "device"), ({"learning_starts": -1}, "learning_starts")],
+)
+def test_config_validation(kwargs: dict[str, object], match: str) -> None:
+    with pytest.raises(ConfigError, match=match):
+        SacConfig(**kwargs)  # type: ignore[arg-type]
+
+
+def test_config_from_dict() -> None:
+    assert SacConfig.from_dict({"hidden": [8, 8]}).hidden == (8, 8)
+    assert SacConfig.from_dict(SacConfig().to_dict()) == SacConfig()
+    with pytest.raises(ConfigError, match="unknown"):
+        SacConfig.from_dict({"lr_actor": 1.0})
