@@ -68,6 +68,8 @@ class CollectConfig:
     """rosbag2 storage: 'mcap' or 'sqlite3'."""
     compression: str | None = "zstd"
     """'zstd' (file compression) or None."""
+    contact_forces: bool = True
+    """AntMaze only: keep the 78 contact-force values in the observation (False: 27 + 4 values)."""
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
@@ -104,7 +106,7 @@ class CollectSummary:
         return self.transitions / self.seconds if self.seconds > 0 else 0.0
 
 
-def default_task(env_id: str, max_episode_steps: int | None = None) -> MazeTask:
+def default_task(env_id: str, max_episode_steps: int | None = None, *, contact_forces: bool = True) -> MazeTask:
     """The task of ``env_id`` with the env's own step limit unless given (cells drawn per episode)."""
     steps = max_episode_steps
     if steps is None:
@@ -114,7 +116,13 @@ def default_task(env_id: str, max_episode_steps: int | None = None) -> MazeTask:
 
         _register()
         steps = spec(env_id).max_episode_steps or 1000
-    return MazeTask(env_id=env_id, start_cell=None, goal_cell=None, max_episode_steps=int(steps))
+    return MazeTask(
+        env_id=env_id,
+        start_cell=None,
+        goal_cell=None,
+        max_episode_steps=int(steps),
+        include_cfrc_ext_in_observation=contact_forces,
+    )
 
 
 class CdrTemplate:
@@ -235,7 +243,7 @@ def collect(
         BagError: ``out`` exists or cannot be written.
         ConfigError: an invalid configuration.
     """
-    task = default_task(config.env_id, config.max_episode_steps)
+    task = default_task(config.env_id, config.max_episode_steps, contact_forces=config.contact_forces)
     env = make_env(task)
     rng = np.random.default_rng(config.seed)
     expert = make_expert(env, noise=config.noise, rng=np.random.default_rng([config.seed, 1]))

@@ -27,6 +27,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--noise", type=float, default=0.0, help="Gaussian action noise sigma")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--max-episode-steps", type=int, default=None, help="default: the env's own limit")
+    parser.add_argument(
+        "--no-contact-forces", action="store_true", help="AntMaze: leave the 78 contact forces out of the observation",
+    )
     parser.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
     parser.add_argument("--compression", choices=("zstd", "none"), default="zstd")
     parser.add_argument("--out", type=Path, required=True, help="rosbag2 directory to create (must not exist)")
@@ -44,6 +47,7 @@ def main(args: list[str] | None = None) -> int:
             seed=ns.seed,
             max_episode_steps=ns.max_episode_steps,
             storage=ns.storage,
+            contact_forces=not ns.no_contact_forces,
             compression=None if ns.compression == "none" else ns.compression,
         )
         with tqdm(total=config.episodes, unit="ep", desc=config.env_id) as bar:

@@ -7,6 +7,7 @@ import pytest
 
 from sas_ros.data.experts import (
     AntExpertConfig,
+    AntMazeExpert,
     PointExpertConfig,
     PointMazeExpert,
     free_cells,
@@ -85,4 +86,26 @@ def test_point_expert_waypoints_end_at_the_goal() -> None:
     assert len(waypoints) == len(shortest_path(env.unwrapped.maze.maze_map, (6, 1), (1, 6))) - 1
     action = expert.act(obs)
     assert action.shape == (2,) and np.abs(action).max() <= 1.0
+    env.close()
+
+
+def test_ant_expert_walks_and_reaches_goals_in_medium() -> None:
+    successes, travelled = run_episodes("AntMaze_Medium-v5", episodes=8, noise=0.1)
+    assert np.mean(successes) >= 0.3
+    assert np.mean(np.asarray(travelled) >= 3.0) >= 0.8
+
+
+def test_ant_expert_gait_targets_stay_in_joint_ranges() -> None:
+    env = make_env(MazeTask(env_id="AntMaze_UMaze-v5", start_cell=(3, 1), goal_cell=(1, 1)))
+    expert = make_expert(env, rng=np.random.default_rng(0))
+    model = env.unwrapped.ant_env.model
+    ranges = np.asarray([model.jnt_range[j] for j in range(1, 9)])
+    assert sim_dt(env) == pytest.approx(0.05)
+    assert isinstance(expert, AntMazeExpert)
+    assert expert.params()["type"] == "ant_gait"
+    for error in (-2.0, -0.2, 0.0, 0.3, 2.0):
+        for step in range(20):
+            expert._time = step * 0.05  # noqa: SLF001 - sweep the gait phase
+            targets = expert.joint_targets(error)
+            assert np.all(targets >= ranges[:, 0] - 1e-9) and np.all(targets <= ranges[:, 1] + 1e-9)
     env.close()

@@ -325,6 +325,14 @@ def test_bundled_bag_loads() -> None:
     assert np.abs(demos.all_actions()).max() <= 1.0
 
 
+def test_bundled_ant_bag_loads() -> None:
+    demos = load_demonstrations(BUNDLED.parent / "ant_maze_umaze_diverse")
+    assert (len(demos.episodes), demos.num_transitions) == (12, 5515)
+    assert (demos.obs_dim, demos.action_dim) == (109, 8)
+    assert demos.provenance["metadata"]["expert"]["type"] == "ant_gait"
+    assert summarize(demos)["action_rate_hz"] == pytest.approx(20.0)
+
+
 # --- Minari and npz -----------------------------------------------------------------------------
 
 
