@@ -14,9 +14,10 @@ from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
 import yaml
+from rosbags.interfaces import MessageDefinitionFormat
 from rosbags.rosbag2 import Reader, ReaderError, Writer, WriterError
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
 from sas_ros.errors import BagError
 
@@ -169,7 +170,7 @@ def read_messages(path: Path | str, topics: Iterable[str] | None = None) -> Iter
     Raises:
         BagError: the bag is missing or corrupt, or a requested topic is absent.
     """
-    store = typestore()
+    store = _typestore_for(path, topics)
     for message in read_raw_messages(path, topics):
         try:
             decoded = store.deserialize_cdr(message.message, message.msgtype)
@@ -177,6 +178,52 @@ def read_messages(path: Path | str, topics: Iterable[str] | None = None) -> Iter
             msg = f"bag {path}: topic {message.topic} at t={message.timestamp_ns / 1e9:.6f}: undecodable: {err}"
             raise BagError(msg) from err
         yield BagMessage(message.topic, message.msgtype, message.timestamp_ns, decoded)
+
+
+def _typestore_for(path: Path | str, topics: Iterable[str] | None) -> Typestore:
+    """The Kilted typestore, extended by the bag's own definitions of types it lacks (custom messages)."""
+    store = typestore()
+    wanted = None if topics is None else set(topics)
+    with _open_reader(path) as reader:
+        unknown = [
+            c for c in reader.connections
+            if (wanted is None or c.topic in wanted) and c.msgtype not in store.types
+        ]
+        if not unknown:
+            return store
+        extended = get_typestore(Stores.ROS2_KILTED)
+        for connection in unknown:
+            definition = connection.msgdef
+            try:
+                if definition.format == MessageDefinitionFormat.MSG:
+                    types = get_types_from_msg(definition.data, connection.msgtype)
+                elif definition.format == MessageDefinitionFormat.IDL:
+                    types = _types_from_idl(definition.data)
+                else:
+                    types = {}
+                extended.register({k: v for k, v in types.items() if k not in extended.fielddefs})
+            except Exception as err:  # rosbags raises several parser errors
+                msg = f"bag {path}: topic {connection.topic}: cannot parse the definition of {connection.msgtype}: {err}"
+                raise BagError(msg) from err
+            if connection.msgtype not in extended.types:
+                msg = (
+                    f"bag {path}: topic {connection.topic}: type {connection.msgtype} is not a ROS 2 Kilted type "
+                    "and the bag carries no definition of it"
+                )
+                raise BagError(msg)
+    return extended
+
+
+def _types_from_idl(text: str) -> dict[str, Any]:
+    """Types of an IDL definition, or of rosbag2's concatenation of several (``=====...`` + ``IDL: name``)."""
+    separator = "=" * 80 + "\n"
+    if not text.startswith(f"{separator}IDL: "):
+        return dict(get_types_from_idl(text))
+    types: dict[str, Any] = {}
+    for block in text.split(separator)[1:]:
+        _, idl = block.split("\n", 1)
+        types.update(get_types_from_idl(idl))
+    return types
 
 
 def read_raw_messages(path: Path | str, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
@@ -206,10 +253,10 @@ class _open_reader:  # noqa: N801 - used like a function
             self.reader = Reader(self.path)
             self.reader.open()
         except ReaderError as err:
-            msg = f"cannot read bag {self.path}: {err}"
+            msg = f"cannot read bag {self.path}: {err}{_damage_hint(self.path)}"
             raise BagError(msg) from err
         except Exception as err:  # rosbags raises plain errors on some corrupt files
-            msg = f"cannot read bag {self.path} (corrupt?): {type(err).__name__}: {err}"
+            msg = f"cannot read bag {self.path} (corrupt?): {type(err).__name__}: {err}{_damage_hint(self.path)}"
             raise BagError(msg) from err
 
     def __enter__(self) -> Reader:
@@ -217,3 +264,10 @@ class _open_reader:  # noqa: N801 - used like a function
 
     def __exit__(self, *exc: object) -> None:
         self.reader.close()
+
+
+def _damage_hint(path: Path) -> str:
+    """Why a bag that exists may fail to open: truncated or damaged storage files, or no bag at all."""
+    if path.is_dir() and not (path / "metadata.yaml").is_file():
+        return " (no metadata.yaml: not a rosbag2 directory)"
+    return " (the file is truncated or damaged, e.g. a recording that was not closed)"
