@@ -89,6 +89,10 @@ class Merge:
 
 ProgressFn = Callable[[int, int], None]
 
+TIE_TOLERANCE = 1e-9
+"""Distances d within this relative margin of the best are ties (broken by pair or id order):
+mathematically equal distances can differ in the last bits depending on summation order."""
+
 
 def episode_ends(lengths: Sequence[int] | IntArray) -> IntArray:
     """For every step of the concatenated episodes, the (exclusive) end step of its episode.
@@ -103,19 +107,31 @@ def episode_ends(lengths: Sequence[int] | IntArray) -> IntArray:
 
 
 def occurrence_q(prefix: FloatArray, obs: FloatArray, starts: IntArray, length: IntArray | int) -> FloatArray:
-    """q of each occurrence: (1/L) * sum_{r<L} (o_{s+r} - o_s), from a prefix sum of ``obs``.
+    """q of each occurrence, (1/L) * sum_{r<L} (o_{s+r} - o_s), as an (n, D) array.
 
-    ``prefix[t]`` is ``obs[:t].sum(0)``. Example (obs = 0, 1, 3, 6 in one dimension,
-    the occurrence of length 3 at step 1 has q = ((1-1) + (3-1) + (6-1)) / 3 = 7/3):
+    ``obs`` is stored transposed, (D, steps), and ``prefix[:, t]`` is ``obs[:, :t].sum(1)``
+    (a row-wise prefix sum is several times faster than a column-wise one). Example
+    (obs = 0, 1, 3, 6 in one dimension; the occurrence of length 3 at step 1 has
+    q = ((1-1) + (3-1) + (6-1)) / 3 = 7/3):
 
-        >>> o = np.array([[0.0], [1.0], [3.0], [6.0]])
-        >>> p = np.concatenate([np.zeros((1, 1)), np.cumsum(o, axis=0)])
+        >>> o = np.array([[0.0, 1.0, 3.0, 6.0]])
+        >>> p = prefix_sum(o)
         >>> occurrence_q(p, o, np.array([1]), 3).round(6).tolist()
         [[2.333333]]
     """
     length_arr = np.asarray(length, dtype=np.int64)
-    window = prefix[starts + length_arr] - prefix[starts]
-    return window / np.broadcast_to(length_arr, starts.shape)[:, None] - obs[starts]
+    window = prefix[:, starts + length_arr] - prefix[:, starts]
+    window /= length_arr
+    window -= obs[:, starts]
+    return np.ascontiguousarray(window.T)
+
+
+def prefix_sum(obs: FloatArray) -> FloatArray:
+    """(D, steps + 1) row-wise prefix sums of a (D, steps) array, with a leading zero column."""
+    prefix = np.empty((obs.shape[0], obs.shape[1] + 1))
+    prefix[:, 0] = 0.0
+    np.cumsum(obs, axis=1, out=prefix[:, 1:])
+    return prefix
 
 
 def mahalanobis(q: FloatArray, mean: FloatArray, cov: FloatArray, epsilon: float) -> FloatArray:
@@ -139,7 +155,7 @@ def population_cov(q: FloatArray) -> FloatArray:
 class _Corpus:
     """Token sequences of all episodes, indexed by the first primitive step of each token."""
 
-    def __init__(self, labels: IntArray, lengths: IntArray, vocab_cap: int, obs: FloatArray | None) -> None:
+    def __init__(self, labels: IntArray, lengths: IntArray, vocab_cap: int, obs: FloatArray) -> None:
         n = len(labels)
         self.V = vocab_cap
         self.tok = labels.astype(np.int64, copy=True)  # meaningful only at token starts
@@ -148,10 +164,8 @@ class _Corpus:
         starts = np.cumsum(lengths) - lengths
         self.prev = np.arange(-1, n - 1, dtype=np.int64)  # start of the previous token, -1 at episode start
         self.prev[starts] = -1
-        self.obs = obs
-        self.prefix: FloatArray | None = None
-        if obs is not None:
-            self.prefix = np.concatenate([np.zeros((1, obs.shape[1])), np.cumsum(obs, axis=0)])
+        self.obs = obs  # (D, steps)
+        self.prefix = prefix_sum(obs)
         order = np.argsort(self.tok, kind="stable")
         bounds = np.searchsorted(self.tok[order], np.arange(vocab_cap + 1))
         self.pos: list[IntArray] = [order[bounds[t] : bounds[t + 1]] for t in range(vocab_cap)]
@@ -164,12 +178,10 @@ class _Corpus:
         begin inside ``tokens`` (the callers guarantee it).
         """
         tok, tlen = self.tok, self.tlen
-        nxt = tokens + tlen[tok[tokens]]
-        idx = np.searchsorted(tokens, nxt)
-        inside = idx < len(tokens)
-        inside[inside] = tokens[idx[inside]] == nxt[inside]
-        keep = inside & (nxt < self.ep_end[tokens])
-        left, right = tokens[keep], nxt[keep]
+        nxt = tokens[:-1] + tlen[tok[tokens[:-1]]]
+        # next(t) is in ``tokens`` iff it is the following element (no token starts in between)
+        keep = (tokens[1:] == nxt) & (nxt < self.ep_end[tokens[:-1]])
+        left, right = tokens[:-1][keep], nxt[keep]
         lt, rt = tok[left], tok[right]
         same = lt == rt
         if same.any():
@@ -233,7 +245,8 @@ class _Corpus:
         last_b = b_pos[hi_b - 1] if a != b else a_pos[hi_a - 1]
         after = last_b + lb
         pieces.append(after[after < self.ep_end[last_b]])
-        return np.unique(np.concatenate(pieces))
+        merged = np.sort(np.concatenate(pieces), kind="stable")  # sorted runs: timsort merges them
+        return merged[np.r_[True, merged[1:] != merged[:-1]]]
 
     def apply(self, a: int, b: int, z: int, occ: IntArray) -> None:
         """Retokenise: every occurrence in ``occ`` becomes token ``z``."""
@@ -277,6 +290,7 @@ class _PairTable:
         self.qsum = None if q_dims is None else np.zeros((vocab_cap * vocab_cap, q_dims))
 
     def add(self, corpus: _Corpus, tokens: IntArray, sign: int) -> None:
+        """Add (sign +1) or remove (-1) the counted pairs among ``tokens``."""
         left, codes = corpus.pairs(tokens)
         if len(codes) == 0:
             return
@@ -285,16 +299,25 @@ class _PairTable:
         first = np.flatnonzero(np.r_[True, codes[1:] != codes[:-1]])
         uniq = codes[first]
         self.count[uniq] += sign * np.diff(np.r_[first, len(codes)])
-        if self.qsum is not None:
-            assert corpus.prefix is not None and corpus.obs is not None
-            starts = left[order]
-            lengths = corpus.tlen[uniq // corpus.V] + corpus.tlen[uniq % corpus.V]
-            q = occurrence_q(corpus.prefix, corpus.obs, starts, np.repeat(lengths, np.diff(np.r_[first, len(codes)])))
-            sums = np.add.reduceat(q, first, axis=0)
+        if self.qsum is None:
+            return
+        # q in position order (sequential reads), summed per pair code in chunks (bounded temporaries)
+        lengths = corpus.tlen[corpus.tok[left]] + corpus.tlen[corpus.tok[left + corpus.tlen[corpus.tok[left]]]]
+        for lo in range(0, len(left), _CHUNK):
+            hi = min(lo + _CHUNK, len(left))
+            q = occurrence_q(corpus.prefix, corpus.obs, left[lo:hi], lengths[lo:hi])
+            chunk_codes = corpus.tok[left[lo:hi]] * corpus.V + corpus.tok[left[lo:hi] + corpus.tlen[corpus.tok[left[lo:hi]]]]
+            sub = np.argsort(chunk_codes, kind="stable")
+            chunk_codes = chunk_codes[sub]
+            starts = np.flatnonzero(np.r_[True, chunk_codes[1:] != chunk_codes[:-1]])
+            sums = np.add.reduceat(q[sub], starts, axis=0)
             if sign > 0:
-                self.qsum[uniq] += sums
+                self.qsum[chunk_codes[starts]] += sums
             else:
-                self.qsum[uniq] -= sums
+                self.qsum[chunk_codes[starts]] -= sums
+
+
+_CHUNK = 1 << 16
 
 
 def train_merges(
@@ -320,7 +343,8 @@ def train_merges(
         method: ``"freq"`` picks the pair with most occurrences, ``"dist"`` the pair whose
             mean occurrence q is farthest (Mahalanobis, covariance + epsilon I) from the q
             of the subwords merged so far (mean 0 and covariance I before the first merge).
-        obs: (steps, D) observations feeding q; None gives q of dimension 0.
+        obs: (steps, D) observations feeding q; None gives q of dimension 0. Passing the
+            transpose of a C-ordered (D, steps) array avoids a copy.
         epsilon: ridge of the covariance (dist).
         min_occurrences: pairs occurring fewer times are never merged.
         max_length: pairs whose subword would exceed this many steps are never merged.
@@ -329,17 +353,23 @@ def train_merges(
     Returns:
         The merges in order; fewer than ``n_max - k`` when no pair qualifies any more.
 
-    Ties are broken towards the smallest pair (left id, then right id), so the result is
-    a deterministic function of the input.
+    Ties are broken towards the smallest pair (left id, then right id); for dist, distances
+    within ``TIE_TOLERANCE`` (relative) of the maximum count as tied. The result is a
+    deterministic function of the input.
     """
     labels = np.asarray(labels, dtype=np.int64)
     lengths = np.asarray(lengths, dtype=np.int64)
-    obs_arr = np.zeros((len(labels), 0)) if obs is None else np.ascontiguousarray(obs, dtype=np.float64)
-    corpus = _Corpus(labels, lengths, n_max, obs_arr)
+    # stored (D, steps); an F-ordered (steps, D) input (e.g. ``x.T`` of a (D, steps) array) is not copied
+    obs_t = np.zeros((0, len(labels))) if obs is None else np.asarray(obs, dtype=np.float64).T
+    if obs_t.shape[1] != len(labels):
+        msg = f"obs has {obs_t.shape[1]} steps for {len(labels)} labels; pass it as (steps, D)"
+        raise ValueError(msg)
+    obs_t = np.ascontiguousarray(obs_t)
+    corpus = _Corpus(labels, lengths, n_max, obs_t)
     corpus.tlen[:k] = 1
-    table = _PairTable(n_max, obs_arr.shape[1] if method == "dist" else None)
+    q_dims = obs_t.shape[0]
+    table = _PairTable(n_max, q_dims if method == "dist" else None)
     table.add(corpus, np.arange(len(labels), dtype=np.int64), +1)
-    q_dims = obs_arr.shape[1]
     merged_q: list[FloatArray] = []
     q_mean, q_cov = np.zeros(q_dims), np.eye(q_dims)
     wanted = n_max - k
@@ -359,12 +389,14 @@ def train_merges(
             assert table.qsum is not None
             cand_q = table.qsum[candidates] / table.count[candidates, None]
             d = mahalanobis(cand_q, q_mean, q_cov, epsilon)
-            best = int(candidates[np.argmax(d)])
+            top = d.max()
+            # first of the (near-)tied maxima = smallest pair; the tolerance absorbs summation order
+            best = int(candidates[np.argmax(d >= top - TIE_TOLERANCE * max(1.0, abs(float(top))))])
         a, b = divmod(best, n_max)
         occ = corpus.occurrences(a, b)
         assert len(occ) == table.count[best], (a, b, len(occ), table.count[best])
         length = int(corpus.tlen[a] + corpus.tlen[b])
-        q = occurrence_q(corpus.prefix, obs_arr, occ, length).mean(axis=0)  # type: ignore[arg-type]
+        q = occurrence_q(corpus.prefix, corpus.obs, occ, length).mean(axis=0)
         if method == "freq":
             score = float(len(occ))
         else:

@@ -44,7 +44,7 @@ def discretize(
     Example:
         >>> acts = np.array([[0.0, 0.0], [0.1, 0.0], [5.0, 5.0], [5.1, 5.0]])
         >>> d = discretize(acts, 2, seed=0)
-        >>> d.labels[0] == d.labels[1] != d.labels[2] == d.labels[3]
+        >>> bool(d.labels[0] == d.labels[1] != d.labels[2] == d.labels[3])
         True
 
     Raises:

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from sas_ros.skills.bpe import mahalanobis, population_cov
+from sas_ros.skills.bpe import TIE_TOLERANCE, mahalanobis, population_cov
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -89,7 +89,8 @@ def prune_dist(candidates: Sequence[Candidate], n_min: int, epsilon: float) -> l
 
     Repeatedly removes the entry whose q is closest (Mahalanobis, population covariance
     + epsilon I) to the mean of the remaining entries' q, recomputing mean and covariance
-    after each removal. Ties: least frequent, then highest id first.
+    after each removal. Ties (distances within ``TIE_TOLERANCE``, relative): least
+    frequent, then highest id first.
 
     Example: the two primitives (q = 0) sit at the mean side; the outlier survives:
 
@@ -104,6 +105,7 @@ def prune_dist(candidates: Sequence[Candidate], n_min: int, epsilon: float) -> l
         d = mahalanobis(q, q.mean(axis=0), population_cov(q), epsilon)
         counts = np.asarray([c.count for c in alive])
         ids = np.asarray([c.token_id for c in alive])
-        worst = int(np.lexsort((-ids, counts, d))[0])
-        del alive[worst]
+        tied = d <= d.min() + TIE_TOLERANCE * max(1.0, abs(float(d.min())))
+        order = np.lexsort((-ids, counts, ~tied))  # among the (near-)tied smallest: fewest, then highest id
+        del alive[int(order[0])]
     return sorted(c.token_id for c in alive)

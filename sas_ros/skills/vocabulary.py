@@ -213,11 +213,11 @@ def _parse(data: dict[str, Any]) -> Vocabulary:
     skills = []
     for index, entry in enumerate(data["skills"]):
         ids = tuple(int(i) for i in entry["primitive_ids"])
-        actions = np.asarray(entry["actions"], dtype=np.float64).reshape(len(ids), centroids.shape[1])
-        q = np.asarray(entry["q"], dtype=np.float64).reshape(len(obs_dims))
         if not ids or min(ids) < 0 or max(ids) >= len(centroids) or entry["length"] != len(ids):
             msg = f"skill {index}: primitive ids {list(ids)} / length {entry['length']} inconsistent with k={len(centroids)}"
             raise SkillVocabError(msg)
+        actions = np.asarray(entry["actions"], dtype=np.float64).reshape(len(ids), centroids.shape[1])
+        q = np.asarray(entry["q"], dtype=np.float64).reshape(len(obs_dims))
         if not np.array_equal(actions, centroids[list(ids)]):
             msg = f"skill {index}: actions differ from the centroids of its primitive ids"
             raise SkillVocabError(msg)
@@ -296,10 +296,8 @@ def build_vocabulary(
         ConfigError: k or obs_dims do not fit the data.
         SkillVocabError: fewer distinct actions than k.
     """
-    report: ProgressCallback | None = _tqdm_progress() if progress is True else (progress or None)
     k = config.resolved_k(demos.action_dim)
     obs_dims = config.resolved_obs_dims(demos.obs_dim)
-    seconds: dict[str, float] = {}
 
     start = time.perf_counter()
     disc = discretize(
@@ -310,13 +308,67 @@ def build_vocabulary(
         n_init=config.kmeans_n_init,
         max_iter=config.kmeans_max_iter,
     )
-    seconds["kmeans"] = time.perf_counter() - start
+    kmeans_seconds = time.perf_counter() - start
 
-    start = time.perf_counter()
     lengths = np.asarray([len(e.actions) for e in demos.episodes], dtype=np.int64)
-    obs = np.concatenate([e.observations[:, list(obs_dims)] for e in demos.episodes], axis=0)
-    merges = train_merges(
+    obs_t = np.empty((len(obs_dims), int(lengths.sum())))  # (D, steps): the layout the merger keeps
+    all_dims = obs_dims == tuple(range(demos.obs_dim))
+    offset = 0
+    for episode in demos.episodes:
+        chosen = episode.observations if all_dims else episode.observations[:, list(obs_dims)]
+        obs_t[:, offset : offset + len(chosen)] = chosen.T
+        offset += len(chosen)
+    provenance = dict(demos.provenance)
+    provenance.update(
+        episodes=len(demos.episodes),
+        transitions=demos.num_transitions,
+        content_sha256=demos.content_hash(),
+    )
+    vocab = vocabulary_from_labels(
         disc.labels,
+        lengths,
+        disc.centroids,
+        obs_t.T,
+        config,
+        obs_dims=obs_dims,
+        provenance=provenance,
+        progress=progress,
+    )
+    assert vocab.stage_seconds is not None
+    object.__setattr__(vocab, "stage_seconds", {"kmeans": kmeans_seconds, **vocab.stage_seconds})
+    return vocab
+
+
+def vocabulary_from_labels(  # noqa: PLR0913 - the stages after k-means, exposed for tests and benchmarks
+    labels: npt.NDArray[np.int64],
+    lengths: npt.NDArray[np.int64],
+    centroids: FloatArray,
+    obs: FloatArray,
+    config: VocabConfig,
+    *,
+    obs_dims: tuple[int, ...] | None = None,
+    provenance: dict[str, Any] | None = None,
+    progress: ProgressCallback | bool | None = None,
+) -> Vocabulary:
+    """Merge and prune already-discretised episodes (Algorithm 1 after k-means).
+
+    Args:
+        labels: primitive label of every step, episodes concatenated.
+        lengths: steps of each episode.
+        centroids: (k, action_dim) primitive actions.
+        obs: (steps, D) observations feeding q (already restricted to the chosen dims).
+        config: the parameters (``k``, ``obs_dims``, seed and standardize are not used here).
+        obs_dims: recorded in the vocabulary; default ``range(D)``.
+        provenance: recorded in the vocabulary.
+        progress: as for :func:`build_vocabulary`.
+    """
+    report: ProgressCallback | None = _tqdm_progress() if progress is True else (progress or None)
+    k = len(centroids)
+    obs_dims = tuple(range(obs.shape[1])) if obs_dims is None else obs_dims
+    seconds: dict[str, float] = {}
+    start = time.perf_counter()
+    merges = train_merges(
+        labels,
         lengths,
         k,
         config.n_max,
@@ -330,7 +382,8 @@ def build_vocabulary(
     seconds["merge"] = time.perf_counter() - start
     if len(merges) < config.n_max - k:
         log.warning(
-            "only %d of %d merges possible (no pair left with >= %d occurrences%s); vocabulary has %d entries, not n_max=%d",
+            "only %d of %d merges possible (no pair left with >= %d occurrences%s); "
+            "vocabulary has %d entries, not n_max=%d",
             len(merges),
             config.n_max - k,
             config.min_occurrences,
@@ -341,7 +394,7 @@ def build_vocabulary(
 
     start = time.perf_counter()
     seqs = _expand(k, merges)
-    primitive_counts = np.bincount(disc.labels, minlength=k)
+    primitive_counts = np.bincount(labels, minlength=k)
     zero_q = np.zeros(len(obs_dims))
     candidates = [Candidate(i, seqs[i], int(primitive_counts[i]), zero_q) for i in range(k)]
     candidates += [Candidate(m.new_id, seqs[m.new_id], m.count, m.q) for m in merges]
@@ -363,7 +416,7 @@ def build_vocabulary(
         merge = by_id.get(token_id)
         skills.append(
             Skill(
-                actions=disc.centroids[list(ids)],
+                actions=centroids[list(ids)],
                 primitive_ids=ids,
                 count=int(primitive_counts[token_id]) if merge is None else merge.count,
                 q=zero_q.copy() if merge is None else merge.q,
@@ -371,19 +424,12 @@ def build_vocabulary(
                 token_id=token_id,
             ),
         )
-    provenance = dict(demos.provenance)
-    provenance.update(
-        episodes=len(demos.episodes),
-        transitions=demos.num_transitions,
-        content_sha256=demos.content_hash(),
-    )
-    provenance = json.loads(json.dumps(provenance, default=str))  # what a reload will see
     return Vocabulary(
         skills=tuple(skills),
         config=config,
-        centroids=disc.centroids,
+        centroids=np.asarray(centroids, dtype=np.float64),
         obs_dims=obs_dims,
         merges=tuple((m.left, m.right) for m in merges),
-        provenance=provenance,
+        provenance=json.loads(json.dumps(provenance or {}, default=str)),  # what a reload will see
         stage_seconds=seconds,
     )

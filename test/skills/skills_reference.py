@@ -78,3 +78,48 @@ def reference_merges(episodes, k, n_max, *, method="freq", obs=None, epsilon=1e-
                 t += length[tok]
             seqs[e], starts[e] = new_ids, new_st
     return out
+
+
+def _contains(inner, outer):
+    """Contiguous containment via string search on a separator-joined encoding."""
+    enc = lambda seq: "," + ",".join(map(str, seq)) + ","  # noqa: E731
+    return enc(inner) in enc(outer)
+
+
+def reference_prune_freq(entries, n_min):
+    """entries: list of (token_id, primitive_ids, count). Same rule as docs/algorithm.md, written naively."""
+    alive = [e for e in entries]
+    visited = set()
+
+    def value(e):  # least valuable sorts first
+        return (len(e[1]), e[2], -e[0])
+
+    while len(alive) > n_min:
+        pending = [e for e in alive if e[0] not in visited]
+        if not pending:
+            alive.remove(min(alive, key=value))
+            continue
+        outer = min(pending, key=lambda e: (-len(e[1]), -e[2], e[0]))
+        visited.add(outer[0])
+        inside = [e for e in alive if e[0] != outer[0] and len(e[1]) <= len(outer[1]) and _contains(e[1], outer[1])]
+        for e in sorted(inside, key=value):
+            if len(alive) <= n_min:
+                break
+            alive.remove(e)
+    return sorted(e[0] for e in alive)
+
+
+def reference_prune_dist(entries, n_min, epsilon):
+    """entries: list of (token_id, count, q). Recompute mean and covariance from scratch each round."""
+    alive = list(entries)
+    while len(alive) > n_min:
+        qs = np.array([e[2] for e in alive], dtype=float).reshape(len(alive), -1)
+        dims = qs.shape[1]
+        mean = qs.mean(axis=0)
+        cov = np.cov(qs.T, bias=True).reshape(dims, dims) if len(alive) > 1 else np.zeros((dims, dims))
+        prec = np.linalg.inv(cov + epsilon * np.eye(dims))
+        d = [float((q - mean) @ prec @ (q - mean)) for q in qs]
+        lo = min(d)
+        tied = [e for e, di in zip(alive, d) if di <= lo + 1e-9 * max(1.0, abs(lo))]
+        alive.remove(min(tied, key=lambda e: (e[1], -e[0])))
+    return sorted(e[0] for e in alive)

@@ -1,0 +1,73 @@
+"""``vocab_show``: print a skill vocabulary file as a table.
+
+Example::
+
+    vocab_show vocab.json
+    vocab_show vocab.json --actions     # also each skill's action sequence
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from sas_ros.errors import SasError
+from sas_ros.skills import Vocabulary
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="vocab_show", description=__doc__.splitlines()[0])
+    parser.add_argument("path", type=Path, help="vocabulary JSON written by vocab_builder or Vocabulary.save")
+    parser.add_argument("--actions", action="store_true", help="print every skill's action sequence too")
+    parser.add_argument("--width", type=int, default=40, help="characters of primitive ids shown per skill")
+    return parser
+
+
+def _clip(text: str, width: int) -> str:
+    return text if len(text) <= width else text[: max(width - 3, 0)] + "..."
+
+
+def format_table(vocab: Vocabulary, *, width: int = 40, actions: bool = False) -> str:
+    """The vocabulary as a fixed-width text table, preceded by a summary."""
+    stats = vocab.stats()
+    cfg = vocab.config
+    prov = vocab.provenance
+    lines = [
+        f"method {vocab.method}  k={vocab.k}  n_max={cfg.n_max}  n_min={cfg.n_min}  epsilon={cfg.epsilon:g}  "
+        f"seed={cfg.seed}  merges={len(vocab.merges)}",
+        f"skills {stats['n_skills']}  length {stats['length_mean']:.2f} +- {stats['length_std']:.2f}  "
+        f"(max {stats['length_max']})  primitives kept {stats['n_primitives']}",
+        f"source: {prov.get('episodes', '?')} episodes, {prov.get('transitions', '?')} transitions, "
+        f"sha256 {str(prov.get('content_sha256', '?'))[:12]}",
+        "",
+        f"{'id':>4} {'token':>6} {'len':>4} {'count':>8} {'score':>11} {'|q|':>9}  primitive ids",
+    ]
+    for skill_id, skill in enumerate(vocab.skills):
+        score = "-" if skill.score is None else f"{skill.score:.4g}"
+        ids = " ".join(map(str, skill.primitive_ids))
+        lines.append(
+            f"{skill_id:>4} {skill.token_id:>6} {skill.length:>4} {skill.count:>8} {score:>11} "
+            f"{float(np.linalg.norm(skill.q)):>9.4g}  {_clip(ids, width)}",
+        )
+        if actions:
+            for step in skill.actions:
+                lines.append("            " + " ".join(f"{v:+.3f}" for v in step))
+    return "\n".join(lines)
+
+
+def main(args: list[str] | None = None) -> int:
+    ns = build_parser().parse_args(args)
+    try:
+        vocab = Vocabulary.load(ns.path)
+    except SasError as err:
+        print(f"vocab_show: {err}", file=sys.stderr)
+        return 1
+    print(format_table(vocab, width=ns.width, actions=ns.actions))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,220 @@
+"""Building, saving and loading vocabularies; bad input."""
+
+from __future__ import annotations
+
+import json
+import logging
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from skills_reference import reference_merges, reference_prune_dist, reference_prune_freq
+
+from sas_ros.data.demos import Demonstrations, Episode
+from sas_ros.errors import ConfigError, SkillVocabError
+from sas_ros.skills import FORMAT_VERSION, VocabConfig, Vocabulary, build_vocabulary, vocabulary_from_labels
+
+
+def _demos(n_episodes=6, steps=60, action_dim=2, obs_dim=3, seed=0, scale=1.0):
+    rng = np.random.default_rng(seed)
+    episodes = []
+    for _ in range(n_episodes):
+        actions = np.clip(np.cumsum(rng.normal(0, 0.3, (steps, action_dim)), axis=0), -1, 1) * scale
+        obs = np.cumsum(rng.normal(0, 0.1, (steps, obs_dim)), axis=0)
+        episodes.append(Episode(actions=actions, observations=obs))
+    return Demonstrations(tuple(episodes), {"source": "test", "bag": "/nowhere"})
+
+
+@pytest.fixture(scope="module")
+def demos():
+    return _demos()
+
+
+@pytest.fixture(scope="module", params=["freq", "dist"])
+def vocab(request, demos):
+    return build_vocabulary(demos, VocabConfig(method=request.param, n_max=20, n_min=8))
+
+
+def test_vocabulary_shape_and_contents(vocab, demos):
+    assert len(vocab) == 8
+    assert vocab.k == 4 == 2 * demos.action_dim
+    assert vocab.action_dim == 2
+    assert len(vocab.merges) == 16
+    for skill in vocab.skills:
+        assert skill.actions.shape == (skill.length, 2)
+        assert skill.actions.dtype == np.float64
+        np.testing.assert_array_equal(skill.actions, vocab.centroids[list(skill.primitive_ids)])
+        assert skill.q.shape == (3,)
+        assert skill.count >= 1
+    assert [s.token_id for s in vocab.skills] == sorted(s.token_id for s in vocab.skills)
+    stats = vocab.stats()
+    assert stats["n_skills"] == 8
+    assert stats["length_mean"] == pytest.approx(np.mean([s.length for s in vocab.skills]))
+    assert set(stats["stage_seconds"]) == {"kmeans", "merge", "prune"}
+    assert vocab.provenance["episodes"] == 6
+    assert vocab.provenance["transitions"] == 360
+    assert vocab.provenance["content_sha256"] == demos.content_hash()
+    assert vocab.provenance["source"] == "test"
+    np.testing.assert_array_equal(vocab.decode([0, 1]), np.concatenate([vocab[0].actions, vocab[1].actions]))
+
+
+def test_json_round_trip_is_exact(vocab, tmp_path):
+    text = vocab.to_json()
+    again = Vocabulary.from_json(text)
+    assert again == vocab
+    assert again.to_json() == text
+    for a, b in zip(again.skills, vocab.skills):
+        assert a.actions.tobytes() == b.actions.tobytes()
+        assert a.q.tobytes() == b.q.tobytes()
+        assert a.score == b.score
+    path = vocab.save(tmp_path / "vocab.json")
+    loaded = Vocabulary.load(path)
+    assert loaded == vocab
+    assert loaded.config == vocab.config
+    assert loaded.stage_seconds is None
+    data = json.loads(text)
+    assert data["version"] == FORMAT_VERSION
+    assert data["method"] == vocab.method
+    assert "pickle" not in text
+
+
+def test_same_input_same_file_bit_for_bit(demos):
+    cfg = VocabConfig(method="dist", n_max=20, n_min=8, seed=3)
+    assert build_vocabulary(demos, cfg).to_json() == build_vocabulary(demos, cfg).to_json()
+
+
+def test_progress_callback_sees_every_merge(demos):
+    seen = []
+    build_vocabulary(demos, VocabConfig(n_max=10, n_min=4), progress=lambda *a: seen.append(a))
+    assert seen[-1] == ("merge", 6, 6)
+    assert len(seen) == 6
+
+
+def test_standardize_reports_centroids_in_action_units():
+    demos = _demos(scale=1.0)
+    big = Demonstrations(
+        tuple(Episode(actions=e.actions * np.array([1000.0, 1.0]), observations=e.observations) for e in demos.episodes)
+    )
+    vocab = build_vocabulary(big, VocabConfig(n_max=10, n_min=4, standardize=True))
+    assert np.abs(vocab.centroids[:, 0]).max() > 10  # original scale, not standardised
+    assert np.abs(vocab.centroids[:, 0]).max() <= 1000
+
+
+def test_obs_dims_select_what_feeds_q(demos):
+    vocab = build_vocabulary(demos, VocabConfig(method="dist", n_max=12, n_min=6, obs_dims=(0, 2)))
+    assert vocab.obs_dims == (0, 2)
+    assert all(s.q.shape == (2,) for s in vocab.skills)
+    with pytest.raises(ConfigError, match="out of range"):
+        build_vocabulary(demos, VocabConfig(obs_dims=(5,)))
+
+
+def test_too_few_distinct_actions_is_a_clear_error():
+    episodes = tuple(Episode(actions=np.zeros((10, 2)), observations=np.zeros((10, 1))) for _ in range(3))
+    with pytest.raises(SkillVocabError, match="distinct clusters"):
+        build_vocabulary(Demonstrations(episodes), VocabConfig(n_max=8, n_min=4))
+
+
+def test_k_above_n_max_is_a_config_error(demos):
+    with pytest.raises(ConfigError, match="exceeds n_max"):
+        build_vocabulary(demos, VocabConfig(n_max=3, n_min=2))
+
+
+def test_data_too_small_for_n_max_logs_and_returns(caplog):
+    demos = _demos(n_episodes=1, steps=6)
+    with caplog.at_level(logging.WARNING, logger="sas_ros.skills.vocabulary"):
+        vocab = build_vocabulary(demos, VocabConfig(n_max=60, n_min=50, k=2))
+    assert "merges possible" in caplog.text
+    assert "fewer than n_min" in caplog.text
+    assert len(vocab) == 2 + len(vocab.merges) < 50
+
+
+@pytest.mark.parametrize(
+    ("mutate", "match"),
+    [
+        (lambda d: d.update(version=99), "version 99 is not supported"),
+        (lambda d: d.update(format="other"), "not a skill vocabulary"),
+        (lambda d: d.pop("skills"), "malformed"),
+        (lambda d: d["skills"][0].update(actions=[[9.0, 9.0]] * d["skills"][0]["length"]), "differ from the centroids"),
+        (lambda d: d["skills"][0].update(primitive_ids=[99]), "inconsistent"),
+        (lambda d: d["config"].update(n_min=1000), "invalid config"),
+        (lambda d: d.update(skills=[]), "no skills"),
+        (lambda d: d.update(centroids=[[1.0]]), "centroids"),
+        (lambda d: d["skills"][0].update(score="high"), "score"),
+    ],
+)
+def test_loading_rejects_bad_files(vocab, mutate, match):
+    data = json.loads(vocab.to_json())
+    mutate(data)
+    with pytest.raises(SkillVocabError, match=match):
+        Vocabulary.from_json(json.dumps(data))
+
+
+def test_loading_rejects_non_json_and_missing_files(tmp_path):
+    with pytest.raises(SkillVocabError, match="not valid JSON"):
+        Vocabulary.from_json("{nope")
+    with pytest.raises(SkillVocabError, match="not a skill vocabulary"):
+        Vocabulary.from_json("[1, 2]")
+    with pytest.raises(SkillVocabError, match="cannot read"):
+        Vocabulary.load(tmp_path / "missing.json")
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(1, 3),
+    st.lists(st.lists(st.integers(0, 2), min_size=2, max_size=25), min_size=1, max_size=3),
+    st.integers(0, 10),
+    st.integers(1, 8),
+    st.sampled_from(["freq", "dist"]),
+    st.integers(0, 2**32 - 1),
+)
+def test_pipeline_after_kmeans_matches_reference(k, episodes, extra, n_min, method, seed):
+    episodes = [[t % k for t in e] for e in episodes]
+    labels = np.concatenate([np.asarray(e, dtype=np.int64) for e in episodes])
+    rng = np.random.default_rng(seed)
+    obs = [rng.normal(size=(len(e), 2)) for e in episodes]
+    n_max = k + extra
+    cfg = VocabConfig(method=method, k=k, n_max=n_max, n_min=min(n_min, n_max), epsilon=1e-3)
+    centroids = np.arange(2.0 * k).reshape(k, 2)
+    vocab = vocabulary_from_labels(labels, np.array([len(e) for e in episodes]), centroids, np.concatenate(obs), cfg)
+
+    ref = reference_merges(episodes, k, n_max, method=method, obs=obs, epsilon=1e-3)
+    seqs = {i: (i,) for i in range(k)}
+    counts = {i: int(np.sum(labels == i)) for i in range(k)}
+    qs = {i: np.zeros(2) for i in range(k)}
+    for a, b, z, count, _length, q, _score in ref:
+        seqs[z], counts[z], qs[z] = seqs[a] + seqs[b], count, q
+    ids = sorted(seqs)
+    if len(ids) > cfg.n_min:
+        if method == "freq":
+            ids = reference_prune_freq([(i, seqs[i], counts[i]) for i in ids], cfg.n_min)
+        else:
+            ids = reference_prune_dist([(i, counts[i], qs[i]) for i in ids], cfg.n_min, 1e-3)
+    assert [s.token_id for s in vocab.skills] == ids
+    assert [s.primitive_ids for s in vocab.skills] == [seqs[i] for i in ids]
+    assert [s.count for s in vocab.skills] == [counts[i] for i in ids]
+
+
+def test_skills_import_without_rclpy():
+    code = (
+        "import sys; sys.modules['rclpy'] = None; sys.modules['std_msgs'] = None\n"
+        "import sas_ros.skills, sas_ros.skills.vocabulary, sas_ros.skills.bpe, sas_ros.skills.prune\n"
+        "import sas_ros.tools.vocab_show\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_vocab_show_prints_a_table(vocab, tmp_path, capsys):
+    from sas_ros.tools.vocab_show import main
+
+    path = vocab.save(tmp_path / "v.json")
+    assert main([str(path), "--actions"]) == 0
+    out = capsys.readouterr().out
+    assert f"method {vocab.method}" in out
+    assert out.count("\n") > len(vocab)
+    bad = tmp_path / "bad.json"
+    bad.write_text("{}")
+    assert main([str(bad)]) == 1
+    assert "not a skill vocabulary" in capsys.readouterr().err
