@@ -8,9 +8,10 @@ Messages are built as rosbags dataclasses and serialized directly; no rclpy.
 
 from __future__ import annotations
 
+import os
 import struct
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 from dataclasses import replace as dataclasses_replace
 from pathlib import Path
@@ -27,11 +28,12 @@ from sas_ros.data.layout import (
     COMMAND_TOPIC,
     JOINT_STATES_TOPIC,
     TASK_GOAL_TOPIC,
+    TASK_STATE_HEADER,
     TASK_STATE_TOPIC,
     Fields,
     TaskState,
 )
-from sas_ros.errors import ConfigError
+from sas_ros.errors import BagError, ConfigError
 from sas_ros.sim.mazes import Cell, MazeTask, flatten_observation, make_env, reset_options
 
 FloatArray = npt.NDArray[np.float64]
@@ -223,11 +225,214 @@ def joint_layout(env: Any) -> tuple[list[str], Callable[[], tuple[FloatArray, Fl
     return ["ball_x", "ball_y"], lambda: (data.qpos[:2].copy(), data.qvel[:2].copy())
 
 
+@dataclass(frozen=True)
+class EpisodeRecord:
+    """One expert episode of T steps, as simulated (index 0 = right after the reset)."""
+
+    episode: int
+    start_cell: Cell
+    goal_cell: Cell
+    goal: FloatArray
+    """(2,) goal position."""
+    observations: FloatArray
+    """(T+1, obs_dim) flat task observations."""
+    actions: FloatArray
+    """(T, action_dim) applied actions."""
+    rewards: FloatArray
+    """(T,) reward of each step."""
+    success: npt.NDArray[np.bool_]
+    """(T,) the env's success flag after each step."""
+    terminated: bool
+    truncated: bool
+    joint_position: FloatArray
+    """(T+1, J) ``/joint_states`` positions."""
+    joint_velocity: FloatArray
+    """(T+1, J) ``/joint_states`` velocities."""
+
+    @property
+    def steps(self) -> int:
+        return len(self.actions)
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """What the bag writer needs to know about the simulation."""
+
+    task: MazeTask
+    dt_ns: int
+    joint_names: list[str]
+    expert: dict[str, Any]
+    obs_dim: int
+    action_dim: int
+
+
+class ExpertRunner:
+    """Runs the scripted expert of ``config`` episode after episode (deterministic for a seed)."""
+
+    def __init__(self, config: CollectConfig) -> None:
+        self.config = config
+        task = default_task(config.env_id, config.max_episode_steps, contact_forces=config.contact_forces)
+        self.env = make_env(task)
+        self._rng = np.random.default_rng(config.seed)
+        self.expert = make_expert(self.env, noise=config.noise, rng=np.random.default_rng([config.seed, 1]))
+        self._cells = free_cells(self.env.unwrapped.maze.maze_map)
+        names, self._read_joints = joint_layout(self.env)
+        spaces = self.env.observation_space.spaces  # type: ignore[attr-defined]
+        self.info = RunInfo(
+            task=task,
+            dt_ns=round(sim_dt(self.env) * 1e9),
+            joint_names=names,
+            expert=self.expert.params(),
+            obs_dim=int(sum(int(np.prod(space.shape)) for space in spaces.values())),
+            action_dim=int(self.env.action_space.shape[0]),  # type: ignore[index]
+        )
+
+    def close(self) -> None:
+        self.env.close()
+
+    def episodes(self) -> Iterator[EpisodeRecord]:
+        config, task, env = self.config, self.info.task, self.env
+        for episode in range(config.episodes):
+            if config.mode == "diverse":
+                i, j = self._rng.choice(len(self._cells), size=2, replace=False)
+                start_cell, goal_cell = self._cells[int(i)], self._cells[int(j)]
+            else:
+                start_cell, goal_cell = _fixed_cells(config.env_id)
+            obs, _ = env.reset(
+                seed=config.seed if episode == 0 else None,
+                options=reset_options(task, start_cell, goal_cell),
+            )
+            self.expert.reset(obs)
+            observations, actions, rewards, successes = [flatten_observation(obs)], [], [], []
+            position, velocity = self._read_joints()
+            positions, velocities = [position], [velocity]
+            goal = np.asarray(obs["desired_goal"], dtype=np.float64).copy()
+            while True:
+                action = self.expert.act(obs)
+                obs, reward, terminated, truncated, info = env.step(action)
+                actions.append(action)
+                rewards.append(float(reward))
+                successes.append(bool(info.get("success", False)))
+                observations.append(flatten_observation(obs))
+                position, velocity = self._read_joints()
+                positions.append(position)
+                velocities.append(velocity)
+                if terminated or truncated:
+                    break
+            yield EpisodeRecord(
+                episode=episode,
+                start_cell=start_cell,
+                goal_cell=goal_cell,
+                goal=goal,
+                observations=np.asarray(observations),
+                actions=np.asarray(actions, dtype=np.float64),
+                rewards=np.asarray(rewards),
+                success=np.asarray(successes, dtype=bool),
+                terminated=bool(terminated),
+                truncated=bool(truncated),
+                joint_position=np.asarray(positions),
+                joint_velocity=np.asarray(velocities),
+            )
+
+
+class EpisodeBagWriter:
+    """Writes :class:`EpisodeRecord` s into an open :class:`BagWriter` in the sas_ros/v1 layout."""
+
+    def __init__(self, bag: BagWriter, info: RunInfo) -> None:
+        self.bag = bag
+        self.info = info
+        self.total_steps = 0
+        for topic, msgtype in TOPIC_TYPES.items():
+            bag.add_topic(topic, msgtype)
+        build = _Messages(info.joint_names)
+        self._build = build
+        zeros_state, state_fields = TaskState(0, 0, 0.0, False, False, False, np.zeros(info.obs_dim)).pack()
+        self._state_fields = state_fields
+        joints = len(info.joint_names)
+        self._state = CdrTemplate(build.multiarray(zeros_state, state_fields), TOPIC_TYPES[TASK_STATE_TOPIC],
+                                  ("data",), stamped=False)
+        self._command = CdrTemplate(build.multiarray(np.zeros(info.action_dim), [("action", info.action_dim)]),
+                                    TOPIC_TYPES[COMMAND_TOPIC], ("data",), stamped=False)
+        zeros = np.zeros(joints)
+        self._joints = CdrTemplate(build.joint_state(0, zeros, zeros, np.zeros(info.action_dim)),
+                                   TOPIC_TYPES[JOINT_STATES_TOPIC], ("position", "velocity", "effort"), stamped=True)
+        self._clock = CdrTemplate(build.clock(0), TOPIC_TYPES[CLOCK_TOPIC], (), stamped=True)
+
+    def write(self, record: EpisodeRecord) -> None:
+        """Goal and reset state, then per step: command, the state after it (with joints and clock)."""
+        bag, dt_ns = self.bag, self.info.dt_ns
+        t_ns = self.total_steps * dt_ns
+        bag.write(TASK_GOAL_TOPIC, t_ns, self._build.goal(t_ns, record.goal))
+        header = np.zeros((record.steps + 1, len(TASK_STATE_HEADER)))
+        header[:, 0] = record.episode
+        header[:, 1] = np.arange(record.steps + 1)
+        header[1:, 2] = record.rewards
+        header[-1, 3] = record.terminated
+        header[-1, 4] = record.truncated
+        header[1:, 5] = record.success
+        states = np.concatenate((header, record.observations), axis=1)
+        efforts = np.concatenate((np.zeros((1, self.info.action_dim)), record.actions))
+        for step in range(record.steps + 1):
+            t_ns = (self.total_steps + step) * dt_ns
+            bag.write_raw(TASK_STATE_TOPIC, t_ns, self._state.fill(None, states[step]))
+            bag.write_raw(
+                JOINT_STATES_TOPIC, t_ns,
+                self._joints.fill(t_ns, record.joint_position[step], record.joint_velocity[step], efforts[step]),
+            )
+            bag.write_raw(CLOCK_TOPIC, t_ns, self._clock.fill(t_ns))
+            if step < record.steps:
+                bag.write_raw(COMMAND_TOPIC, t_ns, self._command.fill(None, record.actions[step]))
+        self.total_steps += record.steps
+
+
+def _worker(config: CollectConfig, queue: Any) -> None:
+    """Pipeline child: simulate and hand episodes to the writing parent."""
+    try:
+        runner = ExpertRunner(config)
+        queue.put(runner.info)
+        for record in runner.episodes():
+            queue.put(record)
+        runner.close()
+        queue.put(None)
+    except BaseException as err:  # noqa: BLE001 - every failure goes back to the parent
+        queue.put(err)
+
+
+def _pipelined(config: CollectConfig) -> tuple[RunInfo, Iterator[EpisodeRecord], Callable[[], None]]:
+    import multiprocessing
+
+    methods = multiprocessing.get_all_start_methods()
+    context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+    queue = context.Queue(maxsize=32)
+    process = context.Process(target=_worker, args=(config, queue), daemon=True)
+    process.start()
+
+    def receive() -> Any:
+        item = queue.get()
+        if isinstance(item, BaseException):
+            raise item
+        return item
+
+    info = receive()
+
+    def records() -> Iterator[EpisodeRecord]:
+        while (item := receive()) is not None:
+            yield item
+
+    def stop() -> None:
+        process.join(timeout=5)
+        if process.is_alive():
+            process.terminate()
+
+    return info, records(), stop
+
+
 def collect(
     config: CollectConfig,
     out: Path | str,
     *,
     progress: Callable[[CollectSummary], None] | None = None,
+    pipeline: bool | None = None,
 ) -> CollectSummary:
     """Run the scripted expert of ``config.env_id`` and write a sas_ros/v1 bag at ``out``.
 
@@ -235,6 +440,8 @@ def collect(
         config: what to collect.
         out: the rosbag2 directory to create (must not exist).
         progress: called after each episode with the running summary.
+        pipeline: simulate in a child process while this one writes the bag (same bag content);
+            None: when the machine has more than one core and there are at least 20 episodes.
 
     Returns:
         The summary (episodes, transitions, success rate, throughput).
@@ -243,95 +450,35 @@ def collect(
         BagError: ``out`` exists or cannot be written.
         ConfigError: an invalid configuration.
     """
-    task = default_task(config.env_id, config.max_episode_steps, contact_forces=config.contact_forces)
-    env = make_env(task)
-    rng = np.random.default_rng(config.seed)
-    expert = make_expert(env, noise=config.noise, rng=np.random.default_rng([config.seed, 1]))
-    maze = env.unwrapped.maze
-    cells = free_cells(maze.maze_map)
-    dt_ns = round(sim_dt(env) * 1e9)
-    names, read_joints = joint_layout(env)
-    build = _Messages(names)
+    if pipeline is None:
+        pipeline = (os.cpu_count() or 1) > 1 and config.episodes >= 20  # noqa: PLR2004
     summary = CollectSummary(path=Path(out))
     started = time.perf_counter()
-    total_steps = 0
-    obs_dim = action_dim = 0
+    runner: ExpertRunner | None = None
+    if pipeline:
+        if Path(out).exists():  # fail before starting the child
+            msg = f"cannot create bag {out}: it exists"
+            raise BagError(msg)
+        info, records, stop = _pipelined(config)
+    else:
+        runner = ExpertRunner(config)
+        info, records, stop = runner.info, runner.episodes(), runner.close
     try:
         with BagWriter(out, storage=config.storage, compression=config.compression) as bag:
-            for topic, msgtype in TOPIC_TYPES.items():
-                bag.add_topic(topic, msgtype)
-
-            templates: dict[str, CdrTemplate] = {}
-
-            def write_fast(topic: str, t_ns: int, build_message: Callable[[], Any], *arrays: FloatArray) -> None:
-                template = templates.get(topic)
-                if template is None:
-                    message = build_message()
-                    names = {TASK_STATE_TOPIC: ("data",), COMMAND_TOPIC: ("data",), CLOCK_TOPIC: ()}
-                    template = CdrTemplate(
-                        message,
-                        TOPIC_TYPES[topic],
-                        names.get(topic, ("position", "velocity", "effort")),
-                        stamped=topic in (JOINT_STATES_TOPIC, CLOCK_TOPIC),
-                    )
-                    templates[topic] = template
-                bag.write_raw(topic, t_ns, template.fill(t_ns, *arrays))
-
-            def write_state(state: TaskState, effort: FloatArray) -> None:
-                t_ns = total_steps * dt_ns
-                if TASK_STATE_TOPIC in templates:  # same fields as state.pack(), without its per-call overhead
-                    header = (state.episode, state.step, state.reward, state.terminated, state.truncated, state.success)
-                    data, fields = np.concatenate((np.asarray(header, dtype=np.float64), state.observation)), []
-                else:
-                    data, fields = state.pack()
-                write_fast(TASK_STATE_TOPIC, t_ns, lambda: build.multiarray(data, fields), data)
-                position, velocity = read_joints()
-                write_fast(
-                    JOINT_STATES_TOPIC, t_ns, lambda: build.joint_state(t_ns, position, velocity, effort),
-                    position, velocity, effort,
-                )
-                write_fast(CLOCK_TOPIC, t_ns, lambda: build.clock(t_ns))
-
-            for episode in range(config.episodes):
-                start_cell: Cell | None
-                goal_cell: Cell | None
-                if config.mode == "diverse":
-                    i, j = rng.choice(len(cells), size=2, replace=False)
-                    start_cell, goal_cell = cells[int(i)], cells[int(j)]
-                else:
-                    start_cell, goal_cell = _fixed_cells(config.env_id)
-                obs, _ = env.reset(
-                    seed=config.seed if episode == 0 else None,
-                    options=reset_options(task, start_cell, goal_cell),
-                )
-                expert.reset(obs)
-                flat = flatten_observation(obs)
-                obs_dim = len(flat)
-                action_dim = int(env.action_space.shape[0])
-                t_ns = total_steps * dt_ns
-                bag.write(TASK_GOAL_TOPIC, t_ns, build.goal(t_ns, obs["desired_goal"]))
-                write_state(TaskState(episode, 0, 0.0, False, False, False, flat), np.zeros(action_dim))
-                steps, success = 0, False
-                while True:
-                    action = expert.act(obs)
-                    t_ns = total_steps * dt_ns
-                    write_fast(COMMAND_TOPIC, t_ns, lambda: build.multiarray(action, [("action", action_dim)]), action)
-                    obs, reward, terminated, truncated, info = env.step(action)
-                    steps += 1
-                    total_steps += 1
-                    success = bool(info.get("success", False))
-                    state = TaskState(
-                        episode, steps, float(reward), bool(terminated), bool(truncated), success,
-                        flatten_observation(obs),
-                    )
-                    write_state(state, action)
-                    if terminated or truncated:
-                        break
+            writer = EpisodeBagWriter(bag, info)
+            for record in records:
+                writer.write(record)
+                success = bool(record.success[-1])
                 summary.episodes += 1
-                summary.transitions += steps
+                summary.transitions += record.steps
                 summary.successes += int(success)
                 summary.episode_info.append(
-                    {"success": success, "steps": steps, "start_cell": list(start_cell), "goal_cell": list(goal_cell)},
+                    {
+                        "success": success,
+                        "steps": record.steps,
+                        "start_cell": list(record.start_cell),
+                        "goal_cell": list(record.goal_cell),
+                    },
                 )
                 summary.seconds = time.perf_counter() - started
                 if progress is not None:
@@ -340,18 +487,18 @@ def collect(
                 {
                     "layout": BAG_LAYOUT,
                     "env_id": config.env_id,
-                    "task": asdict(task),
+                    "task": asdict(info.task),
                     "seed": config.seed,
                     "mode": config.mode,
-                    "expert": expert.params(),
-                    "dt": dt_ns / 1e9,
-                    "obs_dim": obs_dim,
-                    "action_dim": action_dim,
+                    "expert": info.expert,
+                    "dt": info.dt_ns / 1e9,
+                    "obs_dim": info.obs_dim,
+                    "action_dim": info.action_dim,
                     "episodes": summary.episode_info,
                 },
             )
     finally:
-        env.close()
+        stop()
     summary.seconds = time.perf_counter() - started
     return summary
 

@@ -83,6 +83,15 @@ def test_collect_is_deterministic_and_fixed_mode(tmp_path: Path) -> None:
     assert [(e["start_cell"], e["goal_cell"]) for e in meta["episodes"]] == [([3, 1], [1, 1])] * 2
 
 
+def test_pipelined_collection_writes_the_same_content(tmp_path: Path) -> None:
+    config = CollectConfig(episodes=3, noise=0.1, seed=2)
+    inline = collect(config, tmp_path / "inline", pipeline=False)
+    piped = collect(config, tmp_path / "piped", pipeline=True)
+    assert piped.episode_info == inline.episode_info
+    assert load_demonstrations(tmp_path / "piped").content_hash() == load_demonstrations(tmp_path / "inline").content_hash()
+    assert read_metadata(tmp_path / "piped") == read_metadata(tmp_path / "inline")
+
+
 def test_collect_errors(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="mode 'random'"):
         CollectConfig(mode="random")
@@ -91,6 +100,10 @@ def test_collect_errors(tmp_path: Path) -> None:
     (tmp_path / "exists").mkdir()
     with pytest.raises(BagError, match="exists"):
         collect(CollectConfig(episodes=1), tmp_path / "exists")
+    with pytest.raises(BagError, match="exists"):
+        collect(CollectConfig(episodes=1), tmp_path / "exists", pipeline=True)
+    with pytest.raises(ConfigError, match="no fixed start/goal cells"):
+        collect(CollectConfig(env_id="PointMaze_Open-v3", episodes=1, mode="fixed"), tmp_path / "open", pipeline=True)
 
 
 def test_cdr_templates_match_rosbags_serialization() -> None:
