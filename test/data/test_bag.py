@@ -52,3 +52,31 @@ def test_truncated_bare_mcap_is_named(tmp_path: Path) -> None:
     path.write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 64)
     with pytest.raises(BagError, match="truncated or damaged"):
         load_demonstrations(path, TopicMapping(FieldSpec("/a"), (FieldSpec("/b"),)))
+
+
+def test_foreign_bare_mcap_with_zstd_chunks(tmp_path: Path) -> None:
+    """A bare .mcap written by another tool (mcap_ros2, zstd-compressed chunks), read by topic mapping."""
+    from mcap_ros2.writer import Writer as McapWriter
+
+    sep = "=" * 80 + "\n"
+    vector = "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n"
+    twist_def = "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular\n" + sep + vector
+    array_def = (
+        "MultiArrayLayout layout\nfloat32[] data\n" + sep + "MSG: std_msgs/MultiArrayLayout\n"
+        "MultiArrayDimension[] dim\nuint32 data_offset\n" + sep + "MSG: std_msgs/MultiArrayDimension\n"
+        "string label\nuint32 size\nuint32 stride\n"
+    )
+    path = tmp_path / "foreign.mcap"
+    with path.open("wb") as stream:
+        writer = McapWriter(stream)
+        twist = writer.register_msgdef("geometry_msgs/msg/Twist", twist_def)
+        array = writer.register_msgdef("std_msgs/msg/Float32MultiArray", array_def)
+        for i in range(5):
+            layout = {"dim": [], "data_offset": 0}
+            writer.write_message("/obs", array, {"layout": layout, "data": [float(i), 2.0]}, log_time=i * 1000 + 1)
+            velocity = {"linear": {"x": float(i), "y": 0.0, "z": 0.0}, "angular": {"x": 0.0, "y": 0.0, "z": 0.5}}
+            writer.write_message("/cmd_vel", twist, velocity, log_time=i * 1000 + 2)
+        writer.finish()
+    demos = load_demonstrations(path, TopicMapping(FieldSpec("/cmd_vel", "angular"), (FieldSpec("/obs"),)))
+    np.testing.assert_array_equal(demos.episodes[0].actions, np.tile([0.0, 0.0, 0.5], (5, 1)))
+    np.testing.assert_array_equal(demos.episodes[0].observations[:, 0], np.arange(5))
