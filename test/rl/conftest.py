@@ -7,6 +7,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pytest
+import torch
 
 
 class ChainEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -53,3 +54,13 @@ def chain_env() -> type[ChainEnv]:
 @pytest.fixture
 def chain_skills() -> list[np.ndarray]:
     return [s.copy() for s in CHAIN_SKILLS]
+
+
+@pytest.fixture(autouse=True)
+def one_torch_thread() -> object:
+    """Tiny test networks gain nothing from threads, and a busy second core makes a 2-thread pool
+    stall for ~100 ms per op; run the RL tests single-threaded."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)

@@ -1,0 +1,56 @@
+"""Learning sanity: SAC-discrete over skills solves a small sparse task within a fixed primitive-step budget."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sas_ros.rl import SacConfig, SkillEnv
+from sas_ros.rl.trainer import DiscreteTrainer, TrainConfig
+
+# A low entropy target and initial temperature: with the default 0.98·log|V| (Christodoulou 2019) the
+# temperature grows until the entropy bonus of staying alive outweighs the terminal reward of 1, and the
+# agent learns to avoid the goal after first finding it (seen on this task at scales 0.5 and 0.98).
+SAC = SacConfig(hidden=(64, 64), batch_size=64, learning_starts=200, buffer_size=20_000, lr=1e-3,
+                target_entropy_scale=0.2, initial_alpha=0.05)
+
+
+def _trainer(chain_env: type, skills: list[np.ndarray], tmp_path: Path, total_steps: int, *,
+             resume: bool = False, seed: int = 1) -> DiscreteTrainer:
+    cfg = TrainConfig(total_steps=total_steps, eval_every=2_000, eval_episodes=3, checkpoint_every=2_000,
+                      seed=seed, log_dir=str(tmp_path / "run"), progress_bar=False)
+    return DiscreteTrainer(lambda: SkillEnv(chain_env(n=16, max_steps=40), skills), SAC, cfg, resume=resume)
+
+
+def test_sac_discrete_with_skills_solves_sparse_chain(chain_env: type, chain_skills: list, tmp_path: Path) -> None:
+    # random skills reach the goal in ~1 of 8 episodes, random primitives essentially never
+    trainer = _trainer(chain_env, chain_skills, tmp_path, total_steps=8_000)
+    rows = trainer.run()
+    trainer.close()
+    assert rows[-1]["step"] >= 8_000
+    assert rows[-1]["success_rate"] == 1.0, rows
+    assert rows[-1]["mean_length"] <= 25  # shortest path 15 steps, time limit 40
+    with (tmp_path / "run" / "progress.csv").open() as f:
+        logged = list(csv.DictReader(f))
+    assert len(logged) == len(rows) and float(logged[-1]["success_rate"]) == 1.0
+    assert list((tmp_path / "run").glob("events.out.tfevents.*"))
+    assert (tmp_path / "run" / "checkpoint.pt").exists()
+
+
+def test_resume_continues_counters_and_log(chain_env: type, chain_skills: list, tmp_path: Path) -> None:
+    first = _trainer(chain_env, chain_skills, tmp_path, total_steps=2_000)
+    first.run()
+    first.close()
+    updates = first.agent.num_updates
+    second = _trainer(chain_env, chain_skills, tmp_path, total_steps=4_000, resume=True)
+    assert second.resumed and second.state["step"] >= 2_000 and second.agent.num_updates == updates
+    assert len(second.buffer) == len(first.buffer)
+    rows = second.run()
+    second.close()
+    assert rows[0]["step"] >= 4_000 and second.agent.num_updates > updates
+    with (tmp_path / "run" / "progress.csv").open() as f:
+        steps = [int(float(r["step"])) for r in csv.DictReader(f)]
+    assert steps == sorted(steps) and len(steps) == 2
