@@ -81,10 +81,19 @@ class Merge:
     """Non-overlapping occurrences of the pair when it was merged."""
     length: int
     """Primitive steps of the new subword."""
-    q: FloatArray
-    """Mean over those occurrences of (1/L) * sum_r (o_{s+r} - o_s)."""
+    q: FloatArray | None
+    """Mean over those occurrences of (1/L) * sum_r (o_{s+r} - o_s); None (not needed) for freq,
+    see :meth:`mean_q`."""
     score: float
     """The selection criterion: ``count`` (freq) or the Mahalanobis distance d (dist)."""
+    occurrences: IntArray
+    """First step (episodes concatenated) of each occurrence that was merged."""
+
+    def mean_q(self, prefix: ObsPrefix) -> FloatArray:
+        """q of this merge (computed from its occurrences when the merge did not need it)."""
+        if self.q is not None:
+            return self.q
+        return prefix.q(self.occurrences, self.length).mean(axis=0)
 
 
 ProgressFn = Callable[[int, int], None]
@@ -106,32 +115,68 @@ def episode_ends(lengths: Sequence[int] | IntArray) -> IntArray:
     return np.repeat(ends, lengths)
 
 
-def occurrence_q(prefix: FloatArray, obs: FloatArray, starts: IntArray, length: IntArray | int) -> FloatArray:
-    """q of each occurrence, (1/L) * sum_{r<L} (o_{s+r} - o_s), as an (n, D) array.
+class ObsPrefix:
+    """Per-episode prefix sums of the observations that feed q.
 
-    ``obs`` is stored transposed, (D, steps), and ``prefix[:, t]`` is ``obs[:, :t].sum(1)``
-    (a row-wise prefix sum is several times faster than a column-wise one). Example
-    (obs = 0, 1, 3, 6 in one dimension; the occurrence of length 3 at step 1 has
-    q = ((1-1) + (3-1) + (6-1)) / 3 = 7/3):
-
-        >>> o = np.array([[0.0, 1.0, 3.0, 6.0]])
-        >>> p = prefix_sum(o)
-        >>> occurrence_q(p, o, np.array([1]), 3).round(6).tolist()
-        [[2.333333]]
+    Column ``s + e`` of ``table`` (e = episode of step s) holds the sum of that episode's
+    observations before step s, so every window sum of one episode is one subtraction,
+    and the sums restart at each episode (no precision lost to a long global sum). Stored
+    (D, steps + episodes): row-wise prefix sums are several times faster than column-wise.
     """
-    length_arr = np.asarray(length, dtype=np.int64)
-    window = prefix[:, starts + length_arr] - prefix[:, starts]
-    window /= length_arr
-    window -= obs[:, starts]
-    return np.ascontiguousarray(window.T)
 
+    def __init__(self, table: FloatArray, shift: IntArray) -> None:
+        self.table = table
+        self.shift = shift
+        """Episode index of every step (the column offset of its prefix)."""
 
-def prefix_sum(obs: FloatArray) -> FloatArray:
-    """(D, steps + 1) row-wise prefix sums of a (D, steps) array, with a leading zero column."""
-    prefix = np.empty((obs.shape[0], obs.shape[1] + 1))
-    prefix[:, 0] = 0.0
-    np.cumsum(obs, axis=1, out=prefix[:, 1:])
-    return prefix
+    @property
+    def dims(self) -> int:
+        return int(self.table.shape[0])
+
+    @classmethod
+    def from_episodes(cls, observations: Sequence[FloatArray], dims: int | None = None) -> ObsPrefix:
+        """From each episode's (T, D) observations (no concatenated copy is made)."""
+        if dims is None:
+            dims = int(observations[0].shape[1]) if len(observations) else 0
+        lengths = np.asarray([len(o) for o in observations], dtype=np.int64)
+        table = np.empty((dims, int(lengths.sum()) + len(lengths)))
+        col = 0
+        for obs in observations:
+            table[:, col] = 0.0
+            if dims:
+                np.cumsum(np.ascontiguousarray(obs.T, dtype=np.float64), axis=1, out=table[:, col + 1 : col + 1 + len(obs)])
+            col += len(obs) + 1
+        return cls(table, np.repeat(np.arange(len(lengths), dtype=np.int64), lengths))
+
+    @classmethod
+    def from_array(cls, obs: FloatArray | None, lengths: IntArray) -> ObsPrefix:
+        """From (steps, D) observations, episodes concatenated; None gives D = 0."""
+        if obs is None:
+            return cls.from_episodes([np.zeros((int(n), 0)) for n in lengths], dims=0)
+        obs = np.asarray(obs, dtype=np.float64)
+        if len(obs) != int(np.sum(lengths)):
+            msg = f"obs has {len(obs)} steps but the episodes {int(np.sum(lengths))}"
+            raise ValueError(msg)
+        bounds = np.cumsum(lengths)[:-1]
+        return cls.from_episodes(np.split(obs, bounds), dims=obs.shape[1])
+
+    def q(self, starts: IntArray, length: IntArray | int) -> FloatArray:
+        """q of each occurrence, (1/L) * sum_{r<L} (o_{s+r} - o_s), as an (n, D) array.
+
+        Example (obs = 0, 1, 3, 6 in one dimension; the occurrence of length 3 at step 1
+        has q = ((1-1) + (3-1) + (6-1)) / 3 = 7/3):
+
+            >>> p = ObsPrefix.from_array(np.array([[0.0], [1.0], [3.0], [6.0]]), np.array([4]))
+            >>> p.q(np.array([1]), 3).round(6).tolist()
+            [[2.333333]]
+        """
+        length_arr = np.asarray(length, dtype=np.int64)
+        col = starts + self.shift[starts]
+        base = self.table[:, col]
+        window = self.table[:, col + length_arr] - base
+        window /= length_arr
+        window -= self.table[:, col + 1] - base  # o_s
+        return np.ascontiguousarray(window.T)
 
 
 def mahalanobis(q: FloatArray, mean: FloatArray, cov: FloatArray, epsilon: float) -> FloatArray:
@@ -155,7 +200,7 @@ def population_cov(q: FloatArray) -> FloatArray:
 class _Corpus:
     """Token sequences of all episodes, indexed by the first primitive step of each token."""
 
-    def __init__(self, labels: IntArray, lengths: IntArray, vocab_cap: int, obs: FloatArray) -> None:
+    def __init__(self, labels: IntArray, lengths: IntArray, vocab_cap: int, obs: ObsPrefix) -> None:
         n = len(labels)
         self.V = vocab_cap
         self.tok = labels.astype(np.int64, copy=True)  # meaningful only at token starts
@@ -164,8 +209,7 @@ class _Corpus:
         starts = np.cumsum(lengths) - lengths
         self.prev = np.arange(-1, n - 1, dtype=np.int64)  # start of the previous token, -1 at episode start
         self.prev[starts] = -1
-        self.obs = obs  # (D, steps)
-        self.prefix = prefix_sum(obs)
+        self.obs = obs
         order = np.argsort(self.tok, kind="stable")
         bounds = np.searchsorted(self.tok[order], np.arange(vocab_cap + 1))
         self.pos: list[IntArray] = [order[bounds[t] : bounds[t + 1]] for t in range(vocab_cap)]
@@ -305,7 +349,7 @@ class _PairTable:
         lengths = corpus.tlen[corpus.tok[left]] + corpus.tlen[corpus.tok[left + corpus.tlen[corpus.tok[left]]]]
         for lo in range(0, len(left), _CHUNK):
             hi = min(lo + _CHUNK, len(left))
-            q = occurrence_q(corpus.prefix, corpus.obs, left[lo:hi], lengths[lo:hi])
+            q = corpus.obs.q(left[lo:hi], lengths[lo:hi])
             chunk_codes = corpus.tok[left[lo:hi]] * corpus.V + corpus.tok[left[lo:hi] + corpus.tlen[corpus.tok[left[lo:hi]]]]
             sub = np.argsort(chunk_codes, kind="stable")
             chunk_codes = chunk_codes[sub]
@@ -327,7 +371,7 @@ def train_merges(
     n_max: int,
     *,
     method: str = "freq",
-    obs: FloatArray | None = None,
+    obs: FloatArray | ObsPrefix | None = None,
     epsilon: float = 1e-6,
     min_occurrences: int = 1,
     max_length: int | None = None,
@@ -343,8 +387,8 @@ def train_merges(
         method: ``"freq"`` picks the pair with most occurrences, ``"dist"`` the pair whose
             mean occurrence q is farthest (Mahalanobis, covariance + epsilon I) from the q
             of the subwords merged so far (mean 0 and covariance I before the first merge).
-        obs: (steps, D) observations feeding q; None gives q of dimension 0. Passing the
-            transpose of a C-ordered (D, steps) array avoids a copy.
+        obs: (steps, D) observations feeding q, or their :class:`ObsPrefix`; None gives q of
+            dimension 0.
         epsilon: ridge of the covariance (dist).
         min_occurrences: pairs occurring fewer times are never merged.
         max_length: pairs whose subword would exceed this many steps are never merged.
@@ -359,15 +403,13 @@ def train_merges(
     """
     labels = np.asarray(labels, dtype=np.int64)
     lengths = np.asarray(lengths, dtype=np.int64)
-    # stored (D, steps); an F-ordered (steps, D) input (e.g. ``x.T`` of a (D, steps) array) is not copied
-    obs_t = np.zeros((0, len(labels))) if obs is None else np.asarray(obs, dtype=np.float64).T
-    if obs_t.shape[1] != len(labels):
-        msg = f"obs has {obs_t.shape[1]} steps for {len(labels)} labels; pass it as (steps, D)"
+    prefix = obs if isinstance(obs, ObsPrefix) else ObsPrefix.from_array(obs, lengths)
+    if len(prefix.shift) != len(labels):
+        msg = f"observations cover {len(prefix.shift)} steps but there are {len(labels)} labels"
         raise ValueError(msg)
-    obs_t = np.ascontiguousarray(obs_t)
-    corpus = _Corpus(labels, lengths, n_max, obs_t)
+    corpus = _Corpus(labels, lengths, n_max, prefix)
     corpus.tlen[:k] = 1
-    q_dims = obs_t.shape[0]
+    q_dims = prefix.dims
     table = _PairTable(n_max, q_dims if method == "dist" else None)
     table.add(corpus, np.arange(len(labels), dtype=np.int64), +1)
     merged_q: list[FloatArray] = []
@@ -396,17 +438,18 @@ def train_merges(
         occ = corpus.occurrences(a, b)
         assert len(occ) == table.count[best], (a, b, len(occ), table.count[best])
         length = int(corpus.tlen[a] + corpus.tlen[b])
-        q = occurrence_q(corpus.prefix, corpus.obs, occ, length).mean(axis=0)
         if method == "freq":
+            q = None  # not part of the criterion: computed later for the subwords that survive
             score = float(len(occ))
         else:
+            q = corpus.obs.q(occ, length).mean(axis=0)
             score = float(mahalanobis(q[None, :], q_mean, q_cov, epsilon)[0])
         touched = corpus.affected(a, b, occ)
         table.add(corpus, touched, -1)
         corpus.apply(a, b, z, occ)
         table.add(corpus, _remove_sorted(touched, occ + corpus.tlen[a]), +1)
-        merges.append(Merge(a, b, z, len(occ), length, q, score))
-        if method == "dist":
+        merges.append(Merge(a, b, z, len(occ), length, q, score, occ))
+        if q is not None:
             merged_q.append(q)
             stacked = np.asarray(merged_q)
             q_mean, q_cov = stacked.mean(axis=0), population_cov(stacked)

@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from sas_ros.errors import ConfigError, SkillVocabError
-from sas_ros.skills.bpe import Merge, train_merges
+from sas_ros.skills.bpe import Merge, ObsPrefix, train_merges
 from sas_ros.skills.config import VocabConfig
 from sas_ros.skills.discretize import discretize
 from sas_ros.skills.prune import Candidate, prune_dist, prune_freq
@@ -311,13 +311,11 @@ def build_vocabulary(
     kmeans_seconds = time.perf_counter() - start
 
     lengths = np.asarray([len(e.actions) for e in demos.episodes], dtype=np.int64)
-    obs_t = np.empty((len(obs_dims), int(lengths.sum())))  # (D, steps): the layout the merger keeps
     all_dims = obs_dims == tuple(range(demos.obs_dim))
-    offset = 0
-    for episode in demos.episodes:
-        chosen = episode.observations if all_dims else episode.observations[:, list(obs_dims)]
-        obs_t[:, offset : offset + len(chosen)] = chosen.T
-        offset += len(chosen)
+    prefix = ObsPrefix.from_episodes(
+        [e.observations if all_dims else e.observations[:, list(obs_dims)] for e in demos.episodes],
+        dims=len(obs_dims),
+    )
     provenance = dict(demos.provenance)
     provenance.update(
         episodes=len(demos.episodes),
@@ -328,7 +326,7 @@ def build_vocabulary(
         disc.labels,
         lengths,
         disc.centroids,
-        obs_t.T,
+        prefix,
         config,
         obs_dims=obs_dims,
         provenance=provenance,
@@ -343,7 +341,7 @@ def vocabulary_from_labels(  # noqa: PLR0913 - the stages after k-means, exposed
     labels: npt.NDArray[np.int64],
     lengths: npt.NDArray[np.int64],
     centroids: FloatArray,
-    obs: FloatArray,
+    obs: FloatArray | ObsPrefix | None,
     config: VocabConfig,
     *,
     obs_dims: tuple[int, ...] | None = None,
@@ -356,7 +354,8 @@ def vocabulary_from_labels(  # noqa: PLR0913 - the stages after k-means, exposed
         labels: primitive label of every step, episodes concatenated.
         lengths: steps of each episode.
         centroids: (k, action_dim) primitive actions.
-        obs: (steps, D) observations feeding q (already restricted to the chosen dims).
+        obs: (steps, D) observations feeding q (already restricted to the chosen dims), or
+            their :class:`~sas_ros.skills.bpe.ObsPrefix`; None means no q (D = 0).
         config: the parameters (``k``, ``obs_dims``, seed and standardize are not used here).
         obs_dims: recorded in the vocabulary; default ``range(D)``.
         provenance: recorded in the vocabulary.
@@ -364,7 +363,8 @@ def vocabulary_from_labels(  # noqa: PLR0913 - the stages after k-means, exposed
     """
     report: ProgressCallback | None = _tqdm_progress() if progress is True else (progress or None)
     k = len(centroids)
-    obs_dims = tuple(range(obs.shape[1])) if obs_dims is None else obs_dims
+    prefix = obs if isinstance(obs, ObsPrefix) else ObsPrefix.from_array(obs, np.asarray(lengths))
+    obs_dims = tuple(range(prefix.dims)) if obs_dims is None else obs_dims
     seconds: dict[str, float] = {}
     start = time.perf_counter()
     merges = train_merges(
@@ -373,7 +373,7 @@ def vocabulary_from_labels(  # noqa: PLR0913 - the stages after k-means, exposed
         k,
         config.n_max,
         method=config.method,
-        obs=obs,
+        obs=prefix,
         epsilon=config.epsilon,
         min_occurrences=config.min_occurrences,
         max_length=config.max_length,
@@ -397,7 +397,7 @@ def vocabulary_from_labels(  # noqa: PLR0913 - the stages after k-means, exposed
     primitive_counts = np.bincount(labels, minlength=k)
     zero_q = np.zeros(len(obs_dims))
     candidates = [Candidate(i, seqs[i], int(primitive_counts[i]), zero_q) for i in range(k)]
-    candidates += [Candidate(m.new_id, seqs[m.new_id], m.count, m.q) for m in merges]
+    candidates += [Candidate(m.new_id, seqs[m.new_id], m.count, m.q if m.q is not None else zero_q) for m in merges]
     if len(candidates) > config.n_min:
         if config.method == "freq":
             kept = prune_freq(candidates, config.n_min)
@@ -419,7 +419,7 @@ def vocabulary_from_labels(  # noqa: PLR0913 - the stages after k-means, exposed
                 actions=centroids[list(ids)],
                 primitive_ids=ids,
                 count=int(primitive_counts[token_id]) if merge is None else merge.count,
-                q=zero_q.copy() if merge is None else merge.q,
+                q=zero_q.copy() if merge is None else merge.mean_q(prefix),
                 score=None if merge is None else merge.score,
                 token_id=token_id,
             ),

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sas_ros.skills.bpe import get_stats, mahalanobis, merge, occurrence_q, prefix_sum, train_merges
+from sas_ros.skills.bpe import ObsPrefix, get_stats, mahalanobis, merge, train_merges
 from skills_reference import reference_merges
 
 
@@ -76,9 +76,10 @@ def test_stops_when_no_pair_is_left_and_respects_limits():
 
 
 def test_occurrence_q_hand_worked():
-    o = np.array([[0.0, 1.0, 3.0, 6.0], [1.0, 1.0, 1.0, 1.0]])
-    q = occurrence_q(prefix_sum(o), o, np.array([0, 1]), np.array([2, 3]))
-    np.testing.assert_allclose(q, [[0.5, 0.0], [7 / 3, 0.0]])
+    o = np.array([[0.0, 1.0, 3.0, 6.0, 5.0, 7.0], [1.0, 1.0, 1.0, 1.0, 2.0, 4.0]]).T
+    prefix = ObsPrefix.from_array(o, np.array([4, 2]))  # two episodes
+    q = prefix.q(np.array([0, 1, 4]), np.array([2, 3, 2]))
+    np.testing.assert_allclose(q, [[0.5, 0.0], [7 / 3, 0.0], [1.0, 1.0]])
 
 
 def test_first_dist_merge_uses_identity_covariance():
@@ -145,9 +146,15 @@ def corpora(draw, max_k=4):
 )
 def test_freq_matches_reference(corpus, extra, max_length, min_occ):
     k, episodes = corpus
+    rng = np.random.default_rng(len(episodes[0]))
+    obs = [rng.normal(size=(len(e), 2)) for e in episodes]
     fast = _train(episodes, k, k + extra, max_length=max_length, min_occurrences=min_occ)
-    ref = reference_merges(episodes, k, k + extra, max_length=max_length, min_occurrences=min_occ)
+    ref = reference_merges(episodes, k, k + extra, obs=obs, max_length=max_length, min_occurrences=min_occ)
     assert _summary(fast) == [r[:5] for r in ref]
+    prefix = ObsPrefix.from_array(np.concatenate(obs), np.array([len(e) for e in episodes]))
+    for m, r in zip(fast, ref):
+        assert m.q is None
+        np.testing.assert_allclose(m.mean_q(prefix), r[5], rtol=1e-9, atol=1e-12)
 
 
 @settings(max_examples=150, deadline=None)
@@ -159,8 +166,10 @@ def test_dist_matches_reference(corpus, extra, dims, max_length, seed):
     fast = _train(episodes, k, k + extra, method="dist", obs=obs, max_length=max_length, epsilon=1e-3)
     ref = reference_merges(episodes, k, k + extra, method="dist", obs=obs, max_length=max_length, epsilon=1e-3)
     assert _summary(fast) == [r[:5] for r in ref]
+    prefix = ObsPrefix.from_array(np.concatenate(obs), np.array([len(e) for e in episodes]))
     for m, r in zip(fast, ref):
         np.testing.assert_allclose(m.q, r[5], rtol=1e-9, atol=1e-12)
+        assert m.mean_q(prefix) is m.q
         assert m.score == pytest.approx(r[6], rel=1e-7, abs=1e-9)
 
 
