@@ -25,6 +25,7 @@ def _trainer(chain_env: type, skills: list[np.ndarray], tmp_path: Path, total_st
     return DiscreteTrainer(lambda: SkillEnv(chain_env(n=16, max_steps=40), skills), SAC, cfg, resume=resume)
 
 
+@pytest.mark.slow
 def test_sac_discrete_with_skills_solves_sparse_chain(chain_env: type, chain_skills: list, tmp_path: Path) -> None:
     # random skills reach the goal in ~1 of 8 episodes, random primitives essentially never
     trainer = _trainer(chain_env, chain_skills, tmp_path, total_steps=8_000)

@@ -1,0 +1,121 @@
+"""Continuous SAC from Stable-Baselines3 (the trusted reference) on the same maze task and budgets.
+
+The networks match SAC-discrete's (``SacConfig.hidden`` for the actor and each critic), and the
+learning-rate, γ, τ, batch, buffer and learning-starts values come from the same ``SacConfig``.
+SB3 makes one gradient update per primitive env step (``train_freq=1, gradient_steps=1``).
+Evaluation uses the same deterministic success-rate protocol as the discrete trainer. SB3's own
+``.zip`` checkpoints use pickle for some entries: load them only from trusted files.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from sas_ros.rl.sac_discrete import SacConfig
+from sas_ros.rl.trainer import RunLogger, TrainConfig, episode_success
+from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options
+
+SB3_CHECKPOINT = "sb3_sac.zip"
+
+
+class FlatObservation(gym.ObservationWrapper[np.ndarray, Any, Any]):
+    """The maze goal dict as the flat ``observation ⊕ achieved_goal ⊕ desired_goal`` vector."""
+
+    def __init__(self, env: gym.Env[Any, Any]) -> None:
+        super().__init__(env)
+        dim = int(sum(int(np.prod(s.shape)) for s in env.observation_space.spaces.values()))  # type: ignore[attr-defined]
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (dim,), dtype=np.float64)
+
+    def observation(self, observation: Any) -> np.ndarray:
+        return flatten_observation(observation)
+
+
+class FixedResetOptions(gym.Wrapper[Any, Any, Any, Any]):
+    """Apply the task's start/goal reset options on every reset (SB3 resets without options)."""
+
+    def __init__(self, env: gym.Env[Any, Any], options: dict[str, Any]) -> None:
+        super().__init__(env)
+        self.options = options
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+        return self.env.reset(seed=seed, options=options if options is not None else self.options)
+
+
+def make_flat_env(task: MazeTask) -> gym.Env[Any, Any]:
+    """The task's env with flat observations and its start/goal cells applied on every reset."""
+    return FixedResetOptions(FlatObservation(make_env(task)), reset_options(task))
+
+
+def make_sb3_sac(env: gym.Env[Any, Any], sac: SacConfig, seed: int, tensorboard_log: str | None = None) -> Any:
+    """An SB3 ``SAC`` with the network size and hyperparameters of ``sac``."""
+    from stable_baselines3 import SAC  # lazy: SB3 is only needed for this baseline
+
+    return SAC(
+        "MlpPolicy", env, learning_rate=sac.lr, buffer_size=sac.buffer_size, learning_starts=sac.learning_starts,
+        batch_size=sac.batch_size, tau=sac.tau, gamma=sac.gamma, train_freq=1, gradient_steps=1,
+        policy_kwargs={"net_arch": list(sac.hidden)}, seed=seed, device=sac.device, verbose=0,
+        tensorboard_log=tensorboard_log,
+    )
+
+
+def evaluate_sb3(model: Any, env: gym.Env[Any, Any], episodes: int, seed: int) -> dict[str, float]:
+    """Deterministic success rate, mean return and mean length over ``episodes`` episodes."""
+    successes, returns, lengths = [], [], []
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed + i)
+        done, total, steps, ok = False, 0.0, 0, False
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, reward, terminated, truncated, info = env.step(action)
+            total += float(reward)
+            steps += 1
+            done = terminated or truncated
+            ok = episode_success(terminated, info) if done else ok
+        successes.append(ok)
+        returns.append(total)
+        lengths.append(steps)
+    return {"success_rate": float(np.mean(successes)), "mean_return": float(np.mean(returns)),
+            "mean_length": float(np.mean(lengths))}
+
+
+def train_sb3_sac(task: MazeTask, sac: SacConfig, config: TrainConfig, *, resume: bool = False) -> list[dict[str, float]]:
+    """Train SB3 SAC for ``config.total_steps`` primitive steps, evaluating every ``eval_every``."""
+    from stable_baselines3 import SAC
+
+    log_dir = Path(config.log_dir)
+    ckpt = log_dir / SB3_CHECKPOINT
+    env, eval_env = make_flat_env(task), make_flat_env(task)
+    resumed = resume and ckpt.exists()
+    if resumed:
+        model = SAC.load(ckpt, env=env, device=sac.device)
+        buffer_path = ckpt.with_suffix(".replay.pkl")
+        if buffer_path.exists():
+            model.load_replay_buffer(buffer_path)
+    else:
+        model = make_sb3_sac(env, sac, config.seed)
+    logger = RunLogger(log_dir, tensorboard=config.tensorboard, append=resumed)
+    rows: list[dict[str, float]] = []
+    start = time.perf_counter()
+    try:
+        while model.num_timesteps < config.total_steps:
+            chunk = min(config.eval_every - model.num_timesteps % config.eval_every,
+                        config.total_steps - model.num_timesteps)
+            model.learn(total_timesteps=chunk, reset_num_timesteps=False, progress_bar=config.progress_bar)
+            result = evaluate_sb3(model, eval_env, config.eval_episodes, seed=config.seed + 7_919)
+            row = {"step": model.num_timesteps, "episodes": model._episode_num,  # noqa: SLF001
+                   "updates": model._n_updates, **result, "wall_s": time.perf_counter() - start}  # noqa: SLF001
+            logger.evaluation(row)
+            rows.append(row)
+            if config.checkpoint_every or model.num_timesteps >= config.total_steps:
+                model.save(ckpt)
+                model.save_replay_buffer(ckpt.with_suffix(".replay.pkl"))
+    finally:
+        logger.close()
+        env.close()
+        eval_env.close()
+    return rows

@@ -1,0 +1,135 @@
+"""Headless trainer: SaS skills, SAC-discrete on primitives, or continuous SAC (SB3) on a sparse maze.
+
+Examples::
+
+    train --method sas --vocab vocab.json --total-steps 1000000 --log-dir runs/sas_s0 --seed 0
+    train --method primitives --vocab vocab.json --log-dir runs/prim_s0      # length-1 skills = centroids
+    train --method sac --log-dir runs/sac_s0                                  # SB3 SAC, same network size
+    train ... --resume                                                        # continue from log-dir
+
+Every budget is in primitive environment steps. Evaluation runs the deterministic policy over
+``--eval-episodes`` episodes every ``--eval-every`` steps and writes ``progress.csv`` (plus
+TensorBoard events) in ``--log-dir``; the last line printed is a JSON summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+import torch
+
+from sas_ros.errors import SasError
+from sas_ros.rl.sac_discrete import SacConfig
+from sas_ros.rl.skill_env import SkillEnv, primitive_skills
+from sas_ros.rl.trainer import DiscreteTrainer, TrainConfig
+from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options
+
+METHODS = ("sas", "primitives", "sac")
+
+
+def _cell(text: str) -> tuple[int, int] | None:
+    if text.lower() in ("", "none"):
+        return None
+    row, col = (int(v) for v in text.split(","))
+    return row, col
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="train", description=__doc__.split("\n\n")[0])
+    p.add_argument("--method", choices=METHODS, default="sas", help="what to train (default: sas)")
+    p.add_argument("--vocab", help="skill vocabulary file (Vocabulary.save); needed by sas and primitives")
+    task = MazeTask()
+    p.add_argument("--env-id", default=task.env_id)
+    p.add_argument("--start-cell", type=_cell, default=task.start_cell, help="row,col or none")
+    p.add_argument("--goal-cell", type=_cell, default=task.goal_cell, help="row,col or none")
+    p.add_argument("--max-episode-steps", type=int, default=task.max_episode_steps)
+    tc = TrainConfig()
+    p.add_argument("--total-steps", type=int, default=tc.total_steps, help="budget in primitive env steps")
+    p.add_argument("--eval-every", type=int, default=tc.eval_every)
+    p.add_argument("--eval-episodes", type=int, default=tc.eval_episodes)
+    p.add_argument("--checkpoint-every", type=int, default=tc.checkpoint_every)
+    p.add_argument("--seed", type=int, default=tc.seed)
+    p.add_argument("--log-dir", default=tc.log_dir)
+    p.add_argument("--resume", action="store_true", help="continue from the checkpoint in --log-dir")
+    p.add_argument("--no-progress", action="store_true", help="no tqdm progress bar")
+    p.add_argument("--no-tensorboard", action="store_true")
+    p.add_argument("--threads", type=int, default=None,
+                   help="torch CPU threads (default: torch's; use 1 when other processes share the cores)")
+    sc = SacConfig()
+    p.add_argument("--gamma", type=float, default=sc.gamma)
+    p.add_argument("--lr", type=float, default=sc.lr)
+    p.add_argument("--tau", type=float, default=sc.tau)
+    p.add_argument("--batch-size", type=int, default=sc.batch_size)
+    p.add_argument("--hidden", type=lambda s: tuple(int(v) for v in s.split(",")), default=sc.hidden,
+                   help="comma-separated hidden widths (default 256,256,256,256)")
+    p.add_argument("--target-entropy-scale", type=float, default=sc.target_entropy_scale)
+    p.add_argument("--initial-alpha", type=float, default=sc.initial_alpha)
+    p.add_argument("--buffer-size", type=int, default=sc.buffer_size)
+    p.add_argument("--learning-starts", type=int, default=sc.learning_starts)
+    p.add_argument("--updates-per-transition", type=int, default=sc.updates_per_transition)
+    p.add_argument("--device", default=sc.device)
+    p.add_argument("--authors-release-returns", action="store_true",
+                   help="undiscounted skill rewards and fixed γ bootstrap, as in the authors' release")
+    return p
+
+
+def configs(args: argparse.Namespace) -> tuple[MazeTask, SacConfig, TrainConfig]:
+    task = MazeTask(env_id=args.env_id, start_cell=args.start_cell, goal_cell=args.goal_cell,
+                    max_episode_steps=args.max_episode_steps)
+    sac = SacConfig(gamma=args.gamma, lr=args.lr, tau=args.tau, batch_size=args.batch_size, hidden=args.hidden,
+                    target_entropy_scale=args.target_entropy_scale, initial_alpha=args.initial_alpha,
+                    buffer_size=args.buffer_size, learning_starts=args.learning_starts,
+                    updates_per_transition=args.updates_per_transition, device=args.device,
+                    authors_release_returns=args.authors_release_returns)
+    train = TrainConfig(total_steps=args.total_steps, eval_every=args.eval_every, eval_episodes=args.eval_episodes,
+                        checkpoint_every=args.checkpoint_every, seed=args.seed, log_dir=args.log_dir,
+                        progress_bar=not args.no_progress, tensorboard=not args.no_tensorboard)
+    return task, sac, train
+
+
+def run(args: argparse.Namespace) -> dict[str, Any]:
+    """Train as ``args`` say; returns the final evaluation row plus the method."""
+    task, sac, train = configs(args)
+    if args.threads is not None:
+        torch.set_num_threads(args.threads)
+    if args.method == "sac":
+        from sas_ros.rl.baselines import train_sb3_sac
+
+        rows = train_sb3_sac(task, sac, train, resume=args.resume)
+    else:
+        if not args.vocab:
+            msg = f"--method {args.method} needs --vocab"
+            raise SasError(msg)
+        from sas_ros.skills import Vocabulary
+
+        vocab = Vocabulary.load(args.vocab)
+        skills = primitive_skills(vocab) if args.method == "primitives" else vocab
+        trainer = DiscreteTrainer(lambda: SkillEnv(make_env(task), skills, obs_fn=flatten_observation), sac, train,
+                                  reset_options=reset_options(task), resume=args.resume)
+        try:
+            rows = trainer.run()
+        finally:
+            trainer.close()
+    last = rows[-1] if rows else {}
+    return {"method": args.method, **last}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        summary = run(args)
+    except SasError as err:
+        print(f"train: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    print(json.dumps(summary))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

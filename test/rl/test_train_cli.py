@@ -1,0 +1,59 @@
+"""The headless trainer CLI end to end on PointMaze-UMaze with tiny budgets (wiring, logs, resume)."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sas_ros.data.demos import Demonstrations, Episode
+from sas_ros.skills import VocabConfig, build_vocabulary
+from sas_ros.tools import train
+
+UMAZE = ["--env-id", "PointMaze_UMaze-v3", "--start-cell", "3,1", "--goal-cell", "1,1", "--max-episode-steps", "100"]
+SMALL = ["--hidden", "32,32", "--batch-size", "32", "--learning-starts", "20", "--eval-episodes", "2",
+         "--no-progress", "--threads", "1"]
+
+
+@pytest.fixture
+def vocab_path(tmp_path: Path) -> Path:
+    rng = np.random.default_rng(0)
+    directions = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    episodes = []
+    for _ in range(6):
+        acts = np.repeat(directions[rng.integers(4, size=20)], 5, axis=0) + rng.normal(0, 0.01, (100, 2))
+        episodes.append(Episode(actions=acts, observations=rng.normal(size=(100, 8))))
+    vocab = build_vocabulary(Demonstrations(tuple(episodes)), VocabConfig(k=4, n_max=12, n_min=6))
+    return vocab.save(tmp_path / "vocab.json")
+
+
+@pytest.mark.parametrize("method", ["sas", "primitives"])
+def test_discrete_methods_train_log_and_resume(method: str, vocab_path: Path, tmp_path: Path,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    log_dir = tmp_path / method
+    args = ["--method", method, "--vocab", str(vocab_path), *UMAZE, *SMALL, "--eval-every", "300",
+            "--log-dir", str(log_dir)]
+    assert train.main([*args, "--total-steps", "300"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["method"] == method and summary["step"] >= 300 and 0.0 <= summary["success_rate"] <= 1.0
+    assert train.main([*args, "--total-steps", "600", "--resume"]) == 0
+    with (log_dir / "progress.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 2 and float(rows[1]["step"]) >= 600 and float(rows[1]["updates"]) > float(rows[0]["updates"])
+
+
+def test_sb3_sac_baseline_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    args = ["--method", "sac", *UMAZE, *SMALL, "--total-steps", "200", "--eval-every", "100",
+            "--log-dir", str(tmp_path / "sac")]
+    assert train.main(args) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["method"] == "sac" and summary["step"] == 200 and summary["updates"] > 0
+    assert (tmp_path / "sac" / "sb3_sac.zip").exists()
+
+
+def test_missing_vocab_is_an_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert train.main(["--method", "sas", *UMAZE, "--log-dir", str(tmp_path)]) == 2
+    assert "needs --vocab" in capsys.readouterr().err
