@@ -7,12 +7,14 @@ are re-raised as :class:`~sas_ros.errors.BagError` naming the bag.
 from __future__ import annotations
 
 import json
+import struct
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 import yaml
 from rosbags.interfaces import MessageDefinitionFormat
 from rosbags.rosbag2 import Reader, ReaderError, Writer, WriterError
@@ -173,11 +175,96 @@ def read_messages(path: Path | str, topics: Iterable[str] | None = None) -> Iter
     store = _typestore_for(path, topics)
     for message in read_raw_messages(path, topics):
         try:
-            decoded = store.deserialize_cdr(message.message, message.msgtype)
-        except (ValueError, KeyError, AssertionError, IndexError) as err:
+            decoded = None
+            if message.msgtype in _MULTIARRAY_DTYPES:
+                decoded = decode_multiarray(message.message, message.msgtype)
+            if decoded is None:
+                decoded = store.deserialize_cdr(message.message, message.msgtype)
+        except (ValueError, KeyError, AssertionError, IndexError, struct.error) as err:
             msg = f"bag {path}: topic {message.topic} at t={message.timestamp_ns / 1e9:.6f}: undecodable: {err}"
             raise BagError(msg) from err
         yield BagMessage(message.topic, message.msgtype, message.timestamp_ns, decoded)
+
+
+_MULTIARRAY_DTYPES = {
+    f"std_msgs/msg/{name}MultiArray": dtype
+    for name, dtype in (
+        ("Float64", "<f8"), ("Float32", "<f4"), ("Int8", "<i1"), ("Int16", "<i2"), ("Int32", "<i4"),
+        ("Int64", "<i8"), ("UInt8", "<u1"), ("UInt16", "<u2"), ("UInt32", "<u4"), ("UInt64", "<u8"),
+        ("Byte", "<i1"),  # as rosbags decodes ROS 2 byte
+    )
+}
+_U32 = struct.Struct("<I")
+
+
+@dataclass(frozen=True)
+class ArrayDim:
+    """``std_msgs/msg/MultiArrayDimension`` as decoded by :func:`decode_multiarray`."""
+
+    label: str
+    size: int
+    stride: int
+
+
+@dataclass(frozen=True)
+class ArrayLayout:
+    """``std_msgs/msg/MultiArrayLayout`` as decoded by :func:`decode_multiarray`."""
+
+    dim: list[ArrayDim]
+    data_offset: int
+
+
+@dataclass(frozen=True)
+class MultiArray:
+    """A decoded ``std_msgs/msg/*MultiArray``: the same ``layout``/``data`` attributes as the rosbags class."""
+
+    layout: ArrayLayout
+    data: Any
+
+
+def decode_multiarray(data: bytes | memoryview, msgtype: str) -> MultiArray | None:
+    """Decode a little-endian CDR ``std_msgs/msg/*MultiArray`` ~10x faster than the generic deserializer.
+
+    Returns None (use the generic path) for big-endian data. Offsets of CDR
+    alignment count from the end of the 4-byte encapsulation header.
+
+    Raises:
+        ValueError: the bytes are too short for what they announce.
+    """
+    raw = memoryview(data)
+    if len(raw) < 4 or raw[1] != 1:  # noqa: PLR2004 - encapsulation kind 1: CDR little-endian
+        return None
+    body = raw[4:]
+    pos = 0
+
+    def u32() -> int:
+        nonlocal pos
+        pos = (pos + 3) & ~3
+        (value,) = _U32.unpack_from(body, pos)
+        pos += 4
+        return int(value)
+
+    dims: list[ArrayDim] = []
+    for _ in range(u32()):
+        length = u32()
+        if length < 1 or pos + length > len(body):
+            msg = f"{msgtype}: bad label length {length}"
+            raise ValueError(msg)
+        label = bytes(body[pos : pos + length - 1]).decode()
+        pos += length
+        size = u32()
+        dims.append(ArrayDim(label, size, u32()))
+    offset = u32()
+    count = u32()
+    dtype = np.dtype(_MULTIARRAY_DTYPES[msgtype])
+    if count == 0:
+        return MultiArray(ArrayLayout(dims, offset), np.zeros(0, dtype=dtype.newbyteorder("=")))
+    pos = (pos + dtype.itemsize - 1) & ~(dtype.itemsize - 1)
+    if pos + count * dtype.itemsize > len(body):
+        msg = f"{msgtype}: {count} values announced but only {len(body) - pos} bytes left"
+        raise ValueError(msg)
+    values = np.frombuffer(body, dtype=dtype, count=count, offset=pos).copy()
+    return MultiArray(ArrayLayout(dims, offset), values)
 
 
 def _typestore_for(path: Path | str, topics: Iterable[str] | None) -> Typestore:

@@ -80,3 +80,36 @@ def test_foreign_bare_mcap_with_zstd_chunks(tmp_path: Path) -> None:
     demos = load_demonstrations(path, TopicMapping(FieldSpec("/cmd_vel", "angular"), (FieldSpec("/obs"),)))
     np.testing.assert_array_equal(demos.episodes[0].actions, np.tile([0.0, 0.0, 0.5], (5, 1)))
     np.testing.assert_array_equal(demos.episodes[0].observations[:, 0], np.arange(5))
+
+
+@pytest.mark.parametrize(
+    "kind", ["Float64", "Float32", "Int8", "Int16", "Int32", "Int64", "UInt8", "UInt16", "UInt32", "UInt64", "Byte"],
+)
+@pytest.mark.parametrize("labels", [[], [("a", 1)], [("obs", 3), ("longer_label", 2)], [("xy", 5), ("", 0)]])
+def test_fast_multiarray_decoder_matches_rosbags(kind: str, labels: list[tuple[str, int]]) -> None:
+    from sas_ros.data.bag import decode_multiarray, typestore
+
+    store = typestore()
+    msgtype = f"std_msgs/msg/{kind}MultiArray"
+    dim = store.types["std_msgs/msg/MultiArrayDimension"]
+    layout = store.types["std_msgs/msg/MultiArrayLayout"](
+        dim=[dim(label=name, size=size, stride=size + 1) for name, size in labels], data_offset=2,
+    )
+    message_type = store.types[msgtype]
+    for count in (0, 1, 5):
+        raw = store.serialize_cdr(message_type(layout=layout, data=np.arange(count).astype(_dtype(kind))), msgtype)
+        sample = store.deserialize_cdr(raw, msgtype)
+        fast = decode_multiarray(raw, msgtype)
+        assert fast is not None
+        np.testing.assert_array_equal(fast.data, sample.data)
+        assert fast.data.dtype == sample.data.dtype
+        assert [(d.label, d.size, d.stride) for d in fast.layout.dim] == [
+            (d.label, d.size, d.stride) for d in sample.layout.dim
+        ]
+        assert fast.layout.data_offset == 2
+    with pytest.raises(ValueError, match="values announced but only"):
+        decode_multiarray(bytes(raw)[:-1], msgtype)
+
+
+def _dtype(kind: str) -> str:
+    return {"Float64": "f8", "Float32": "f4", "Byte": "i1"}.get(kind, kind.lower())
