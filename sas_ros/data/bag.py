@@ -173,11 +173,12 @@ def read_messages(path: Path | str, topics: Iterable[str] | None = None) -> Iter
         BagError: the bag is missing or corrupt, or a requested topic is absent.
     """
     store = _typestore_for(path, topics)
+    arrays = MultiArrayDecoder()
     for message in read_raw_messages(path, topics):
         try:
             decoded = None
             if message.msgtype in _MULTIARRAY_DTYPES:
-                decoded = decode_multiarray(message.message, message.msgtype)
+                decoded = arrays.decode(message.message, message.msgtype, message.topic)
             if decoded is None:
                 decoded = store.deserialize_cdr(message.message, message.msgtype)
         except (ValueError, KeyError, AssertionError, IndexError, struct.error) as err:
@@ -231,6 +232,12 @@ def decode_multiarray(data: bytes | memoryview, msgtype: str) -> MultiArray | No
     Raises:
         ValueError: the bytes are too short for what they announce.
     """
+    result = _decode_multiarray(data, msgtype)
+    return None if result is None else result[0]
+
+
+def _decode_multiarray(data: bytes | memoryview, msgtype: str) -> tuple[MultiArray, int] | None:
+    """:func:`decode_multiarray` and the byte offset of the data in ``data``."""
     raw = memoryview(data)
     if len(raw) < 4 or raw[1] != 1:  # noqa: PLR2004 - encapsulation kind 1: CDR little-endian
         return None
@@ -258,13 +265,41 @@ def decode_multiarray(data: bytes | memoryview, msgtype: str) -> MultiArray | No
     count = u32()
     dtype = np.dtype(_MULTIARRAY_DTYPES[msgtype])
     if count == 0:
-        return MultiArray(ArrayLayout(dims, offset), np.zeros(0, dtype=dtype.newbyteorder("=")))
+        return MultiArray(ArrayLayout(dims, offset), np.zeros(0, dtype=dtype.newbyteorder("="))), 4 + pos
     pos = (pos + dtype.itemsize - 1) & ~(dtype.itemsize - 1)
     if pos + count * dtype.itemsize > len(body):
         msg = f"{msgtype}: {count} values announced but only {len(body) - pos} bytes left"
         raise ValueError(msg)
     values = np.frombuffer(body, dtype=dtype, count=count, offset=pos).copy()
-    return MultiArray(ArrayLayout(dims, offset), values)
+    return MultiArray(ArrayLayout(dims, offset), values), 4 + pos
+
+
+class MultiArrayDecoder:
+    """:func:`decode_multiarray` with a cache: consecutive messages of a topic share their layout bytes.
+
+    The bytes before the data (header, layout, data count, padding) of the last
+    decoded message per topic are kept; a message starting with the same bytes
+    reuses that layout and only copies its data.
+    """
+
+    def __init__(self) -> None:
+        self._last: dict[tuple[str, str], tuple[bytes, ArrayLayout, np.dtype[Any], int]] = {}
+
+    def decode(self, data: bytes | memoryview, msgtype: str, topic: str = "") -> MultiArray | None:
+        """Decode one message; ``topic`` keys the cache (messages of one topic share a layout)."""
+        raw = bytes(data)
+        cached = self._last.get((topic, msgtype))
+        if cached is not None:
+            prefix, layout, dtype, count = cached
+            if raw.startswith(prefix) and len(raw) >= len(prefix) + count * dtype.itemsize:
+                values = np.frombuffer(raw, dtype=dtype, count=count, offset=len(prefix)).copy()
+                return MultiArray(layout, values)
+        result = _decode_multiarray(raw, msgtype)
+        if result is None:
+            return None
+        decoded, start = result
+        self._last[(topic, msgtype)] = (raw[:start], decoded.layout, np.dtype(_MULTIARRAY_DTYPES[msgtype]), decoded.data.size)
+        return decoded
 
 
 def _typestore_for(path: Path | str, topics: Iterable[str] | None) -> Typestore:

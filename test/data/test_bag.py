@@ -113,3 +113,22 @@ def test_fast_multiarray_decoder_matches_rosbags(kind: str, labels: list[tuple[s
 
 def _dtype(kind: str) -> str:
     return {"Float64": "f8", "Float32": "f4", "Byte": "i1"}.get(kind, kind.lower())
+
+
+def test_multiarray_decoder_cache_follows_layout_changes() -> None:
+    from sas_ros.data.bag import MultiArrayDecoder, typestore
+
+    store = typestore()
+    dim = store.types["std_msgs/msg/MultiArrayDimension"]
+    array = store.types["std_msgs/msg/Float64MultiArray"]
+    layout_type = store.types["std_msgs/msg/MultiArrayLayout"]
+    decoder = MultiArrayDecoder()
+    cases = [([("a", 2)], [1.0, 2.0]), ([("a", 2)], [3.0, 4.0]), ([("b", 3)], [5.0, 6.0, 7.0]), ([("a", 2)], [8.0, 9.0]),
+             ([("a", 2)], []), ([("a", 2)], [1.5, 2.5])]
+    for labels, values in cases:
+        layout = layout_type(dim=[dim(label=n, size=k, stride=k) for n, k in labels], data_offset=0)
+        raw = store.serialize_cdr(array(layout=layout, data=np.asarray(values, dtype=np.float64)), "std_msgs/msg/Float64MultiArray")
+        decoded = decoder.decode(raw, "std_msgs/msg/Float64MultiArray")
+        assert decoded is not None
+        np.testing.assert_array_equal(decoded.data, values)
+        assert [d.label for d in decoded.layout.dim] == [n for n, _ in labels]
