@@ -621,7 +621,7 @@ def _finish(episodes: list[tuple[str, Episode]], provenance: dict[str, Any], dro
 
 
 def load_demonstrations(
-    path: Path | str,
+    path: Path | str | Sequence[Path | str],
     mapping: TopicMapping | None = None,
     *,
     drop_invalid: bool = False,
@@ -630,7 +630,8 @@ def load_demonstrations(
 
     Args:
         path: a rosbag2 directory, a bare ``.mcap``/``.db3`` file, a Minari dataset
-            directory, an ``.hdf5``/``.h5`` file or an ``.npz`` file.
+            directory, an ``.hdf5``/``.h5`` file or an ``.npz`` file; or a list of
+            them, whose episodes are concatenated in order (dimensions must agree).
         mapping: bags only: where actions, observations and episode boundaries are;
             None means the sas_ros/v1 layout.
         drop_invalid: drop (and log) invalid episodes instead of raising.
@@ -642,6 +643,19 @@ def load_demonstrations(
         BagError: a missing, unreadable or corrupt bag, or a mapped topic it lacks.
         DemonstrationError: invalid data (naming topic, episode and time), unless dropped.
     """
+    if not isinstance(path, str | Path):
+        if len(path) == 0:
+            msg = "load_demonstrations: empty list of paths"
+            raise DemonstrationError(msg)
+        parts = [load_demonstrations(p, mapping, drop_invalid=drop_invalid) for p in path]
+        if len(parts) == 1:
+            return parts[0]
+        episodes = tuple(e for part in parts for e in part.episodes)
+        try:
+            return Demonstrations(episodes, {"source": "several", "parts": [part.provenance for part in parts]})
+        except DemonstrationError as err:
+            msg = f"demonstrations from {[str(p) for p in path]} do not agree: {err}"
+            raise DemonstrationError(msg) from None
     path = Path(path)
     if not path.exists():
         msg = f"demonstrations not found: {path}"

@@ -333,6 +333,18 @@ def test_bundled_ant_bag_loads() -> None:
     assert summarize(demos)["action_rate_hz"] == pytest.approx(20.0)
 
 
+def test_several_sources_concatenate(tmp_path: Path) -> None:
+    npz = tmp_path / "more.npz"
+    np.savez(npz, observations=np.zeros((6, 8)), actions=np.zeros((6, 2)), episode_lengths=np.array([3, 3]))
+    demos = load_demonstrations([BUNDLED, npz])
+    assert len(demos.episodes) == 302
+    assert [p["source"] for p in demos.provenance["parts"]] == ["bag", "npz"]
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, observations=np.zeros((6, 3)), actions=np.zeros((6, 2)))
+    with pytest.raises(DemonstrationError, match="do not agree: episode 2: action/obs dims 2/3 differ"):
+        load_demonstrations([npz, bad])
+
+
 # --- Minari and npz -----------------------------------------------------------------------------
 
 
