@@ -24,7 +24,10 @@ action's time (ties: the one written last); the observation is their
 concatenation in mapping order. Time is the message's ``header.stamp`` where
 the type has a header with a non-zero stamp, otherwise the bag (receive) time.
 Actions before the first message of some observation field have no
-observation and are skipped (counted in the log).
+observation and are skipped (counted in the log). Header stamps and bag times
+must run on one clock: where some mapped topics carry header stamps (sim time,
+say) and others only bag (wall) time, pass ``use_header_stamp=False``; the
+reader warns when the two differ by more than a second.
 
 Episodes (bags) start at every action after a marker message (``episode_marker``
 topic: any message), when the episode field's value changes
@@ -283,8 +286,11 @@ def load_bag(path: Path | str, mapping: TopicMapping | None = None, *, drop_inva
     for s in series.values():
         by_topic.setdefault(s.spec.topic, []).append(s)
     marker_times: list[int] = []
+    clock_offsets: dict[str, int | None] = {}  # topic -> header stamp - bag time of its first message (None: bag time)
     for item in read_messages(path, mapping.topics()):
         stamp = message_time(item.message, item.timestamp_ns, use_header=mapping.use_header_stamp)
+        if item.topic not in clock_offsets:
+            clock_offsets[item.topic] = stamp - item.timestamp_ns if stamp != item.timestamp_ns else None
         if item.topic == mapping.episode_marker:
             marker_times.append(stamp)
         for s in by_topic.get(item.topic, []):
@@ -296,6 +302,7 @@ def load_bag(path: Path | str, mapping: TopicMapping | None = None, *, drop_inva
             s.times.append(stamp)
             s.values.append(value)
 
+    _warn_mixed_clocks(path, clock_offsets)
     act_times, actions, act_issues = series[mapping.action].finish()
     if len(act_times) == 0:
         msg = f"bag {path}: no messages on the action topic {mapping.action.topic}"
@@ -405,6 +412,19 @@ def load_bag(path: Path | str, mapping: TopicMapping | None = None, *, drop_inva
         "metadata": read_metadata(path),
     }
     return Demonstrations(tuple(episodes), provenance)
+
+
+def _warn_mixed_clocks(path: Path, offsets: dict[str, int | None]) -> None:
+    """Warn when header-stamped topics run on another clock than bag-timed ones (e.g. sim vs wall time)."""
+    stamped = {t: o for t, o in offsets.items() if o is not None}
+    if stamped and len(stamped) < len(offsets):
+        worst = max(stamped, key=lambda t: abs(stamped[t] or 0))
+        if abs(stamped[worst] or 0) > 1_000_000_000:
+            logger.warning(
+                "bag %s: %s is timed by header stamps %.3f s away from its bag time, while %s use bag time; "
+                "pairing may be wrong (use_header_stamp=False times every topic by bag time)",
+                path, worst, (stamped[worst] or 0) / 1e9, sorted(set(offsets) - set(stamped)),
+            )
 
 
 def _check_rows(

@@ -194,6 +194,21 @@ def test_topic_mapping_with_jointstate_efforts_and_float32_observations(tmp_path
     assert info["action_rate_hz"] == pytest.approx(50.0)
 
 
+def test_mixed_clocks_warn(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    messages = []
+    for i in range(4):
+        wall = 1_700_000_000 * 10**9 + i * 10 * MS  # bag (wall) time
+        messages.append(("/obs", "std_msgs/msg/Float64MultiArray", wall, multiarray([i])))
+        messages.append(("/js", "sensor_msgs/msg/JointState", wall, joint_state(10**9 + i * 10 * MS, [0.0], [0.0], [1.0])))
+    path = write_bag(tmp_path / "mixed", messages)
+    mapping = TopicMapping(FieldSpec("/js", "effort"), (FieldSpec("/obs"),))
+    with caplog.at_level(logging.WARNING, logger="sas_ros.data.reader"), pytest.raises(DemonstrationError):
+        load_demonstrations(path, mapping)  # sim-time actions all precede the wall-time observations
+    assert "use_header_stamp=False" in caplog.text
+    demos = load_demonstrations(path, TopicMapping(FieldSpec("/js", "effort"), (FieldSpec("/obs"),), use_header_stamp=False))
+    np.testing.assert_array_equal(demos.episodes[0].observations[:, 0], np.arange(4))
+
+
 def test_nan_action_names_topic_episode_and_time(tmp_path: Path) -> None:
     path = robot_bag(tmp_path, nan_at=(1, 2))
     # episode 1's steps are at 1.12, 1.14, 1.16 s (bag time of the observation); header stamps +1 ms
