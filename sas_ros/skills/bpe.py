@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from threadpoolctl import threadpool_limits
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -188,7 +189,7 @@ def mahalanobis(q: FloatArray, mean: FloatArray, cov: FloatArray, epsilon: float
     """
     diff = q - mean
     precision = np.linalg.inv(cov + epsilon * np.eye(len(mean)))
-    return np.einsum("ij,jk,ik->i", diff, precision, diff)
+    return ((diff @ precision) * diff).sum(axis=1)  # BLAS; a 3-operand einsum is a naive loop
 
 
 def population_cov(q: FloatArray) -> FloatArray:
@@ -401,6 +402,25 @@ def train_merges(
     within ``TIE_TOLERANCE`` (relative) of the maximum count as tied. The result is a
     deterministic function of the input.
     """
+    # The linear algebra here is on small matrices: BLAS threads only contend (10x slower on 2 busy cores).
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _train_merges(
+            labels, lengths, k, n_max, method, obs, epsilon, min_occurrences, max_length, progress
+        )
+
+
+def _train_merges(  # noqa: PLR0913
+    labels: IntArray,
+    lengths: IntArray | Sequence[int],
+    k: int,
+    n_max: int,
+    method: str,
+    obs: FloatArray | ObsPrefix | None,
+    epsilon: float,
+    min_occurrences: int,
+    max_length: int | None,
+    progress: ProgressFn | None,
+) -> list[Merge]:
     labels = np.asarray(labels, dtype=np.int64)
     lengths = np.asarray(lengths, dtype=np.int64)
     prefix = obs if isinstance(obs, ObsPrefix) else ObsPrefix.from_array(obs, lengths)

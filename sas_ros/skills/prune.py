@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from threadpoolctl import threadpool_limits
 
 from sas_ros.skills.bpe import TIE_TOLERANCE, mahalanobis, population_cov
 
@@ -99,7 +100,11 @@ def prune_dist(candidates: Sequence[Candidate], n_min: int, epsilon: float) -> l
         >>> prune_dist(c, 2, 1e-6)
         [0, 2]
     """
-    alive = list(candidates)
+    with threadpool_limits(limits=1, user_api="blas"):  # small matrices: BLAS threads only contend
+        return _prune_dist(list(candidates), n_min, epsilon)
+
+
+def _prune_dist(alive: list[Candidate], n_min: int, epsilon: float) -> list[int]:
     while len(alive) > n_min:
         q = np.asarray([c.q for c in alive], dtype=np.float64).reshape(len(alive), -1)
         d = mahalanobis(q, q.mean(axis=0), population_cov(q), epsilon)
