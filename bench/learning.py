@@ -1,0 +1,219 @@
+"""Learning benchmark (issue 6, item 6): update rate, env-steps/s with learning, decision latency.
+
+Run: ``.venv/bin/python bench/learning.py`` (about 3 minutes on 2 cores). All figures come from one
+run on one machine; rates are medians over interleaved rounds so that background load hits both
+sides of each comparison alike. The last line printed is one JSON object.
+
+1. SAC-discrete updates/s, 4×256 MLPs, batch 256: ``sas_ros.rl.SacDiscrete`` against a plain PyTorch
+   implementation written the obvious way (one ``nn.Sequential`` per critic and target, autograd,
+   ``torch.optim.Adam`` defaults, a second no-grad critic pass for the actor loss, Polyak by loop).
+2. Headless env-steps/s including learning on sparse PointMaze-Medium: SaS (skills of 8–16 steps,
+   one update per skill) against SB3 SAC (one update per primitive step), same network size.
+3. Policy decision latency at batch 1 (``SkillPolicy.act``, deterministic), p50/p99.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+from torch.nn import functional as F  # noqa: N812
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete, SkillEnv, SkillPolicy, smdp_return  # noqa: E402
+from sas_ros.rl.baselines import make_flat_env, make_sb3_sac  # noqa: E402
+from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options  # noqa: E402
+
+OBS_DIM = 8
+N_SKILLS = 64
+
+
+# ------------------------------------------------------------------ the plain reference implementation
+def _mlp(inp: int, hidden: tuple[int, ...], out: int) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for h in hidden:
+        layers += [nn.Linear(inp, h), nn.ReLU()]
+        inp = h
+    layers.append(nn.Linear(inp, out))
+    return nn.Sequential(*layers)
+
+
+class PlainSacDiscrete:
+    """SAC-discrete the obvious way: separate modules, autograd everywhere."""
+
+    def __init__(self, obs_dim: int, n_actions: int, cfg: SacConfig) -> None:
+        self.cfg = cfg
+        self.actor = _mlp(obs_dim, cfg.hidden, n_actions)
+        self.qf1, self.qf2 = _mlp(obs_dim, cfg.hidden, n_actions), _mlp(obs_dim, cfg.hidden, n_actions)
+        self.qf1_t, self.qf2_t = _mlp(obs_dim, cfg.hidden, n_actions), _mlp(obs_dim, cfg.hidden, n_actions)
+        self.qf1_t.load_state_dict(self.qf1.state_dict())
+        self.qf2_t.load_state_dict(self.qf2.state_dict())
+        self.q_opt = torch.optim.Adam(list(self.qf1.parameters()) + list(self.qf2.parameters()), lr=cfg.lr)
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr)
+        self.log_alpha = torch.zeros(1, requires_grad=True)
+        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.lr)
+        self.target_entropy = cfg.target_entropy_scale * np.log(n_actions)
+
+    def _policy(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        logits = self.actor(obs)
+        return F.log_softmax(logits, -1), F.softmax(logits, -1)
+
+    def update(self, obs: torch.Tensor, act: torch.Tensor, rew: torch.Tensor, disc: torch.Tensor,
+               nobs: torch.Tensor) -> float:
+        alpha = self.log_alpha.exp().item()
+        with torch.no_grad():
+            nlogp, nprobs = self._policy(nobs)
+            qn = torch.min(self.qf1_t(nobs), self.qf2_t(nobs))
+            y = rew + disc * (nprobs * (qn - alpha * nlogp)).sum(1)
+        q1 = self.qf1(obs).gather(1, act[:, None]).squeeze(1)
+        q2 = self.qf2(obs).gather(1, act[:, None]).squeeze(1)
+        q_loss = F.mse_loss(q1, y) + F.mse_loss(q2, y)
+        self.q_opt.zero_grad()
+        q_loss.backward()
+        self.q_opt.step()
+        logp, probs = self._policy(obs)
+        with torch.no_grad():
+            q = torch.min(self.qf1(obs), self.qf2(obs))
+        actor_loss = (probs * (alpha * logp - q)).sum(1).mean()
+        self.actor_opt.zero_grad()
+        actor_loss.backward()
+        self.actor_opt.step()
+        alpha_loss = (probs.detach() * (-self.log_alpha.exp() * (logp + self.target_entropy).detach())).sum(1).mean()
+        self.alpha_opt.zero_grad()
+        alpha_loss.backward()
+        self.alpha_opt.step()
+        with torch.no_grad():
+            for net, tgt in ((self.qf1, self.qf1_t), (self.qf2, self.qf2_t)):
+                for p, tp in zip(net.parameters(), tgt.parameters()):
+                    tp.data.copy_(self.cfg.tau * p.data + (1 - self.cfg.tau) * tp.data)
+        return q_loss.item()
+
+
+# ------------------------------------------------------------------ 1. updates/s
+def bench_updates(rounds: int, per_round: int) -> dict[str, float]:
+    cfg = SacConfig()
+    rng = np.random.default_rng(0)
+    buf = ReplayBuffer(OBS_DIM, 100_000, seed=0)
+    for _ in range(20_000):
+        buf.add(rng.normal(size=OBS_DIM), int(rng.integers(N_SKILLS)), float(rng.random() < 0.01),
+                0.99 ** int(rng.integers(1, 16)), rng.normal(size=OBS_DIM))
+    fast, plain = SacDiscrete(OBS_DIM, N_SKILLS, cfg, seed=0), PlainSacDiscrete(OBS_DIM, N_SKILLS, cfg)
+    torch.manual_seed(0)
+    batches = [buf.sample(cfg.batch_size) for _ in range(per_round)]
+    for b in batches[:10]:  # warm-up
+        fast.update(b)
+        plain.update(*b)
+    fast_rates, plain_rates = [], []
+    for _ in range(rounds):
+        t = time.perf_counter()
+        for b in batches:
+            fast.update(b)
+        fast_rates.append(per_round / (time.perf_counter() - t))
+        t = time.perf_counter()
+        for b in batches:
+            plain.update(*b)
+        plain_rates.append(per_round / (time.perf_counter() - t))
+    u, p = statistics.median(fast_rates), statistics.median(plain_rates)
+    return {"updates_per_s": u, "plain_updates_per_s": p, "speedup": u / p,
+            "updates_per_s_max": max(fast_rates), "plain_updates_per_s_max": max(plain_rates)}
+
+
+# ------------------------------------------------------------------ 2. env-steps/s with learning
+def _bench_skills(rng: np.random.Generator) -> list[np.ndarray]:
+    directions = np.array([[np.cos(a), np.sin(a)] for a in np.linspace(0, 2 * np.pi, 8, endpoint=False)])
+    return [np.repeat(directions[rng.integers(8, size=2)], rng.integers(4, 9), axis=0) for _ in range(N_SKILLS)]
+
+
+def bench_sas_env_steps(steps: int, learning_starts: int) -> dict[str, float]:
+    task = MazeTask()  # sparse PointMaze-Medium
+    cfg = SacConfig(learning_starts=learning_starts, buffer_size=100_000)
+    env = SkillEnv(make_env(task), _bench_skills(np.random.default_rng(0)), obs_fn=flatten_observation)
+    agent = SacDiscrete(OBS_DIM, N_SKILLS, cfg, seed=0)
+    buf = ReplayBuffer(OBS_DIM, cfg.buffer_size, seed=0)
+    opts = reset_options(task)
+    obs, _ = env.reset(seed=0, options=opts)
+    done_steps, t0, timed_from = 0, 0.0, None
+    rng = np.random.default_rng(1)
+    while done_steps < steps:
+        if len(buf) >= learning_starts and timed_from is None:
+            timed_from, t0 = done_steps, time.perf_counter()  # time the learning phase only
+        skill = int(rng.integers(N_SKILLS)) if len(buf) < learning_starts else int(agent.predict(obs))
+        nobs, _, term, trunc, info = env.step(skill)
+        r, d = smdp_return(info["rewards"], cfg.gamma, term)
+        buf.add(obs, skill, r, d, nobs)
+        done_steps += info["primitive_steps"]
+        if len(buf) >= learning_starts:
+            agent.update(buf.sample(cfg.batch_size))
+        obs = env.reset(options=opts)[0] if term or trunc else nobs
+    elapsed = time.perf_counter() - t0
+    assert timed_from is not None  # noqa: S101
+    env.close()
+    return {"sas_env_steps_per_s": (done_steps - timed_from) / elapsed, "sas_updates": float(agent.num_updates),
+            "sas_mean_skill_length": float(np.mean([len(s) for s in env.skills]))}
+
+
+def bench_sb3_env_steps(steps: int, learning_starts: int) -> dict[str, float]:
+    task = MazeTask()
+    cfg = SacConfig(learning_starts=learning_starts, buffer_size=100_000)
+    model = make_sb3_sac(make_flat_env(task), cfg, seed=0)
+    model.learn(total_timesteps=learning_starts + 50)  # fill and warm up, not timed
+    t = time.perf_counter()
+    model.learn(total_timesteps=steps, reset_num_timesteps=False)
+    return {"sb3_sac_env_steps_per_s": steps / (time.perf_counter() - t)}
+
+
+# ------------------------------------------------------------------ 3. decision latency
+def bench_decision(n: int) -> dict[str, float]:
+    agent = SacDiscrete(OBS_DIM, N_SKILLS, SacConfig(), seed=0)
+    policy = SkillPolicy.from_weights(agent.policy_weights())
+    obs = np.random.default_rng(0).normal(size=(n, OBS_DIM))
+    for o in obs[:200]:
+        policy.act(o)
+    times = np.empty(n)
+    for i, o in enumerate(obs):
+        t = time.perf_counter()
+        policy.act(o)
+        times[i] = time.perf_counter() - t
+    return {"decision_p50_ms": float(np.percentile(times, 50) * 1e3),
+            "decision_p99_ms": float(np.percentile(times, 99) * 1e3)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--threads", type=int, default=2, help="torch CPU threads (default 2)")
+    parser.add_argument("--quick", action="store_true", help="short run for smoke-testing the script")
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    q = args.quick
+    result: dict[str, object] = {
+        "date": time.strftime("%Y-%m-%d", time.gmtime()), "machine": f"{platform.system()} {platform.machine()}",
+        "cpus": os.cpu_count(), "torch_threads": args.threads, "python": platform.python_version(),
+        "torch": torch.__version__, "loadavg_1m_at_start": os.getloadavg()[0],
+    }
+    print("updates/s ...", file=sys.stderr)
+    result.update(bench_updates(rounds=3 if q else 7, per_round=20 if q else 60))
+    print("SaS env-steps/s ...", file=sys.stderr)
+    result.update(bench_sas_env_steps(steps=5_000 if q else 30_000, learning_starts=256))
+    print("SB3 SAC env-steps/s ...", file=sys.stderr)
+    result.update(bench_sb3_env_steps(steps=200 if q else 1_500, learning_starts=256))
+    result["sas_vs_sb3"] = result["sas_env_steps_per_s"] / result["sb3_sac_env_steps_per_s"]  # type: ignore[operator]
+    print("decision latency ...", file=sys.stderr)
+    result.update(bench_decision(2_000 if q else 20_000))
+    result["loadavg_1m_at_end"] = os.getloadavg()[0]
+    for key, value in result.items():
+        print(f"{key:28s} {value:.3f}" if isinstance(value, float) else f"{key:28s} {value}")
+    print(json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in result.items()}))
+
+
+if __name__ == "__main__":
+    main()
