@@ -1,2 +1,316 @@
-def main(args=None):
-    print("hello")
+"""bringup: starts a configured graph of sas_ros nodes as separate processes and supervises it.
+
+It waits until every node has joined the ROS graph, forwards SIGINT/SIGTERM,
+shuts the processes down in reverse start order (so the recorder, started
+first, sees everything), and reports any node that died. Its exit status is
+non-zero when a node failed, and no child outlives it.
+
+Graph file (``config/bringup.yaml``)::
+
+    bringup:
+      startup_timeout_s: 60.0
+      shutdown_timeout_s: 10.0
+      nodes:
+        - executable: sim_bridge        # a sas_ros node
+          name: sim_bridge              # node name (default: the executable)
+          namespace: ""                 # e.g. /worker1
+          params_file: sim_bridge.yaml  # relative to the graph file's folder
+          parameters: {seed: 1}         # overrides on top of params_file
+          remaps: ["command:=/effort_controller/commands"]
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from sas_ros.errors import ConfigError, SasError
+from sas_ros.ros_env import apply_network_defaults
+
+NODE_EXECUTABLES = ("vocab_builder", "policy", "skill_executor", "sim_bridge", "learner", "recorder", "player")
+GRAPH_KEYS = {"startup_timeout_s", "shutdown_timeout_s", "nodes"}
+NODE_KEYS = {"executable", "name", "namespace", "params_file", "parameters", "remaps"}
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    executable: str
+    name: str
+    namespace: str = ""
+    params_files: tuple[Path, ...] = ()
+    parameters: dict[str, Any] = field(default_factory=dict)
+    remaps: tuple[str, ...] = ()
+
+    @property
+    def fqn(self) -> str:
+        namespace = self.namespace.rstrip("/")
+        return f"{namespace}/{self.name}" if namespace else f"/{self.name}"
+
+
+@dataclass(frozen=True)
+class GraphSpec:
+    nodes: tuple[NodeSpec, ...]
+    startup_timeout_s: float = 60.0
+    shutdown_timeout_s: float = 10.0
+
+
+def load_graph(path: Path | str, overrides: dict[str, dict[str, Any]] | None = None) -> GraphSpec:
+    """Read and validate a graph file; ``overrides`` maps node name -> extra parameters."""
+    path = Path(path)
+    if not path.is_file():
+        msg = f"bringup graph file not found: {path}"
+        raise ConfigError(msg)
+    try:
+        document = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as err:
+        msg = f"{path}: not valid YAML: {err}"
+        raise ConfigError(msg) from err
+    root = document.get("bringup")
+    if not isinstance(root, dict):
+        msg = f"{path}: expected a top-level 'bringup:' mapping"
+        raise ConfigError(msg)
+    unknown = sorted(set(root) - GRAPH_KEYS)
+    if unknown:
+        msg = f"{path}: unknown key(s) {unknown} under bringup; known: {sorted(GRAPH_KEYS)}"
+        raise ConfigError(msg)
+    overrides = dict(overrides or {})
+    nodes = []
+    for index, entry in enumerate(root.get("nodes") or []):
+        unknown = sorted(set(entry) - NODE_KEYS)
+        if unknown:
+            msg = f"{path}: node {index}: unknown key(s) {unknown}; known: {sorted(NODE_KEYS)}"
+            raise ConfigError(msg)
+        executable = entry.get("executable")
+        if executable not in NODE_EXECUTABLES:
+            msg = f"{path}: node {index}: executable {executable!r} is not one of {list(NODE_EXECUTABLES)}"
+            raise ConfigError(msg)
+        name = entry.get("name") or executable
+        params_files = []
+        if entry.get("params_file"):
+            params_file = (path.parent / entry["params_file"]).resolve()
+            if not params_file.is_file():
+                msg = f"{path}: node {name}: params_file not found: {params_file}"
+                raise ConfigError(msg)
+            params_files.append(params_file)
+        parameters = dict(entry.get("parameters") or {})
+        parameters.update(overrides.pop(name, {}))
+        nodes.append(
+            NodeSpec(
+                executable=executable,
+                name=name,
+                namespace=entry.get("namespace") or "",
+                params_files=tuple(params_files),
+                parameters=parameters,
+                remaps=tuple(entry.get("remaps") or ()),
+            ),
+        )
+    if overrides:
+        msg = f"overrides for unknown node(s) {sorted(overrides)}; the graph has {[n.name for n in nodes]}"
+        raise ConfigError(msg)
+    if not nodes:
+        msg = f"{path}: the graph has no nodes"
+        raise ConfigError(msg)
+    return GraphSpec(
+        nodes=tuple(nodes),
+        startup_timeout_s=float(root.get("startup_timeout_s", 60.0)),
+        shutdown_timeout_s=float(root.get("shutdown_timeout_s", 10.0)),
+    )
+
+
+def _die_with_parent() -> None:
+    # Linux: the child gets SIGTERM if bringup itself is killed, so nothing is left behind.
+    libc = ctypes.CDLL("libc.so.6", use_errno=True)
+    pr_set_pdeathsig = 1
+    libc.prctl(pr_set_pdeathsig, signal.SIGTERM)
+
+
+class Supervisor:
+    """Starts, watches and stops the processes of a graph."""
+
+    def __init__(self, graph: GraphSpec, *, log_prefix: str = "[bringup]") -> None:
+        self.graph = graph
+        self.prefix = log_prefix
+        self.processes: dict[str, subprocess.Popen[bytes]] = {}
+        self._tmp = tempfile.TemporaryDirectory(prefix="sas_ros_bringup_")
+        self.stop_requested = False
+        self.failed: list[str] = []
+
+    def log(self, text: str) -> None:
+        print(f"{self.prefix} {text}", flush=True)  # noqa: T201 - a launcher talks on stdout
+
+    def command(self, spec: NodeSpec) -> list[str]:
+        args = [sys.executable, "-m", f"sas_ros.nodes.{spec.executable}", "--ros-args", "-r", f"__node:={spec.name}"]
+        if spec.namespace:
+            args += ["-r", f"__ns:={spec.namespace}"]
+        for params_file in spec.params_files:
+            args += ["--params-file", str(params_file)]
+        if spec.parameters:
+            extra = Path(self._tmp.name) / f"{spec.fqn.strip('/').replace('/', '__')}.yaml"
+            extra.write_text(yaml.safe_dump({"/**": {"ros__parameters": spec.parameters}}))
+            args += ["--params-file", str(extra)]
+        for remap in spec.remaps:
+            args += ["-r", remap]
+        return args
+
+    def start(self) -> None:
+        env = apply_network_defaults(dict(os.environ))
+        env["PYTHONUNBUFFERED"] = "1"
+        env.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
+        for spec in self.graph.nodes:
+            self.processes[spec.fqn] = subprocess.Popen(  # noqa: S603 - our own interpreter and module
+                self.command(spec),
+                env=env,
+                start_new_session=True,  # signals come from us, in order, not from the terminal
+                preexec_fn=_die_with_parent,  # noqa: PLW1509 - no threads started yet in the child
+            )
+
+    def dead(self) -> list[tuple[str, int]]:
+        return [(fqn, p.returncode) for fqn, p in self.processes.items() if p.poll() is not None]
+
+    def wait_until_up(self, node_names: callable) -> bool:  # type: ignore[valid-type]
+        """Poll until every node is in the graph; False if one died or the timeout passed."""
+        deadline = time.monotonic() + self.graph.startup_timeout_s
+        expected = {spec.fqn for spec in self.graph.nodes}
+        while time.monotonic() < deadline and not self.stop_requested:
+            dead = self.dead()
+            if dead:
+                for fqn, code in dead:
+                    self.log(f"node {fqn} exited with code {code} during start-up")
+                    self.failed.append(fqn)
+                return False
+            missing = expected - node_names()
+            if not missing:
+                return True
+            time.sleep(0.1)
+        if not self.stop_requested:
+            missing = sorted(expected - node_names())
+            self.log(f"node(s) {missing} not up after {self.graph.startup_timeout_s:.0f} s")
+            self.failed.extend(missing)
+        return False
+
+    def watch(self, duration_s: float | None) -> None:
+        """Run until the duration ends, a stop is requested, or a node dies."""
+        deadline = None if duration_s is None else time.monotonic() + duration_s
+        while not self.stop_requested and (deadline is None or time.monotonic() < deadline):
+            dead = self.dead()
+            if dead:
+                for fqn, code in dead:
+                    self.log(f"node {fqn} died with exit code {code}")
+                    self.failed.append(fqn)
+                return
+            time.sleep(0.1)
+
+    def stop(self) -> None:
+        """SIGINT in reverse start order, then SIGTERM, then SIGKILL for stragglers."""
+        for fqn, process in reversed(list(self.processes.items())):
+            if process.poll() is not None:
+                continue
+            process.send_signal(signal.SIGINT)
+            try:
+                process.wait(timeout=self.graph.shutdown_timeout_s)
+            except subprocess.TimeoutExpired:
+                self.log(f"node {fqn} ignored SIGINT; terminating")
+                process.terminate()
+                try:
+                    process.wait(timeout=5)
+                except subprocess.TimeoutExpired:
+                    process.kill()
+                    process.wait()
+            if process.returncode not in (0, -signal.SIGINT) and fqn not in self.failed:
+                self.log(f"node {fqn} exited with code {process.returncode} on shutdown")
+                self.failed.append(fqn)
+        self._tmp.cleanup()
+
+
+def run_graph(graph: GraphSpec, duration_s: float | None = None) -> int:
+    """Bring the graph up, supervise it, shut it down; 0 when every node behaved."""
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    supervisor = Supervisor(graph)
+
+    def request_stop(signum: int, _frame: object) -> None:
+        supervisor.log(f"received {signal.Signals(signum).name}, shutting down")
+        supervisor.stop_requested = True
+
+    previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    rclpy.init(args=["bringup"], signal_handler_options=SignalHandlerOptions.NO)
+    observer = rclpy.create_node("bringup")
+    try:
+        supervisor.start()
+        supervisor.log(f"starting {len(graph.nodes)} nodes: {', '.join(s.fqn for s in graph.nodes)}")
+
+        def node_names() -> set[str]:
+            names = observer.get_node_names_and_namespaces()
+            return {f"{ns.rstrip('/')}/{name}" for name, ns in names}
+
+        if supervisor.wait_until_up(node_names):
+            supervisor.log("all nodes up")
+            supervisor.watch(duration_s)
+            if duration_s is not None and not supervisor.failed and not supervisor.stop_requested:
+                supervisor.log(f"duration of {duration_s:.0f} s reached")
+    finally:
+        supervisor.stop()
+        observer.destroy_node()
+        rclpy.shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    if supervisor.failed:
+        supervisor.log(f"failed node(s): {', '.join(supervisor.failed)}")
+        return 1
+    supervisor.log("all nodes shut down cleanly")
+    return 0
+
+
+def parse_overrides(items: list[str]) -> dict[str, dict[str, Any]]:
+    """``node.param=value`` (value parsed as YAML) -> {node: {param: value}}."""
+    overrides: dict[str, dict[str, Any]] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        node, dot, name = key.partition(".")
+        if not sep or not dot or not node or not name:
+            msg = f"--set {item!r}: expected node.param=value"
+            raise ConfigError(msg)
+        overrides.setdefault(node, {})[name] = yaml.safe_load(value)
+    return overrides
+
+
+def default_graph() -> Path:
+    """config/bringup.yaml of the installed package (share/sas_ros) or of the source tree."""
+    here = Path(__file__).resolve()
+    for candidate in (here.parents[2] / "config", Path(sys.prefix) / "share" / "sas_ros" / "config"):
+        if (candidate / "bringup.yaml").is_file():
+            return candidate / "bringup.yaml"
+    return here.parents[2] / "config" / "bringup.yaml"
+
+
+def main(args: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if args is None else args)
+    if "--ros-args" in argv:  # accepted for uniformity; the graph file configures the nodes
+        argv = argv[: argv.index("--ros-args")]
+    parser = argparse.ArgumentParser(prog="bringup", description=__doc__.split("\n\n")[0])
+    parser.add_argument("graph", nargs="?", type=Path, default=None, help="graph file (default: config/bringup.yaml)")
+    parser.add_argument("--duration", type=float, default=None, help="seconds to run before shutting down")
+    parser.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE", help="override a parameter")
+    options = parser.parse_args(argv)
+    try:
+        graph = load_graph(options.graph or default_graph(), parse_overrides(options.set))
+    except SasError as err:
+        print(f"[bringup] error: {err}", file=sys.stderr)  # noqa: T201
+        return 2
+    return run_graph(graph, options.duration)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

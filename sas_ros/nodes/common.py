@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 import dataclasses
+import signal
 import sys
+import threading
 import typing
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any, TypeVar
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from sas_ros.errors import ConfigError, SasError
@@ -108,42 +112,42 @@ def defaults_of(params_cls: type[Any]) -> dict[str, Any]:
 def run_node(
     node_factory: Callable[[], Node],
     args: Sequence[str] | None = None,
-    *,
-    events_executor: bool = True,
 ) -> int:
     """demo_nodes_py-style lifecycle: init, build the node, spin, close cleanly.
 
     Start-up errors (bad parameter, missing bag...) print one line naming the
-    problem and return exit code 2. SIGINT/SIGTERM end the spin through
-    ``ExternalShutdownException``; the node's ``close()`` (if any) flushes
-    its outputs before the context shuts down.
+    problem and return exit code 2. SIGINT/SIGTERM stop the spin, and the
+    node's ``close()`` (if any) runs while the context is still valid, so it
+    can flush outputs and wait for reliable publishers to be acknowledged;
+    only then does the context shut down.
     """
     args = list(sys.argv if args is None else args)
-    rclpy.init(args=args)
+    stop = threading.Event()
+
+    def request_stop(_signum: int, _frame: object) -> None:
+        stop.set()
+
+    previous = {sig: signal.signal(sig, request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node: Node | None = None
     code = 0
     try:
         node = node_factory()
-        if events_executor:
-            from rclpy.experimental import EventsExecutor
-
-            executor = EventsExecutor()
-        else:
-            executor = rclpy.executors.SingleThreadedExecutor()
+        # Not rclpy.experimental.EventsExecutor: here it ignores SIGTERM and busy-waits when idle.
+        executor = rclpy.executors.SingleThreadedExecutor()
         executor.add_node(node)
         finished = getattr(node, "finished", None)  # a Future for nodes that end by themselves
         try:
-            if finished is None:
-                executor.spin()
-            else:
-                executor.spin_until_future_complete(finished)
+            while not stop.is_set() and rclpy.ok() and not (finished is not None and finished.done()):
+                executor.spin_once(timeout_sec=0.1)  # returns often enough to notice a signal
+            if finished is not None and finished.done():
                 code = int(finished.result() or 0)
         finally:
             executor.shutdown()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SasError as err:
-        name = node.get_name() if node is not None else args[0].rsplit("/", 1)[-1]
+        name = node.get_name() if node is not None else Path(args[0]).stem
         print(f"[{name}] error: {err}", file=sys.stderr, flush=True)  # noqa: T201 - the logger may be gone
         code = 2
     finally:
@@ -154,4 +158,6 @@ def run_node(
             node.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return code

@@ -1,2 +1,177 @@
-def main(args=None):
-    print("hello")
+"""policy: at each skill boundary maps the observation to a skill id on ``skill_id``.
+
+It follows the task state itself: a skill of length L ends after L steps or at
+the episode's end, which is when the next skill is chosen. At every boundary
+it publishes the finished SMDP transition (per-step rewards included) on
+``/transitions`` for the learner. Until weights arrive (``/policy_weights`` or
+the ``checkpoint`` parameter) it picks skills uniformly at random.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from rclpy.duration import Duration
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray, Int32, String, UInt8MultiArray
+
+from sas_ros.data.layout import LayoutError, SkillTransition, TaskState
+from sas_ros.errors import ConfigError, SasError
+from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, run_node
+from sas_ros.nodes.convert import task_state_from, transition_msg
+from sas_ros.rl import SkillPolicy
+from sas_ros.skills import Vocabulary
+
+
+@dataclass(frozen=True)
+class PolicyParams:
+    vocabulary_file: str = param("", "vocabulary JSON file; empty: wait for the latched /skill_vocabulary", read_only=True)
+    checkpoint: str = param("", "policy weights file (learner checkpoint's policy blob); empty: random until weights arrive")
+    deterministic: bool = param(False, "pick the most probable skill instead of sampling")
+    seed: int = param(0, "seed of skill sampling", read_only=True)
+    publish_transitions: bool = param(True, "publish finished SMDP transitions on /transitions")
+    progress_period_episodes: int = param(10, "log a progress line every N episodes (0: never)")
+
+    def __post_init__(self) -> None:
+        if self.progress_period_episodes < 0:
+            msg = f"progress_period_episodes must be >= 0, got {self.progress_period_episodes}"
+            raise ConfigError(msg)
+
+
+@dataclass
+class _Decision:
+    state: TaskState
+    skill: int
+    length: int
+    rewards: list[float] = field(default_factory=list)
+
+
+class Policy(Node):
+    def __init__(self) -> None:
+        super().__init__("policy")
+        self.params = declare_params(self, PolicyParams)
+        self.rng = np.random.default_rng(self.params.seed)
+        self.vocab: Vocabulary | None = None
+        self.policy: SkillPolicy | None = None
+        if self.params.vocabulary_file:
+            path = Path(self.params.vocabulary_file)
+            if not path.is_file():
+                msg = f"vocabulary_file not found: {path}"
+                raise ConfigError(msg)
+            self.vocab = Vocabulary.load(path)
+        if self.params.checkpoint:
+            path = Path(self.params.checkpoint)
+            if not path.is_file():
+                msg = f"checkpoint not found: {path}"
+                raise ConfigError(msg)
+            self.policy = SkillPolicy.from_weights(path.read_bytes())
+        self.skill_pub = self.create_publisher(Int32, "skill_id", STREAM_QOS)
+        self.transition_pub = self.create_publisher(Float64MultiArray, "/transitions", STREAM_QOS)
+        self.create_subscription(String, "/skill_vocabulary", self._on_vocabulary, LATCHED_QOS)
+        self.create_subscription(UInt8MultiArray, "/policy_weights", self._on_weights, LATCHED_QOS)
+        self.create_subscription(Float64MultiArray, "task/state", self._on_state, STREAM_QOS)
+        self.pending: _Decision | None = None
+        self.episodes = self.successes = self.env_steps = self.decisions = 0
+        self.last_state: TaskState | None = None
+
+    def _on_vocabulary(self, msg: String) -> None:
+        if self.params.vocabulary_file:
+            return
+        try:
+            self.vocab = Vocabulary.from_json(msg.data)
+        except SasError as err:
+            self.get_logger().error(f"ignored /skill_vocabulary: {err}")
+            return
+        self.get_logger().info(f"vocabulary received: {len(self.vocab)} skills")
+        if self.last_state is not None and self.pending is None and not self.last_state.done:
+            self._decide(self.last_state)
+
+    def _on_weights(self, msg: UInt8MultiArray) -> None:
+        try:
+            policy = SkillPolicy.from_weights(bytes(msg.data))
+        except SasError as err:
+            self.get_logger().error(f"ignored /policy_weights: {err}")
+            return
+        if self.vocab is not None and policy.n_actions != len(self.vocab):
+            self.get_logger().error(f"ignored weights for {policy.n_actions} skills (vocabulary has {len(self.vocab)})")
+            return
+        self.policy = policy
+        self.get_logger().info(f"policy weights v{policy.version}", throttle_duration_sec=10.0)
+
+    def _on_state(self, msg: Float64MultiArray) -> None:
+        try:
+            state = task_state_from(msg)
+        except LayoutError as err:
+            self.get_logger().error(f"ignored task/state: {err}", throttle_duration_sec=1.0)
+            return
+        previous, self.last_state = self.last_state, state
+        pending = self.pending
+        if pending is not None:
+            start = pending.state
+            if (state.episode, state.step) == (start.episode, start.step):
+                self.skill_pub.publish(Int32(data=pending.skill))  # repeated state: our choice was lost
+                return
+            if state.episode != start.episode:
+                self.get_logger().warning(f"episode {start.episode} ended unseen; its last skill is dropped")
+                self.pending = None
+            elif previous is None or (state.episode, state.step) != (previous.episode, previous.step):
+                pending.rewards.append(state.reward)
+                self.env_steps += 1
+                if len(pending.rewards) >= pending.length or state.done:
+                    self._complete(pending, state)
+        if state.done:
+            self._end_episode(state)
+        elif self.pending is None:
+            self._decide(state)
+
+    def _complete(self, pending: _Decision, state: TaskState) -> None:
+        self.pending = None
+        if self.params.publish_transitions:
+            transition = SkillTransition(
+                obs=pending.state.observation,
+                skill=pending.skill,
+                terminated=state.terminated,
+                truncated=state.truncated and not state.terminated,
+                next_obs=state.observation,
+                rewards=np.asarray(pending.rewards),
+            )
+            self.transition_pub.publish(transition_msg(transition))
+
+    def _end_episode(self, state: TaskState) -> None:
+        self.pending = None
+        self.episodes += 1
+        self.successes += int(state.success)
+        period = self.params.progress_period_episodes
+        if period and self.episodes % period == 0:
+            weights = f"v{self.policy.version}" if self.policy is not None else "random"
+            self.get_logger().info(
+                f"episodes {self.episodes}, successes {self.successes}, env steps {self.env_steps}, "
+                f"decisions {self.decisions}, policy {weights}",
+            )
+
+    def _decide(self, state: TaskState) -> None:
+        if self.vocab is None:
+            return
+        if self.policy is not None and self.policy.obs_dim == len(state.observation):
+            skill = int(self.policy.act(state.observation, deterministic=self.params.deterministic))
+        else:
+            skill = int(self.rng.integers(len(self.vocab)))
+        self.pending = _Decision(state, skill, len(self.vocab.skills[skill].actions))
+        self.decisions += 1
+        self.skill_pub.publish(Int32(data=skill))
+
+    def close(self) -> None:
+        self.get_logger().info(
+            f"done: episodes {self.episodes}, successes {self.successes}, env steps {self.env_steps}",
+        )
+        self.transition_pub.wait_for_all_acked(Duration(seconds=1.0))
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(Policy, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

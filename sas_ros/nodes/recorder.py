@@ -1,2 +1,104 @@
-def main(args=None):
-    print("hello")
+"""recorder: records topics from raw (serialized) subscriptions into a rosbag2 MCAP directory.
+
+Topics are given as a list (``/name`` waits for discovery to learn the type;
+``/name:pkg/msg/Type`` subscribes at once, so nothing published at start-up is
+missed) or, when the list is empty, every topic discovered. Each subscription
+matches its publishers' durability, so latched topics are recorded too. On
+SIGINT/SIGTERM the bag is flushed and closed with its metadata.yaml.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy
+
+from sas_ros.data.bag import BagWriter
+from sas_ros.errors import ConfigError, SasError
+from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, run_node
+from sas_ros.nodes.message_types import message_class
+
+ALWAYS_SKIPPED = ("/rosout", "/parameter_events")
+
+
+@dataclass(frozen=True)
+class RecorderParams:
+    output: str = param("", "bag directory to create; empty: runs/<UTC timestamp>/bag", read_only=True)
+    topics: list[str] = param([], "topics to record ('/name' or '/name:pkg/msg/Type'); empty: all discovered")
+    exclude: list[str] = param([], "topics never recorded", read_only=True)
+    storage: str = param("mcap", "'mcap' or 'sqlite3'", read_only=True)
+    compression: str = param("", "'' (none) or 'zstd' (file compression, applied on close)", read_only=True)
+    discovery_period_s: float = param(0.2, "how often to look for new topics")
+
+    def __post_init__(self) -> None:
+        if self.discovery_period_s <= 0:
+            msg = f"discovery_period_s must be > 0, got {self.discovery_period_s}"
+            raise ConfigError(msg)
+
+
+class Recorder(Node):
+    def __init__(self) -> None:
+        super().__init__("recorder")
+        self.params = declare_params(self, RecorderParams)
+        output = self.params.output or f"runs/{time.strftime('%Y%m%d-%H%M%S', time.gmtime())}/bag"
+        self.path = Path(output)
+        if self.path.exists():
+            msg = f"recorder output {self.path} already exists"
+            raise ConfigError(msg)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.bag = BagWriter(self.path, storage=self.params.storage, compression=self.params.compression or None)
+        self.bag.open()
+        self.wanted: dict[str, str | None] = {}
+        for entry in self.params.topics:
+            name, _, type_name = entry.partition(":")
+            self.wanted[name] = type_name or None
+        self.subscriptions_by_topic: dict[str, object] = {}
+        for name, type_name in self.wanted.items():
+            if type_name:
+                self._subscribe(name, type_name, latched=False)
+        self.create_timer(self.params.discovery_period_s, self._discover)
+        self.get_logger().info(f"recording to {self.path}")
+
+    def _discover(self) -> None:
+        for name, types in self.get_topic_names_and_types():
+            if name in self.subscriptions_by_topic or name in ALWAYS_SKIPPED or name in self.params.exclude:
+                continue
+            if self.wanted and name not in self.wanted:
+                continue
+            publishers = self.get_publishers_info_by_topic(name)
+            if not publishers:
+                continue
+            latched = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publishers)
+            self._subscribe(name, types[0], latched=latched)
+
+    def _subscribe(self, topic: str, type_name: str, *, latched: bool) -> None:
+        try:
+            msg_class = message_class(type_name)
+            self.bag.add_topic(topic, type_name)
+        except SasError as err:
+            self.get_logger().error(f"not recording {topic}: {err}")
+            self.subscriptions_by_topic[topic] = None
+            return
+
+        def write(data: bytes, topic: str = topic) -> None:
+            self.bag.write_raw(topic, time.time_ns(), data)
+
+        qos = LATCHED_QOS if latched else STREAM_QOS
+        self.subscriptions_by_topic[topic] = self.create_subscription(msg_class, topic, write, qos, raw=True)
+        self.get_logger().info(f"recording {topic} [{type_name}]")
+
+    def close(self) -> None:
+        self.bag.close()
+        counts = ", ".join(f"{t} {n}" for t, n in sorted(self.bag.message_counts.items()))
+        self.get_logger().info(f"closed {self.path}: {counts}")
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(Recorder, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

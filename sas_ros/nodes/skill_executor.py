@@ -1,2 +1,207 @@
-def main(args=None):
-    print("hello")
+"""skill_executor: streams each subword's actions open loop, in lockstep with the simulator or on a timer.
+
+The output is a std_msgs/Float64MultiArray stream (the ros2_control
+forward-command controller convention): remapping ``command`` to
+``/effort_controller/commands`` drives such a controller.
+"""
+
+from __future__ import annotations
+
+import collections
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray, Int32, Int32MultiArray, MultiArrayDimension, String
+
+from sas_ros.data.layout import LayoutError, TaskState
+from sas_ros.errors import ConfigError, SasError
+from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, run_node
+from sas_ros.nodes.convert import action_msg, task_state_from
+from sas_ros.skills import Vocabulary
+
+STATUS_FIELDS = ("skill", "steps_executed", "length", "interrupted")
+
+
+@dataclass(frozen=True)
+class SkillExecutorParams:
+    vocabulary_file: str = param("", "vocabulary JSON file; empty: wait for the latched /skill_vocabulary", read_only=True)
+    mode: str = param("lockstep", "'lockstep' (next action when the sim reports the step) or 'timer'")
+    control_rate_hz: float = param(100.0, "timer mode: command rate (node clock: wall, or sim with use_sim_time)")
+    on_new_skill: str = param("preempt", "a new skill id mid-skill: 'preempt' the running one or 'queue' it")
+    command_min: float = param(-1.0, "every command value is clamped to [command_min, command_max]")
+    command_max: float = param(1.0, "every command value is clamped to [command_min, command_max]")
+    watchdog_timeout_s: float = param(0.5, "timer mode: send the watchdog command when idle this long (0: off)")
+    watchdog_action: str = param("zero", "watchdog command: 'zero' or 'hold' (repeat the last command)")
+
+    def __post_init__(self) -> None:
+        choices = {"mode": ("lockstep", "timer"), "on_new_skill": ("preempt", "queue"), "watchdog_action": ("zero", "hold")}
+        for name, allowed in choices.items():
+            if getattr(self, name) not in allowed:
+                msg = f"{name} must be one of {allowed}, got {getattr(self, name)!r}"
+                raise ConfigError(msg)
+        if self.control_rate_hz <= 0:
+            msg = f"control_rate_hz must be > 0, got {self.control_rate_hz}"
+            raise ConfigError(msg)
+        if self.command_min > self.command_max:
+            msg = f"command_min {self.command_min} > command_max {self.command_max}"
+            raise ConfigError(msg)
+
+
+@dataclass
+class _Running:
+    skill: int
+    actions: np.ndarray
+    sent: int = 0
+    """Actions published so far."""
+    issued_at: tuple[int, int] | None = None
+    """(episode, step) of the state in which the last action was sent (lockstep)."""
+
+
+class SkillExecutor(Node):
+    def __init__(self) -> None:
+        super().__init__("skill_executor")
+        self.params = declare_params(self, SkillExecutorParams)
+        self.vocab: Vocabulary | None = None
+        if self.params.vocabulary_file:
+            path = Path(self.params.vocabulary_file)
+            if not path.is_file():
+                msg = f"vocabulary_file not found: {path}"
+                raise ConfigError(msg)
+            self._set_vocabulary(Vocabulary.load(path))
+        self.create_subscription(String, "/skill_vocabulary", self._on_vocabulary, LATCHED_QOS)
+        self.command_pub = self.create_publisher(Float64MultiArray, "command", STREAM_QOS)
+        self.status_pub = self.create_publisher(Int32MultiArray, "skill_status", STREAM_QOS)
+        self.create_subscription(Int32, "skill_id", self._on_skill_id, STREAM_QOS)
+        self.create_subscription(Float64MultiArray, "task/state", self._on_state, STREAM_QOS)
+        self.running: _Running | None = None
+        self.queue: collections.deque[int] = collections.deque()
+        self.latest: TaskState | None = None
+        self.last_command: np.ndarray | None = None
+        self.last_command_ns = self.get_clock().now().nanoseconds
+        self.skills_executed = 0
+        if self.params.mode == "timer":
+            self.create_timer(1.0 / self.params.control_rate_hz, self._on_tick)
+
+    # --- inputs -----------------------------------------------------------------------------
+    def _set_vocabulary(self, vocab: Vocabulary) -> None:
+        self.vocab = vocab
+        lengths = [len(s.actions) for s in vocab.skills]
+        self.get_logger().info(
+            f"vocabulary: {len(vocab)} skills, length {np.mean(lengths):.1f} ± {np.std(lengths):.1f}, "
+            f"action dim {vocab.action_dim}",
+        )
+
+    def _on_vocabulary(self, msg: String) -> None:
+        if self.params.vocabulary_file:
+            return  # the file parameter wins
+        try:
+            self._set_vocabulary(Vocabulary.from_json(msg.data))
+        except SasError as err:
+            self.get_logger().error(f"ignored /skill_vocabulary: {err}")
+
+    def _on_skill_id(self, msg: Int32) -> None:
+        skill = int(msg.data)
+        if self.vocab is None:
+            self.get_logger().warning(f"skill {skill} ignored: no vocabulary yet", throttle_duration_sec=1.0)
+            return
+        if not 0 <= skill < len(self.vocab):
+            self.get_logger().error(f"unknown skill id {skill} ignored (vocabulary has {len(self.vocab)} skills)")
+            return
+        running = self.running
+        if running is None:
+            self._start(skill)
+        elif self.params.on_new_skill == "queue" or running.sent == len(running.actions):
+            # A skill whose last action is out is finished in all but the report: never cut it.
+            self.queue.append(skill)
+        else:
+            self._finish(interrupted=True)
+            self._start(skill)
+
+    def _on_state(self, msg: Float64MultiArray) -> None:
+        try:
+            state = task_state_from(msg)
+        except LayoutError as err:
+            self.get_logger().error(f"ignored task/state: {err}", throttle_duration_sec=1.0)
+            return
+        self.latest = state
+        running = self.running
+        if running is None:
+            return
+        if state.done or (running.issued_at is not None and state.episode != running.issued_at[0]):
+            # Termination, truncation or a reset stops the stream at once.
+            self._finish(interrupted=running.sent < len(running.actions) or running.issued_at is None)
+            self.queue.clear()
+            return
+        if self.params.mode != "lockstep":
+            return
+        if running.issued_at is None:
+            self._send_next()
+        elif (state.episode, state.step) == running.issued_at:
+            self._publish(running.actions[running.sent - 1])  # the state was repeated: our command was lost
+        elif state.step > running.issued_at[1]:
+            if running.sent == len(running.actions):
+                self._finish(interrupted=False)
+                if self.queue:
+                    self._start(self.queue.popleft())
+            else:
+                self._send_next()
+
+    def _on_tick(self) -> None:
+        running = self.running
+        now = self.get_clock().now().nanoseconds
+        if running is not None:
+            self._send_next()
+            if running.sent == len(running.actions):
+                self._finish(interrupted=False)
+                if self.queue:
+                    self._start(self.queue.popleft())
+            return
+        timeout = self.params.watchdog_timeout_s
+        if timeout > 0 and now - self.last_command_ns >= timeout * 1e9 and self.vocab is not None:
+            hold = self.params.watchdog_action == "hold" and self.last_command is not None
+            self._publish(self.last_command if hold else np.zeros(self.vocab.action_dim))
+
+    # --- streaming --------------------------------------------------------------------------
+    def _start(self, skill: int) -> None:
+        assert self.vocab is not None  # checked by the caller
+        self.running = _Running(skill, self.vocab.skills[skill].actions)
+        ready = self.latest is not None and not self.latest.done
+        if self.params.mode == "lockstep" and ready:
+            self._send_next()
+
+    def _send_next(self) -> None:
+        running = self.running
+        assert running is not None
+        self._publish(running.actions[running.sent])
+        running.sent += 1
+        if self.latest is not None:
+            running.issued_at = (self.latest.episode, self.latest.step)
+
+    def _publish(self, action: np.ndarray) -> None:
+        command = np.clip(action, self.params.command_min, self.params.command_max)
+        self.command_pub.publish(action_msg(command))
+        self.last_command = command
+        self.last_command_ns = self.get_clock().now().nanoseconds
+
+    def _finish(self, *, interrupted: bool) -> None:
+        running = self.running
+        assert running is not None
+        self.running = None
+        self.skills_executed += 1
+        status = Int32MultiArray()
+        status.layout.dim = [MultiArrayDimension(label=label, size=1, stride=1) for label in STATUS_FIELDS]
+        status.data = [running.skill, running.sent, len(running.actions), int(interrupted)]
+        self.status_pub.publish(status)
+
+    def close(self) -> None:
+        self.get_logger().info(f"executed {self.skills_executed} skills")
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(SkillExecutor, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -26,6 +26,12 @@ _registered = False
 def _register() -> None:
     global _registered  # noqa: PLW0603 - gymnasium's registry is process-global anyway
     if not _registered:
+        try:  # an Adroit-hand notice printed on every import; sas_ros uses no Adroit env
+            import farama_notifications
+
+            farama_notifications.notifications.pop("gymnasium_robotics", None)
+        except ImportError:
+            pass
         import gymnasium_robotics
 
         gym.register_envs(gymnasium_robotics)
@@ -135,11 +141,11 @@ def flatten_observation(obs: dict[str, Any]) -> FloatArray:
 
 def observation_dim(task: MazeTask) -> int:
     """Length of the flat observation of ``task``."""
-    env = make_env(task)
+    sim = MazeSim(task)
     try:
-        return int(sum(int(np.prod(space.shape)) for space in env.observation_space.spaces.values()))  # type: ignore[attr-defined]
+        return sim.observation_dim
     finally:
-        env.close()
+        sim.close()
 
 
 @dataclass(frozen=True)
@@ -171,6 +177,9 @@ class MazeSim:
         self.action_low = np.asarray(space.low, dtype=np.float64)  # type: ignore[attr-defined]
         self.action_high = np.asarray(space.high, dtype=np.float64)  # type: ignore[attr-defined]
         self.action_dim = int(self.action_low.shape[0])
+        self.observation_dim = int(
+            sum(int(np.prod(space.shape)) for space in self.env.observation_space.spaces.values()),  # type: ignore[attr-defined]
+        )
         self.episode = -1
         self.step_in_episode = 0
         self.total_steps = 0
