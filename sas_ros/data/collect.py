@@ -8,7 +8,6 @@ Messages are built as rosbags dataclasses and serialized directly; no rclpy.
 
 from __future__ import annotations
 
-import os
 import struct
 import time
 from collections.abc import Callable, Iterator
@@ -432,7 +431,7 @@ def collect(
     out: Path | str,
     *,
     progress: Callable[[CollectSummary], None] | None = None,
-    pipeline: bool | None = None,
+    pipeline: bool = False,
 ) -> CollectSummary:
     """Run the scripted expert of ``config.env_id`` and write a sas_ros/v1 bag at ``out``.
 
@@ -440,8 +439,9 @@ def collect(
         config: what to collect.
         out: the rosbag2 directory to create (must not exist).
         progress: called after each episode with the running summary.
-        pipeline: simulate in a child process while this one writes the bag (same bag content);
-            None: when the machine has more than one core and there are at least 20 episodes.
+        pipeline: simulate in a child process while this one writes the bag (same bag content).
+            Off by default: on the shared 2-core machines here it measured no faster (8.7–13k vs
+            11–15k transitions/s in-process); it can pay off where two cores are really free.
 
     Returns:
         The summary (episodes, transitions, success rate, throughput).
@@ -450,8 +450,6 @@ def collect(
         BagError: ``out`` exists or cannot be written.
         ConfigError: an invalid configuration.
     """
-    if pipeline is None:
-        pipeline = (os.cpu_count() or 1) > 1 and config.episodes >= 20  # noqa: PLR2004
     summary = CollectSummary(path=Path(out))
     started = time.perf_counter()
     runner: ExpertRunner | None = None
