@@ -20,7 +20,7 @@ import numpy as np
 import numpy.typing as npt
 
 from sas_ros.data.bag import BagWriter, typestore
-from sas_ros.data.experts import free_cells, make_expert, sim_dt
+from sas_ros.data.experts import free_cells, make_expert
 from sas_ros.data.layout import (
     BAG_LAYOUT,
     CLOCK_TOPIC,
@@ -33,7 +33,7 @@ from sas_ros.data.layout import (
     TaskState,
 )
 from sas_ros.errors import BagError, ConfigError
-from sas_ros.sim.mazes import Cell, MazeTask, flatten_observation, make_env, reset_options
+from sas_ros.sim.mazes import Cell, MazeTask, control_dt, flatten_observation, make_env, reset_options
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -113,9 +113,9 @@ def default_task(env_id: str, max_episode_steps: int | None = None, *, contact_f
     if steps is None:
         from gymnasium import spec
 
-        from sas_ros.sim.mazes import _register
+        from sas_ros.sim.mazes import register_envs
 
-        _register()
+        register_envs()
         steps = spec(env_id).max_episode_steps or 1000
     return MazeTask(
         env_id=env_id,
@@ -279,7 +279,7 @@ class ExpertRunner:
         spaces = self.env.observation_space.spaces  # type: ignore[attr-defined]
         self.info = RunInfo(
             task=task,
-            dt_ns=round(sim_dt(self.env) * 1e9),
+            dt_ns=round(control_dt(self.env) * 1e9),
             joint_names=names,
             expert=self.expert.params(),
             obs_dim=int(sum(int(np.prod(space.shape)) for space in spaces.values())),

@@ -328,10 +328,3 @@ def make_expert(env: Any, *, noise: float = 0.0, rng: np.random.Generator) -> Po
         return PointMazeExpert(unwrapped.maze, PointExpertConfig(noise=noise), rng=rng)
     msg = f"no scripted expert for {type(unwrapped).__name__}: use a PointMaze_* or AntMaze_* env"
     raise ConfigError(msg)
-
-
-def sim_dt(env: Any) -> float:
-    """Simulated seconds per env step (0.01 PointMaze, 0.05 AntMaze)."""
-    unwrapped = env.unwrapped
-    inner = getattr(unwrapped, "ant_env", None) or getattr(unwrapped, "point_env", None) or unwrapped
-    return float(inner.dt)

@@ -23,7 +23,8 @@ Cell = tuple[int, int]
 _registered = False
 
 
-def _register() -> None:
+def register_envs() -> None:
+    """Register the gymnasium-robotics environments (once per process)."""
     global _registered  # noqa: PLW0603 - gymnasium's registry is process-global anyway
     if not _registered:
         try:  # an Adroit-hand notice printed on every import; sas_ros uses no Adroit env
@@ -92,7 +93,7 @@ def _as_cell(name: str, value: Any) -> Cell | None:
 
 def make_env(task: MazeTask) -> gym.Env[Any, Any]:
     """Create the gymnasium environment of ``task`` (sparse reward, episodes end at the goal)."""
-    _register()
+    register_envs()
     kwargs: dict[str, Any] = {
         "continuing_task": False,  # the default (True) never ends an episode and pays reward every step
         "reward_type": "sparse",

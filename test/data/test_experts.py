@@ -14,10 +14,9 @@ from sas_ros.data.experts import (
     make_expert,
     plan_waypoints,
     shortest_path,
-    sim_dt,
 )
 from sas_ros.errors import ConfigError
-from sas_ros.sim.mazes import MazeTask, make_env, reset_options
+from sas_ros.sim.mazes import MazeTask, control_dt, make_env, reset_options
 
 U_MAZE = [[1, 1, 1, 1, 1], [1, 0, 0, 0, 1], [1, 1, 1, 0, 1], [1, 0, 0, 0, 1], [1, 1, 1, 1, 1]]
 
@@ -77,7 +76,7 @@ def test_point_expert_reaches_the_goal(env_id: str) -> None:
 def test_point_expert_waypoints_end_at_the_goal() -> None:
     env = make_env(MazeTask())
     obs, _ = env.reset(seed=0, options=reset_options(MazeTask()))
-    assert sim_dt(env) == pytest.approx(0.01)
+    assert control_dt(env) == pytest.approx(0.01)
     expert = make_expert(env, rng=np.random.default_rng(0))
     assert isinstance(expert, PointMazeExpert)
     expert.reset(obs)
@@ -100,7 +99,7 @@ def test_ant_expert_gait_targets_stay_in_joint_ranges() -> None:
     expert = make_expert(env, rng=np.random.default_rng(0))
     model = env.unwrapped.ant_env.model
     ranges = np.asarray([model.jnt_range[j] for j in range(1, 9)])
-    assert sim_dt(env) == pytest.approx(0.05)
+    assert control_dt(env) == pytest.approx(0.05)
     assert isinstance(expert, AntMazeExpert)
     assert expert.params()["type"] == "ant_gait"
     for error in (-2.0, -0.2, 0.0, 0.3, 2.0):
