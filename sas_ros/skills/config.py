@@ -38,10 +38,12 @@ class VocabConfig:
     """Standardise each action dimension before k-means (centroids are reported in the original scale)."""
     seed: int = 0
     """Seed of k-means (the only random step)."""
-    kmeans_n_init: int = 1
-    """k-means restarts (the authors' release uses 10; 1 is ~10x faster and ~as good on dense data)."""
+    kmeans_n_init: int = 10
+    """k-means++ restarts, as the authors' release; run on a subset of ``kmeans_sample`` steps."""
     kmeans_max_iter: int = 300
-    """k-means iteration cap per restart (the authors' release uses 1000)."""
+    """k-means iteration cap per run (the authors' release uses 1000)."""
+    kmeans_sample: int | None = 100_000
+    """Steps the restarts run on (one full Lloyd run follows from the best); None: all steps."""
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -52,6 +54,11 @@ class VocabConfig:
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 msg = f"{name} must be an integer >= 1, got {value!r}"
                 raise ConfigError(msg)
+        if self.kmeans_sample is not None and (
+            isinstance(self.kmeans_sample, bool) or not isinstance(self.kmeans_sample, int) or self.kmeans_sample < 1
+        ):
+            msg = f"kmeans_sample must be None or an integer >= 1, got {self.kmeans_sample!r}"
+            raise ConfigError(msg)
         if self.k is not None and (isinstance(self.k, bool) or not isinstance(self.k, int) or self.k < 1):
             msg = f"k must be None or an integer >= 1, got {self.k!r}"
             raise ConfigError(msg)

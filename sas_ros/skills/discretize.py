@@ -32,10 +32,17 @@ def discretize(
     *,
     seed: int,
     standardize: bool = False,
-    n_init: int = 1,
+    n_init: int = 10,
     max_iter: int = 300,
+    sample: int | None = 100_000,
 ) -> Discretization:
     """Cluster ``actions`` into ``k`` primitives with scikit-learn's KMeans.
+
+    The ``n_init`` k-means++ restarts run on a seeded random subset of ``sample`` steps
+    (all steps when there are fewer, or when ``sample`` is None); one Lloyd run on all
+    steps then starts from the best of them. Restarts matter (a single k-means++ run on
+    the bundled PointMaze bag has a 37 % worse inertia) and on a 100k subset they cost a
+    fraction of one full run, which also converges in a few iterations from there.
 
     With ``standardize`` each dimension is scaled to zero mean and unit variance
     before clustering (a constant dimension is only centred) and the centroids are
@@ -64,9 +71,15 @@ def discretize(
         fit_x = (x - mean) / std
     else:
         fit_x = x
-    km = KMeans(n_clusters=k, n_init=n_init, max_iter=max_iter, random_state=seed)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)  # checked below with a clearer message
+        if sample is not None and len(fit_x) > sample:
+            rng = np.random.default_rng(seed)
+            subset = fit_x[np.sort(rng.choice(len(fit_x), size=sample, replace=False))]
+            init = KMeans(n_clusters=k, n_init=n_init, max_iter=max_iter, random_state=seed).fit(subset)
+            km = KMeans(n_clusters=k, init=init.cluster_centers_, n_init=1, max_iter=max_iter, random_state=seed)
+        else:
+            km = KMeans(n_clusters=k, n_init=n_init, max_iter=max_iter, random_state=seed)
         labels = km.fit_predict(fit_x).astype(np.int64)
     used = np.bincount(labels, minlength=k)
     if (used == 0).any():

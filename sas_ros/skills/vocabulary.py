@@ -307,6 +307,7 @@ def build_vocabulary(
         standardize=config.standardize,
         n_init=config.kmeans_n_init,
         max_iter=config.kmeans_max_iter,
+        sample=config.kmeans_sample,
     )
     kmeans_seconds = time.perf_counter() - start
 

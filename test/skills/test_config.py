@@ -26,6 +26,7 @@ from sas_ros.skills import VocabConfig
         ({"n_max": 100_000, "n_min": 10}, "pair table"),
         ({"seed": 1.5}, "seed must be an integer"),
         ({"n_max": True}, "n_max must be an integer"),
+        ({"kmeans_sample": 0}, "kmeans_sample"),
     ],
 )
 def test_invalid_config_raises(kwargs, match):

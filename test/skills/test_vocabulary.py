@@ -218,3 +218,15 @@ def test_vocab_show_prints_a_table(vocab, tmp_path, capsys):
     bad.write_text("{}")
     assert main([str(bad)]) == 1
     assert "not a skill vocabulary" in capsys.readouterr().err
+
+
+def test_kmeans_restarts_on_a_subset_find_the_clusters():
+    from sas_ros.skills.discretize import discretize
+
+    rng = np.random.default_rng(0)
+    centres = np.array([[-1.0, -1.0], [-1.0, 1.0], [1.0, -1.0], [1.0, 1.0]])
+    x = centres[rng.integers(0, 4, size=4000)] + rng.normal(0, 0.05, (4000, 2))
+    d = discretize(x, 4, seed=0, sample=500)
+    assert sorted(map(tuple, np.round(d.centroids))) == sorted(map(tuple, centres))
+    again = discretize(x, 4, seed=0, sample=500)
+    assert np.array_equal(d.labels, again.labels)
