@@ -14,7 +14,9 @@ from typing import Any, TypeVar
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.executors import ExternalShutdownException
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -85,7 +87,15 @@ def declare_params(node: Node, params_cls: type[P]) -> P:
             description=field.metadata.get("doc", ""),
             read_only=field.metadata.get("read_only", False),
         )
-        value = node.declare_parameter(field.name, default, descriptor).value
+        # An empty list says nothing of its item type: declare the type itself instead.
+        initial = Parameter.Type(descriptor.type) if default == [] else default
+        try:
+            value = node.declare_parameter(field.name, initial, descriptor).value
+        except (InvalidParameterTypeException, InvalidParameterValueException) as err:
+            msg = f"node {node.get_name()}: parameter {field.name}: {err}"
+            raise ConfigError(msg) from None
+        if value is None:
+            value = default
         if hints[field.name] is float and isinstance(value, int):
             value = float(value)
         values[field.name] = list(value) if isinstance(value, list | tuple) else value

@@ -1,2 +1,242 @@
-def main(args=None):
-    print("hello")
+"""learner: SAC-discrete over skills, trained asynchronously from logged SMDP transitions.
+
+Transitions arrive live on ``/transitions`` (validated on arrival) and/or are
+read from recorded bags at start-up. Training runs in its own thread; weights
+go out on ``/policy_weights`` (std_msgs/UInt8MultiArray holding a versioned
+.npz blob, transient local) whenever they changed, at most every
+``publish_period_s``. Checkpoints hold the agent, its optimisers and the replay
+buffer, and load without arbitrary pickle.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import torch
+from rclpy.duration import Duration
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray, String, UInt8MultiArray
+
+from sas_ros.data.bag import read_messages
+from sas_ros.data.layout import TRANSITION_TOPIC, LayoutError, SkillTransition
+from sas_ros.errors import ConfigError, SasError
+from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, run_node
+from sas_ros.nodes.convert import fields_from
+from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete
+from sas_ros.skills import Vocabulary
+
+
+@dataclass(frozen=True)
+class LearnerParams:
+    vocabulary_file: str = param("", "vocabulary JSON file; empty: wait for the latched /skill_vocabulary", read_only=True)
+    gamma: float = param(0.99, "discount per primitive step (a skill of L steps bootstraps with gamma^L)", read_only=True)
+    lr: float = param(3e-4, "Adam learning rate (actor, critics, temperature)", read_only=True)
+    tau: float = param(0.005, "Polyak factor of the target critics", read_only=True)
+    batch_size: int = param(256, "transitions per update", read_only=True)
+    hidden: list[int] = param([256, 256, 256, 256], "hidden widths of actor and critics", read_only=True)
+    target_entropy_scale: float = param(0.98, "target entropy = scale * log|V| (Christodoulou 2019)", read_only=True)
+    buffer_size: int = param(1_000_000, "replay capacity in transitions", read_only=True)
+    learning_starts: int = param(1000, "transitions before the first update", read_only=True)
+    updates_per_transition: int = param(1, "gradient updates per received transition", read_only=True)
+    authors_release_returns: bool = param(False, "undiscounted skill reward sum + fixed gamma (authors' release)", read_only=True)
+    device: str = param("cpu", "torch device ('cpu', 'cuda')", read_only=True)
+    torch_threads: int = param(1, "torch intra-op threads (the sim and executor need the other cores)", read_only=True)
+    seed: int = param(0, "seed of networks and replay sampling", read_only=True)
+    publish_period_s: float = param(2.0, "publish new weights at most this often", read_only=True)
+    checkpoint: str = param("", "checkpoint file written periodically and at shutdown; empty: none", read_only=True)
+    checkpoint_period_s: float = param(60.0, "seconds between checkpoints", read_only=True)
+    resume: str = param("", "checkpoint to resume from (agent and replay buffer)", read_only=True)
+    bags: list[str] = param([], "recorded bags whose /transitions fill the replay buffer at start", read_only=True)
+    stats_period_s: float = param(10.0, "log a progress line this often (0: never)", read_only=True)
+
+    def __post_init__(self) -> None:
+        for name in ("publish_period_s", "checkpoint_period_s"):
+            if getattr(self, name) <= 0:
+                msg = f"{name} must be > 0, got {getattr(self, name)}"
+                raise ConfigError(msg)
+        if self.torch_threads < 1:
+            msg = f"torch_threads must be >= 1, got {self.torch_threads}"
+            raise ConfigError(msg)
+
+    def sac_config(self) -> SacConfig:
+        return SacConfig(
+            gamma=self.gamma,
+            lr=self.lr,
+            tau=self.tau,
+            batch_size=self.batch_size,
+            hidden=tuple(self.hidden),
+            target_entropy_scale=self.target_entropy_scale,
+            buffer_size=self.buffer_size,
+            learning_starts=self.learning_starts,
+            updates_per_transition=self.updates_per_transition,
+            device=self.device,
+            authors_release_returns=self.authors_release_returns,
+        )
+
+
+class Learner(Node):
+    def __init__(self) -> None:
+        super().__init__("learner")
+        self.params = declare_params(self, LearnerParams)
+        self.config = self.params.sac_config()
+        torch.set_num_threads(self.params.torch_threads)
+        self.lock = threading.Lock()
+        self.agent: SacDiscrete | None = None
+        self.buffer: ReplayBuffer | None = None
+        self.n_actions: int | None = None
+        self.received = self.rejected = 0
+        self.updates_at_start = 0
+        if self.params.resume:
+            self.agent, self.buffer = SacDiscrete.load(self.params.resume, device=self.params.device)
+            self.n_actions = self.agent.n_actions
+            self.updates_at_start = self.agent.num_updates
+            self.get_logger().info(
+                f"resumed {self.params.resume}: {self.agent.num_updates} updates, "
+                f"{len(self.buffer) if self.buffer else 0} transitions",
+            )
+        if self.params.vocabulary_file:
+            path = Path(self.params.vocabulary_file)
+            if not path.is_file():
+                msg = f"vocabulary_file not found: {path}"
+                raise ConfigError(msg)
+            self._set_action_count(len(Vocabulary.load(path)))
+        self.pending_bag_transitions = [t for bag in self.params.bags for t in self._read_bag(bag)]
+        self.weights_pub = self.create_publisher(UInt8MultiArray, "/policy_weights", LATCHED_QOS)
+        self.create_subscription(String, "/skill_vocabulary", self._on_vocabulary, LATCHED_QOS)
+        self.create_subscription(Float64MultiArray, TRANSITION_TOPIC, self._on_transition, STREAM_QOS)
+        self.published_version = -1
+        self.create_timer(self.params.publish_period_s, self._publish_weights)
+        self.create_timer(self.params.checkpoint_period_s, self._checkpoint)
+        if self.params.stats_period_s > 0:
+            self.create_timer(self.params.stats_period_s, self._log_stats)
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self._train, name="sac-train", daemon=True)
+        self.thread.start()
+        self.started_s = time.monotonic()
+
+    # --- data in ---------------------------------------------------------------------------
+    def _read_bag(self, bag: str) -> list[SkillTransition]:
+        transitions = []
+        for message in read_messages(bag, [TRANSITION_TOPIC]):
+            try:
+                transitions.append(SkillTransition.unpack(*fields_from(message.message)))
+            except LayoutError as err:
+                self.get_logger().error(f"{bag}: skipped a transition at t={message.timestamp_ns / 1e9:.3f}: {err}")
+        self.get_logger().info(f"{bag}: {len(transitions)} transitions")
+        return transitions
+
+    def _set_action_count(self, n_actions: int) -> None:
+        if self.n_actions is not None and self.n_actions != n_actions:
+            msg = f"vocabulary has {n_actions} skills but the agent was built for {self.n_actions}"
+            raise ConfigError(msg)
+        self.n_actions = n_actions
+
+    def _on_vocabulary(self, msg: String) -> None:
+        try:
+            self._set_action_count(len(Vocabulary.from_json(msg.data)))
+        except SasError as err:
+            self.get_logger().error(f"ignored /skill_vocabulary: {err}")
+            return
+        for transition in self.pending_bag_transitions:
+            self._add(transition)
+        self.pending_bag_transitions = []
+
+    def _on_transition(self, msg: Float64MultiArray) -> None:
+        try:
+            transition = SkillTransition.unpack(*fields_from(msg))
+        except LayoutError as err:
+            self.rejected += 1
+            self.get_logger().error(f"rejected transition: {err}", throttle_duration_sec=1.0)
+            return
+        self._add(transition)
+
+    def _add(self, transition: SkillTransition) -> None:
+        if self.n_actions is None:
+            self.get_logger().warning("transition dropped: no vocabulary yet", throttle_duration_sec=2.0)
+            return
+        if not 0 <= transition.skill < self.n_actions:
+            self.rejected += 1
+            self.get_logger().error(f"rejected transition: skill {transition.skill} not in [0, {self.n_actions})")
+            return
+        obs_dim = len(transition.obs)
+        with self.lock:
+            if self.buffer is None:
+                self.buffer = ReplayBuffer(obs_dim, self.config.buffer_size, seed=self.params.seed)
+            if self.agent is None:
+                self.agent = SacDiscrete(obs_dim, self.n_actions, self.config, seed=self.params.seed)
+            if obs_dim != self.buffer.obs_dim:
+                self.rejected += 1
+                self.get_logger().error(f"rejected transition: obs dim {obs_dim}, expected {self.buffer.obs_dim}")
+                return
+            self.buffer.add_transition(transition, self.config.gamma, authors_release=self.config.authors_release_returns)
+            self.received += 1
+
+    # --- training --------------------------------------------------------------------------
+    def _updates_allowed(self) -> int:
+        buffer = self.buffer
+        if buffer is None or len(buffer) < max(self.config.learning_starts, 1):
+            return 0
+        return self.updates_at_start + (buffer.added - self.config.learning_starts) * self.config.updates_per_transition
+
+    def _train(self) -> None:
+        while not self.stop.is_set():
+            agent = self.agent
+            if agent is None or agent.num_updates >= self._updates_allowed():
+                self.stop.wait(0.01)
+                continue
+            with self.lock:
+                batch = self.buffer.sample(self.config.batch_size)  # type: ignore[union-attr]
+            with self.model_lock:
+                self.metrics = agent.update(batch)
+
+    model_lock = threading.Lock()
+    metrics: dict[str, float] = {}  # noqa: RUF012 - replaced, never mutated
+
+    # --- data out --------------------------------------------------------------------------
+    def _publish_weights(self) -> None:
+        agent = self.agent
+        if agent is None or agent.num_updates == self.published_version:
+            return
+        with self.model_lock:
+            blob = agent.policy_weights()
+            version = agent.num_updates
+        self.weights_pub.publish(UInt8MultiArray(data=blob))
+        self.published_version = version
+
+    def _checkpoint(self) -> None:
+        if not self.params.checkpoint or self.agent is None:
+            return
+        path = Path(self.params.checkpoint)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with self.model_lock, self.lock:
+            self.agent.save(path, replay=self.buffer)
+
+    def _log_stats(self) -> None:
+        agent = self.agent
+        updates = agent.num_updates - self.updates_at_start if agent is not None else 0
+        rate = updates / max(time.monotonic() - self.started_s, 1e-9)
+        metrics = self.metrics
+        losses = ", ".join(f"{k.split('/')[-1]} {v:.3g}" for k, v in metrics.items() if k.startswith("losses/"))
+        self.get_logger().info(
+            f"transitions {self.received} (rejected {self.rejected}), updates {updates} ({rate:.0f}/s), "
+            f"weights v{self.published_version}{'; ' + losses if losses else ''}",
+        )
+
+    def close(self) -> None:
+        self.stop.set()
+        self.thread.join(timeout=10.0)
+        self._checkpoint()
+        if self.params.checkpoint and self.agent is not None:
+            self.get_logger().info(f"checkpoint {self.params.checkpoint} ({self.agent.num_updates} updates)")
+        self.weights_pub.wait_for_all_acked(Duration(seconds=1.0))
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(Learner, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

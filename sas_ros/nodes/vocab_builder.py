@@ -1,2 +1,121 @@
-def main(args=None):
-    print("hello")
+"""vocab_builder: reads demonstrations from bags, builds the skill vocabulary, writes it and serves it latched.
+
+``ros2 run sas_ros vocab_builder --ros-args -p bag:=bags/point_maze_medium_diverse -p method:=freq``
+The vocabulary is published on ``/skill_vocabulary`` (std_msgs/String, JSON,
+transient local, like robot_description) and kept there until shutdown unless
+``exit_after_write`` is set.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rclpy.task import Future
+from std_msgs.msg import String
+
+from sas_ros.data.reader import FieldSpec, TopicMapping, load_demonstrations
+from sas_ros.errors import ConfigError
+from sas_ros.nodes.common import LATCHED_QOS, declare_params, param, run_node
+from sas_ros.skills import VocabConfig, build_vocabulary
+
+
+@dataclass(frozen=True)
+class VocabBuilderParams:
+    bag: list[str] = param([], "demonstration bag(s) (rosbag2 dir, .mcap, Minari dir, .hdf5, .npz)", read_only=True)
+    output: str = param("vocabulary.json", "where to write the vocabulary file", read_only=True)
+    method: str = param("freq", "'freq' (SaS-freq) or 'dist' (SaS-dist)", read_only=True)
+    k: int = param(0, "k-means clusters; 0: 2 x action dimension", read_only=True)
+    n_max: int = param(128, "vocabulary size at which merging stops", read_only=True)
+    n_min: int = param(16, "vocabulary size after pruning (the RL action space)", read_only=True)
+    epsilon: float = param(1e-6, "SaS-dist: ridge added to the covariance of q", read_only=True)
+    obs_dims: list[int] = param([], "SaS-dist: observation dims feeding q; empty: all", read_only=True)
+    min_occurrences: int = param(1, "a pair must occur this often to be merged", read_only=True)
+    max_length: int = param(0, "longest subword in primitive steps; 0: unbounded", read_only=True)
+    standardize: bool = param(False, "standardise action dims before k-means", read_only=True)
+    seed: int = param(0, "k-means seed", read_only=True)
+    action_field: str = param("", "'/topic[:field]' of the actions; empty: the sas_ros bag layout", read_only=True)
+    observation_fields: list[str] = param([], "'/topic[:field]' list concatenated into the observation", read_only=True)
+    episode_marker: str = param("", "topic whose every message starts an episode", read_only=True)
+    episode_field: str = param("", "'/topic:field' whose change of value starts an episode", read_only=True)
+    time_gap_s: float = param(0.0, "start an episode after a gap this long between actions (0: off)", read_only=True)
+    reset_jump: float = param(0.0, "start an episode when the observation jumps this far (0: off)", read_only=True)
+    drop_invalid: bool = param(False, "drop (and log) invalid episodes instead of failing", read_only=True)
+    exit_after_write: bool = param(False, "exit once the file is written instead of serving it", read_only=True)
+
+    def __post_init__(self) -> None:
+        if not self.bag:
+            msg = "parameter 'bag' is required (-p bag:=path/to/bag, or a list)"
+            raise ConfigError(msg)
+
+    def mapping(self) -> TopicMapping | None:
+        if not self.action_field:
+            if self.observation_fields:
+                msg = "observation_fields needs action_field too (or neither, for the sas_ros layout)"
+                raise ConfigError(msg)
+            return None
+        return TopicMapping(
+            action=FieldSpec.parse(self.action_field),
+            observations=tuple(FieldSpec.parse(f) for f in self.observation_fields),
+            episode_marker=self.episode_marker or None,
+            episode_field=FieldSpec.parse(self.episode_field) if self.episode_field else None,
+            time_gap_s=self.time_gap_s or None,
+            reset_jump=self.reset_jump or None,
+        )
+
+    def vocab_config(self) -> VocabConfig:
+        return VocabConfig(
+            method=self.method,
+            k=self.k or None,
+            n_max=self.n_max,
+            n_min=self.n_min,
+            epsilon=self.epsilon,
+            obs_dims=tuple(self.obs_dims) or None,
+            min_occurrences=self.min_occurrences,
+            max_length=self.max_length or None,
+            standardize=self.standardize,
+            seed=self.seed,
+        )
+
+
+class VocabBuilder(Node):
+    def __init__(self) -> None:
+        super().__init__("vocab_builder")
+        self.params = declare_params(self, VocabBuilderParams)
+        log = self.get_logger()
+        started = time.perf_counter()
+        demos = load_demonstrations(self.params.bag, self.params.mapping(), drop_invalid=self.params.drop_invalid)
+        load_s = time.perf_counter() - started
+        info = demos.summary()
+        log.info(
+            f"demonstrations: {info['episodes']} episodes, {info['transitions']} transitions, "
+            f"action dim {info['action_dim']}, obs dim {info['obs_dim']} ({load_s:.2f} s)",
+        )
+        vocab = build_vocabulary(demos, self.params.vocab_config(), progress=True)
+        path = vocab.save(Path(self.params.output))
+        stats = vocab.stats()
+        stages = ", ".join(f"{k} {v:.2f} s" for k, v in (stats.get("stage_seconds") or {}).items())
+        log.info(
+            f"{stats['method']} vocabulary: {stats['n_skills']} skills, length {stats['length_mean']:.2f} ± "
+            f"{stats['length_std']:.2f} (max {stats['length_max']}), k={stats['k']}; {stages}; wrote {path}",
+        )
+        self.publisher = self.create_publisher(String, "/skill_vocabulary", LATCHED_QOS)
+        self.publisher.publish(String(data=vocab.to_json()))
+        self.finished: Future | None = None
+        if self.params.exit_after_write:
+            self.finished = Future()
+            self.finished.set_result(0)
+
+    def close(self) -> None:
+        self.publisher.wait_for_all_acked(Duration(seconds=1.0))
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(VocabBuilder, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

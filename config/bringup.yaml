@@ -1,0 +1,40 @@
+# The graph `bringup` starts (and the README's demo runs): one process per node, over DDS.
+# Paths are relative to the working directory; `demo` overrides the output paths per run.
+bringup:
+  startup_timeout_s: 60.0   # every node must have joined the ROS graph by then
+  shutdown_timeout_s: 15.0  # per node, after SIGINT, before SIGTERM
+  nodes:
+    # First up, last down: it sees every message of the run.
+    - executable: recorder
+      params_file: recorder.yaml
+      parameters:
+        output: runs/bringup/bag
+        topics:
+          - /task/state:std_msgs/msg/Float64MultiArray
+          - /command:std_msgs/msg/Float64MultiArray
+          - /joint_states:sensor_msgs/msg/JointState
+          - /clock:rosgraph_msgs/msg/Clock
+          - /skill_id:std_msgs/msg/Int32
+          - /skill_status:std_msgs/msg/Int32MultiArray
+          - /transitions:std_msgs/msg/Float64MultiArray
+          - /task/goal            # latched: typed by discovery, recorded with its durability
+          - /skill_vocabulary     # latched
+    - executable: vocab_builder
+      params_file: vocab_builder.yaml
+      parameters:
+        bag: [bags/point_maze_medium_diverse]
+        output: runs/bringup/vocabulary.json
+        method: freq
+    - executable: learner
+      params_file: learner.yaml
+      parameters:
+        learning_starts: 256
+        checkpoint: runs/bringup/learner.ckpt
+    - executable: sim_bridge
+      params_file: sim_bridge.yaml
+      parameters:
+        wait_for_subscribers: 3   # skill_executor, policy and recorder
+    - executable: skill_executor
+      params_file: skill_executor.yaml
+    - executable: policy
+      params_file: policy.yaml
