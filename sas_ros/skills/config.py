@@ -42,7 +42,7 @@ class VocabConfig:
     """k-means++ restarts, as the authors' release; run on a subset of ``kmeans_sample`` steps."""
     kmeans_max_iter: int = 300
     """k-means iteration cap per run (the authors' release uses 1000)."""
-    kmeans_sample: int | None = 100_000
+    kmeans_sample: int | None = 20_000
     """Steps the restarts run on (one full Lloyd run follows from the best); None: all steps."""
 
     def __post_init__(self) -> None:

@@ -34,14 +34,14 @@ def discretize(
     standardize: bool = False,
     n_init: int = 10,
     max_iter: int = 300,
-    sample: int | None = 100_000,
+    sample: int | None = 20_000,
 ) -> Discretization:
     """Cluster ``actions`` into ``k`` primitives with scikit-learn's KMeans.
 
     The ``n_init`` k-means++ restarts run on a seeded random subset of ``sample`` steps
     (all steps when there are fewer, or when ``sample`` is None); one Lloyd run on all
     steps then starts from the best of them. Restarts matter (a single k-means++ run on
-    the bundled PointMaze bag has a 37 % worse inertia) and on a 100k subset they cost a
+    the bundled PointMaze bag has a 37 % worse inertia) and on a 20k subset they cost a
     fraction of one full run, which also converges in a few iterations from there.
 
     With ``standardize`` each dimension is scaled to zero mean and unit variance
