@@ -23,6 +23,8 @@ import numpy as np
 import numpy.typing as npt
 from threadpoolctl import threadpool_limits
 
+from sas_ros.errors import ConfigError, SkillVocabError
+
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 Pair = tuple[int, int]
@@ -155,9 +157,9 @@ class ObsPrefix:
         if obs is None:
             return cls.from_episodes([np.zeros((int(n), 0)) for n in lengths], dims=0)
         obs = np.asarray(obs, dtype=np.float64)
-        if len(obs) != int(np.sum(lengths)):
-            msg = f"obs has {len(obs)} steps but the episodes {int(np.sum(lengths))}"
-            raise ValueError(msg)
+        if obs.ndim != 2 or len(obs) != int(np.sum(lengths)):  # noqa: PLR2004
+            msg = f"obs must be (steps, D) with {int(np.sum(lengths))} steps, got shape {obs.shape}"
+            raise SkillVocabError(msg)
         bounds = np.cumsum(lengths)[:-1]
         return cls.from_episodes(np.split(obs, bounds), dims=obs.shape[1])
 
@@ -423,10 +425,19 @@ def _train_merges(  # noqa: PLR0913
 ) -> list[Merge]:
     labels = np.asarray(labels, dtype=np.int64)
     lengths = np.asarray(lengths, dtype=np.int64)
+    if n_max < k:
+        msg = f"n_max={n_max} is smaller than the k={k} primitives"
+        raise ConfigError(msg)
+    if labels.ndim != 1 or (len(labels) and (labels.min() < 0 or labels.max() >= k)):
+        msg = f"labels must be a 1-D array of primitive ids in [0, {k})"
+        raise SkillVocabError(msg)
+    if (lengths < 1).any() or int(lengths.sum()) != len(labels):
+        msg = f"episode lengths must be >= 1 and sum to the {len(labels)} labels, got sum {int(lengths.sum())}"
+        raise SkillVocabError(msg)
     prefix = obs if isinstance(obs, ObsPrefix) else ObsPrefix.from_array(obs, lengths)
     if len(prefix.shift) != len(labels):
         msg = f"observations cover {len(prefix.shift)} steps but there are {len(labels)} labels"
-        raise ValueError(msg)
+        raise SkillVocabError(msg)
     corpus = _Corpus(labels, lengths, n_max, prefix)
     corpus.tlen[:k] = 1
     q_dims = prefix.dims

@@ -182,3 +182,16 @@ def test_same_input_same_merges_bit_for_bit():
     assert [(m.left, m.right, m.count, m.q.tobytes(), m.score) for m in a] == [
         (m.left, m.right, m.count, m.q.tobytes(), m.score) for m in b
     ]
+
+
+def test_bad_arguments_are_clear_errors():
+    from sas_ros.errors import ConfigError, SkillVocabError
+
+    with pytest.raises(ConfigError, match="smaller than the k=3"):
+        train_merges(np.array([0, 1, 2]), [3], 3, 2)
+    with pytest.raises(SkillVocabError, match=r"primitive ids in \[0, 2\)"):
+        train_merges(np.array([0, 1, 2]), [3], 2, 5)
+    with pytest.raises(SkillVocabError, match="sum to the 3 labels"):
+        train_merges(np.array([0, 1, 1]), [2], 2, 5)
+    with pytest.raises(SkillVocabError, match="obs must be"):
+        train_merges(np.array([0, 1, 1]), [3], 2, 5, obs=np.zeros((2, 1)))

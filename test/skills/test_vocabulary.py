@@ -230,3 +230,8 @@ def test_kmeans_restarts_on_a_subset_find_the_clusters():
     assert sorted(map(tuple, np.round(d.centroids))) == sorted(map(tuple, centres))
     again = discretize(x, 4, seed=0, sample=500)
     assert np.array_equal(d.labels, again.labels)
+
+
+def test_progress_true_shows_a_tqdm_bar(demos, capsys):
+    build_vocabulary(demos, VocabConfig(n_max=10, n_min=4), progress=True)
+    assert "merge" in capsys.readouterr().err
