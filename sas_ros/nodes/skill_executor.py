@@ -73,11 +73,16 @@ class SkillExecutor(Node):
         self.create_subscription(String, "/skill_vocabulary", self._on_vocabulary, LATCHED_QOS)
         self.command_pub = self.create_publisher(Float64MultiArray, "command", STREAM_QOS)
         self.status_pub = self.create_publisher(Int32MultiArray, "skill_status", STREAM_QOS)
-        self.create_subscription(Int32, "skill_id", self._on_skill_id, STREAM_QOS)
+        # States before skill ids: when both wait, the executor takes them in creation order.
         self.create_subscription(Float64MultiArray, "task/state", self._on_state, STREAM_QOS)
+        self.create_subscription(Int32, "skill_id", self._on_skill_id, STREAM_QOS)
         self.running: _Running | None = None
         self.queue: collections.deque[int] = collections.deque()
         self.latest: TaskState | None = None
+        self.outstanding = False
+        """Lockstep: a command is out and the state it leads to has not arrived yet."""
+        self.deferred: int | None = None
+        """Lockstep: a skill id that came while a command was out; it starts at the next state."""
         self.last_command: np.ndarray | None = None
         self.last_command_ns = self.get_clock().now().nanoseconds
         self.skills_executed = 0
@@ -109,6 +114,14 @@ class SkillExecutor(Node):
         if not 0 <= skill < len(self.vocab):
             self.get_logger().error(f"unknown skill id {skill} ignored (vocabulary has {len(self.vocab)} skills)")
             return
+        if self.params.mode == "lockstep" and self.outstanding and self.params.on_new_skill == "preempt":
+            # The state our last command leads to may be on its way, ending the episode: the
+            # sender may already have seen it. Decide at that state, not before it.
+            self.deferred = skill
+            return
+        self._accept(skill)
+
+    def _accept(self, skill: int) -> None:
         running = self.running
         if running is None:
             self._start(skill)
@@ -126,27 +139,42 @@ class SkillExecutor(Node):
             self.get_logger().error(f"ignored task/state: {err}", throttle_duration_sec=1.0)
             return
         self.latest = state
+        self.outstanding = False
         running = self.running
-        if running is None:
+        if running is not None:
+            if state.done or (running.issued_at is not None and state.episode != running.issued_at[0]):
+                # Termination, truncation or a reset stops the stream at once.
+                self._finish(interrupted=running.sent < len(running.actions) or running.issued_at is None)
+                self.queue.clear()
+                running = None
+            elif self._completed_by(running, state):
+                self._finish(interrupted=False)
+                running = None
+        if state.done:
             return
-        if state.done or (running.issued_at is not None and state.episode != running.issued_at[0]):
-            # Termination, truncation or a reset stops the stream at once.
-            self._finish(interrupted=running.sent < len(running.actions) or running.issued_at is None)
-            self.queue.clear()
+        if self.deferred is not None:
+            skill, self.deferred = self.deferred, None
+            self._accept(skill)
+            return
+        if running is None:
+            if self.queue and self.params.mode == "lockstep":
+                self._start(self.queue.popleft())
             return
         if self.params.mode != "lockstep":
             return
-        if running.issued_at is None:
+        if running.issued_at is None or state.step > running.issued_at[1]:
             self._send_next()
         elif (state.episode, state.step) == running.issued_at:
             self._publish(running.actions[running.sent - 1])  # the state was repeated: our command was lost
-        elif state.step > running.issued_at[1]:
-            if running.sent == len(running.actions):
-                self._finish(interrupted=False)
-                if self.queue:
-                    self._start(self.queue.popleft())
-            else:
-                self._send_next()
+
+    def _completed_by(self, running: _Running, state: TaskState) -> bool:
+        """Lockstep: ``state`` is the outcome of the skill's last action."""
+        return (
+            self.params.mode == "lockstep"
+            and running.sent == len(running.actions)
+            and running.issued_at is not None
+            and (state.episode, state.step) > running.issued_at
+        )
 
     def _on_tick(self) -> None:
         running = self.running
@@ -182,6 +210,7 @@ class SkillExecutor(Node):
     def _publish(self, action: np.ndarray) -> None:
         command = np.clip(action, self.params.command_min, self.params.command_max)
         self.command_pub.publish(action_msg(command))
+        self.outstanding = self.params.mode == "lockstep"
         self.last_command = command
         self.last_command_ns = self.get_clock().now().nanoseconds
 
