@@ -24,3 +24,11 @@ def ros_domain(monkeypatch: pytest.MonkeyPatch) -> int:
     monkeypatch.setenv("ROS_DOMAIN_ID", str(domain))
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     return domain
+
+
+@pytest.fixture
+def log_dir(tmp_path):  # noqa: ANN001, ANN201
+    """Where node processes of a test write their logs (shown on failure via the path)."""
+    path = tmp_path / "logs"
+    path.mkdir()
+    return path

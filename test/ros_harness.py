@@ -1,0 +1,125 @@
+"""Test harness for real ROS graphs: node processes over DDS and an in-test rclpy node."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from sas_ros.ros_env import apply_network_defaults
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+class NodeProcess:
+    """A sas_ros node in its own process (``python -m sas_ros.nodes.<executable>``), output to a log file."""
+
+    def __init__(
+        self,
+        executable: str,
+        log_dir: Path,
+        *,
+        params: dict[str, Any] | None = None,
+        ros_args: list[str] | None = None,
+        name: str | None = None,
+    ) -> None:
+        self.executable = executable
+        self.name = name or executable
+        self.log_path = log_dir / f"{self.name}.log"
+        args = [sys.executable, "-m", f"sas_ros.nodes.{executable}", "--ros-args"]
+        if name:
+            args += ["-r", f"__node:={name}"]
+        if params:
+            params_file = log_dir / f"{self.name}.params.yaml"
+            params_file.write_text(yaml.safe_dump({"/**": {"ros__parameters": params}}))
+            args += ["--params-file", str(params_file)]
+        args += ros_args or []
+        env = apply_network_defaults(dict(os.environ))
+        env["PYTHONUNBUFFERED"] = "1"
+        env["RCUTILS_COLORIZED_OUTPUT"] = "0"
+        self._log = self.log_path.open("wb")
+        self.process = subprocess.Popen(args, env=env, stdout=self._log, stderr=subprocess.STDOUT, cwd=REPO)  # noqa: S603
+
+    def log(self) -> str:
+        self._log.flush()
+        return self.log_path.read_text(errors="replace")
+
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
+    def stop(self, sig: int = signal.SIGINT, timeout: float = 20.0) -> int:
+        if self.process.poll() is None:
+            self.process.send_signal(sig)
+            try:
+                self.process.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+                msg = f"{self.name} did not stop within {timeout} s after {signal.Signals(sig).name}:\n{self.log()}"
+                raise AssertionError(msg) from None
+        self._log.close()
+        return int(self.process.returncode)
+
+    def wait(self, timeout: float) -> int:
+        try:
+            return int(self.process.wait(timeout=timeout))
+        finally:
+            self._log.close()
+
+
+@contextmanager
+def node_processes(*nodes: NodeProcess) -> Iterator[tuple[NodeProcess, ...]]:
+    """Stop (SIGINT, reverse order) every node at the end, whatever happened."""
+    try:
+        yield nodes
+    finally:
+        for node in reversed(nodes):
+            try:
+                node.stop()
+            except AssertionError:
+                pass
+
+
+@contextmanager
+def test_node(name: str = "tester") -> Iterator[Any]:
+    """An rclpy node in the test process; the context is shut down afterwards."""
+    import rclpy
+
+    import sas_ros.nodes  # noqa: F401 - network defaults before rclpy.init
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node(name, context=context)
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    node.executor_for_tests = executor
+    try:
+        yield node
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        context.try_shutdown()
+
+
+def spin_until(node: Any, predicate: Callable[[], bool], timeout: float, what: str = "condition") -> None:  # noqa: ANN401
+    """Spin ``node`` until ``predicate()`` holds; fail naming ``what`` after ``timeout`` seconds."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            msg = f"timed out after {timeout} s waiting for {what}"
+            raise AssertionError(msg)
+        node.executor_for_tests.spin_once(timeout_sec=0.05)
+
+
+def spin_for(node: Any, seconds: float) -> None:  # noqa: ANN401
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        node.executor_for_tests.spin_once(timeout_sec=0.05)
