@@ -13,7 +13,7 @@ fi
 
 stamp="$venv/.sas_ros-installed"
 want="$(cat "$root/requirements.txt" "$root/setup.py" "$root/setup.cfg" | sha256sum | cut -d' ' -f1)"
-if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
+if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] && (cd / && "$venv/bin/python" -c "import sas_ros" 2>/dev/null); then
     exit 0
 fi
 

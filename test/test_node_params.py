@@ -1,0 +1,48 @@
+"""Every node parameter has its documented default in config/<node>.yaml and a row in the README."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+import yaml
+
+from sas_ros.nodes.bringup import NODE_EXECUTABLES, load_graph
+from sas_ros.nodes.common import defaults_of
+from sas_ros.nodes.params_index import NODE_PARAMS
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_every_node_has_a_parameter_class() -> None:
+    assert set(NODE_PARAMS) == set(NODE_EXECUTABLES)
+
+
+@pytest.mark.parametrize("node", sorted(NODE_PARAMS))
+def test_config_file_matches_the_code(node: str) -> None:
+    document = yaml.safe_load((REPO / "config" / f"{node}.yaml").read_text())
+    assert document["/**"]["ros__parameters"] == defaults_of(NODE_PARAMS[node]), (
+        f"config/{node}.yaml is stale: run .venv/bin/python scripts/write_node_configs.py"
+    )
+
+
+@pytest.mark.parametrize("node", sorted(NODE_PARAMS))
+def test_every_parameter_is_described(node: str) -> None:
+    for field in dataclasses.fields(NODE_PARAMS[node]):
+        assert field.metadata.get("doc"), f"{node}.{field.name} has no description"
+
+
+@pytest.mark.parametrize("node", sorted(NODE_PARAMS))
+def test_readme_lists_every_parameter(node: str) -> None:
+    readme = (REPO / "README.md").read_text()
+    for field in dataclasses.fields(NODE_PARAMS[node]):
+        assert f"`{field.name}`" in readme, f"README.md has no row for {node} parameter {field.name}"
+
+
+def test_bringup_graph_is_valid() -> None:
+    graph = load_graph(REPO / "config" / "bringup.yaml")
+    assert [n.executable for n in graph.nodes][0] == "recorder"  # first up, last down
+    for spec in graph.nodes:
+        known = {f.name for f in dataclasses.fields(NODE_PARAMS[spec.executable])}
+        assert set(spec.parameters) <= known, f"bringup.yaml: unknown parameters for {spec.name}"

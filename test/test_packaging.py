@@ -1,0 +1,75 @@
+"""The `ros2 run` layout exists after a pip install and after a colcon build."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from sas_ros.nodes.bringup import NODE_EXECUTABLES
+
+REPO = Path(__file__).resolve().parents[1]
+EXECUTABLES = (*NODE_EXECUTABLES, "bringup")
+
+
+def check_layout(prefix: Path) -> None:
+    for executable in EXECUTABLES:
+        path = prefix / "lib" / "sas_ros" / executable
+        assert path.is_file(), f"missing {path}"
+        assert os.access(path, os.X_OK), f"{path} is not executable"
+    assert (prefix / "share" / "ament_index" / "resource_index" / "packages" / "sas_ros").is_file()
+    assert (prefix / "share" / "sas_ros" / "package.xml").is_file()
+    for config in (REPO / "config").glob("*.yaml"):
+        assert (prefix / "share" / "sas_ros" / "config" / config.name).is_file(), f"{config.name} not installed"
+
+
+def copy_source(tmp_path: Path) -> Path:
+    """Build from a copy so that build artefacts never land in the work tree."""
+    source = tmp_path / "src" / "sas_ros"
+    shutil.copytree(
+        REPO,
+        source,
+        ignore=shutil.ignore_patterns(".venv", ".git", "runs", "build", "install", "log", "*.egg-info", "__pycache__"),
+    )
+    return source
+
+
+@pytest.mark.slow
+def test_pip_install_gives_the_ros2_run_layout(tmp_path: Path) -> None:
+    # --ignore-installed: without it pip uninstalls the venv's own (editable) sas_ros first.
+    source = copy_source(tmp_path)
+    prefix = tmp_path / "prefix"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation", "--ignore-installed", "--prefix", str(prefix), str(source)],
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
+    check_layout(prefix)
+    result = subprocess.run([prefix / "lib" / "sas_ros" / "bringup", "--help"], capture_output=True, text=True, timeout=60, check=False)
+    assert result.returncode == 0, result.stderr
+    assert "graph" in result.stdout
+
+
+@pytest.mark.slow
+def test_colcon_build_gives_the_ros2_run_layout(tmp_path: Path) -> None:
+    colcon = Path(sys.executable).parent / "colcon"
+    assert colcon.is_file(), "colcon-core is part of requirements.txt"
+    source = copy_source(tmp_path)
+    env = dict(os.environ, PATH=f"{colcon.parent}{os.pathsep}{os.environ['PATH']}")
+    result = subprocess.run(
+        [str(colcon), "--log-base", str(tmp_path / "log"), "build", "--base-paths", str(source.parent),
+         "--build-base", str(tmp_path / "build"), "--install-base", str(tmp_path / "install")],
+        capture_output=True, text=True, timeout=300, env=env, check=False, cwd=tmp_path,
+    )
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    prefix = tmp_path / "install" / "sas_ros"
+    check_layout(prefix)
+    site = next((prefix / "lib").glob("python3*/site-packages"))
+    run_env = dict(env, PYTHONPATH=str(site))
+    result = subprocess.run([prefix / "lib" / "sas_ros" / "bringup", "--help"], capture_output=True, text=True, timeout=60, env=run_env, check=False)
+    assert result.returncode == 0, result.stderr
