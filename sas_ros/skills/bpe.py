@@ -224,12 +224,13 @@ class _Corpus:
         episode; equal-token pairs are counted at even offsets of their run, which must
         begin inside ``tokens`` (the callers guarantee it).
         """
-        tok, tlen = self.tok, self.tlen
-        nxt = tokens[:-1] + tlen[tok[tokens[:-1]]]
+        values = self.tok[tokens]
+        head = tokens[:-1]
+        nxt = head + self.tlen[values[:-1]]
         # next(t) is in ``tokens`` iff it is the following element (no token starts in between)
-        keep = (tokens[1:] == nxt) & (nxt < self.ep_end[tokens[:-1]])
-        left, right = tokens[:-1][keep], nxt[keep]
-        lt, rt = tok[left], tok[right]
+        keep = (tokens[1:] == nxt) & (nxt < self.ep_end[head])
+        left, right = head[keep], nxt[keep]
+        lt, rt = values[:-1][keep], values[1:][keep]
         same = lt == rt
         if same.any():
             # Runs of equal pairs: a pair continues the previous run if both are equal-token
@@ -242,21 +243,6 @@ class _Corpus:
             left, lt, rt = left[counted], lt[counted], rt[counted]
         return left, lt * self.V + rt
 
-    def occurrences(self, a: int, b: int) -> IntArray:
-        """Start steps of the non-overlapping left-to-right occurrences of (a, b)."""
-        starts = self.pos[a]
-        after = starts + self.tlen[a]
-        ok = after < self.ep_end[starts]
-        cand = starts[ok]
-        cand = cand[self.tok[after[ok]] == b]
-        if a == b and len(cand) > 1:
-            cont = np.zeros(len(cand), dtype=bool)
-            cont[1:] = cand[1:] == cand[:-1] + self.tlen[a]
-            j = np.arange(len(cand))
-            run_start = np.maximum.accumulate(np.where(cont, 0, j))
-            cand = cand[(j - run_start) % 2 == 0]
-        return cand
-
     def _runs(self, starts: IntArray, step: int) -> tuple[IntArray, IntArray]:
         """For sorted starts of one token value, the index of each one's run start and run end."""
         cont = np.zeros(len(starts), dtype=bool)
@@ -268,34 +254,51 @@ class _Corpus:
         last = np.minimum.accumulate(np.where(cont_next, len(starts), j)[::-1])[::-1]
         return first, last
 
-    def affected(self, a: int, b: int, occ: IntArray) -> IntArray:
-        """Sorted token starts whose pairs can change when the occurrences ``occ`` of (a, b) merge.
+    def merge_plan(self, a: int, b: int) -> tuple[IntArray, IntArray, IntArray]:
+        """Where (a, b) occurs and what its merge touches.
 
-        For each occurrence: the token before the run of ``a`` that ends in it, that run,
-        the run of ``b`` that starts in it, and the token after that run.
+        Returns:
+            occ: start steps of the non-overlapping left-to-right occurrences;
+            gone_idx: indices, in the start list of ``b``, of the tokens the merge absorbs;
+            touched: sorted token starts whose pairs can change: per occurrence, the
+            token before the run of ``a`` that ends in it, that run, the run of ``b``
+            that starts in it, and the token after that run.
         """
-        la, lb = self.tlen[a], self.tlen[b]
-        a_pos, b_pos = self.pos[a], self.pos[b]
+        la, lb = int(self.tlen[a]), int(self.tlen[b])
+        a_pos = self.pos[a]
         a_first, a_last = self._runs(a_pos, la)
-        b_last = a_last if a == b else self._runs(b_pos, lb)[1]
-        i_a = np.searchsorted(a_pos, occ)
-        i_b = np.searchsorted(b_pos, occ + la)
-        lo_a, hi_a = a_first[i_a], i_a + 1  # a-run up to the occurrence
-        lo_b, hi_b = i_b, b_last[i_b] + 1  # b-run from the occurrence
-        if a == b:  # one run holds both: take each run once
-            lo_a = np.unique(lo_a)
-            hi_a = b_last[lo_a] + 1
+        if a == b:
+            # a run of m tokens holds floor(m / 2) occurrences, at even offsets
+            j = np.arange(len(a_pos))
+            i_a = np.flatnonzero(((j - a_first) % 2 == 0) & (j < a_last))
+            i_b = i_a + 1
+            b_pos, b_last = a_pos, a_last
+            starts = a_first[i_a]
+            lo_a = starts[np.r_[True, starts[1:] != starts[:-1]]]  # each run once
+            hi_a = a_last[lo_a] + 1
             lo_b = hi_b = np.zeros(0, dtype=np.int64)
+            last_b = a_pos[hi_a - 1]
+        else:
+            b_pos = self.pos[b]
+            after = a_pos + la
+            ok = np.flatnonzero(after < self.ep_end[a_pos])
+            i_a = ok[self.tok[after[ok]] == b]
+            i_b = np.searchsorted(b_pos, a_pos[i_a] + la)
+            b_last = self._runs(b_pos, lb)[1]
+            lo_a, hi_a = a_first[i_a], i_a + 1  # a-run up to the occurrence
+            lo_b, hi_b = i_b, b_last[i_b] + 1  # b-run from the occurrence
+            last_b = b_pos[hi_b - 1]
+        occ = a_pos[i_a]
         pieces = [_gather(a_pos, lo_a, hi_a), _gather(b_pos, lo_b, hi_b)]
         before = self.prev[a_pos[lo_a]]
         pieces.append(before[before >= 0])
-        last_b = b_pos[hi_b - 1] if a != b else a_pos[hi_a - 1]
-        after = last_b + lb
-        pieces.append(after[after < self.ep_end[last_b]])
+        after_run = last_b + lb
+        pieces.append(after_run[after_run < self.ep_end[last_b]])
         merged = np.sort(np.concatenate(pieces), kind="stable")  # sorted runs: timsort merges them
-        return merged[np.r_[True, merged[1:] != merged[:-1]]]
+        touched = merged[np.r_[True, merged[1:] != merged[:-1]]]
+        return occ, i_b, touched
 
-    def apply(self, a: int, b: int, z: int, occ: IntArray) -> None:
+    def apply(self, a: int, b: int, z: int, occ: IntArray, gone_idx: IntArray) -> None:
         """Retokenise: every occurrence in ``occ`` becomes token ``z``."""
         la, lb = self.tlen[a], self.tlen[b]
         self.tok[occ] = z
@@ -303,12 +306,18 @@ class _Corpus:
         after = occ + la + lb
         ok = after < self.ep_end[occ]
         self.prev[after[ok]] = occ[ok]
-        gone = occ + la
         if a == b:
-            self.pos[a] = _remove_sorted(self.pos[a], np.sort(np.concatenate([occ, gone])))
+            keep = np.ones(len(self.pos[a]), dtype=bool)
+            keep[gone_idx - 1] = False
+            keep[gone_idx] = False
+            self.pos[a] = self.pos[a][keep]
         else:
-            self.pos[a] = _remove_sorted(self.pos[a], occ)
-            self.pos[b] = _remove_sorted(self.pos[b], gone)
+            keep_a = np.ones(len(self.pos[a]), dtype=bool)
+            keep_a[np.searchsorted(self.pos[a], occ)] = False
+            self.pos[a] = self.pos[a][keep_a]
+            keep_b = np.ones(len(self.pos[b]), dtype=bool)
+            keep_b[gone_idx] = False
+            self.pos[b] = self.pos[b][keep_b]
         self.pos[z] = occ
 
 
@@ -340,6 +349,9 @@ class _PairTable:
         """Add (sign +1) or remove (-1) the counted pairs among ``tokens``."""
         left, codes = corpus.pairs(tokens)
         if len(codes) == 0:
+            return
+        if self.qsum is None and len(codes) * 4 > len(self.count):
+            self.count += sign * np.bincount(codes, minlength=len(self.count))
             return
         order = np.argsort(codes, kind="stable")
         codes = codes[order]
@@ -466,7 +478,7 @@ def _train_merges(  # noqa: PLR0913
             # first of the (near-)tied maxima = smallest pair; the tolerance absorbs summation order
             best = int(candidates[np.argmax(d >= top - TIE_TOLERANCE * max(1.0, abs(float(top))))])
         a, b = divmod(best, n_max)
-        occ = corpus.occurrences(a, b)
+        occ, gone_idx, touched = corpus.merge_plan(a, b)
         assert len(occ) == table.count[best], (a, b, len(occ), table.count[best])
         length = int(corpus.tlen[a] + corpus.tlen[b])
         if method == "freq":
@@ -475,9 +487,8 @@ def _train_merges(  # noqa: PLR0913
         else:
             q = corpus.obs.q(occ, length).mean(axis=0)
             score = float(mahalanobis(q[None, :], q_mean, q_cov, epsilon)[0])
-        touched = corpus.affected(a, b, occ)
         table.add(corpus, touched, -1)
-        corpus.apply(a, b, z, occ)
+        corpus.apply(a, b, z, occ, gone_idx)
         table.add(corpus, _remove_sorted(touched, occ + corpus.tlen[a]), +1)
         merges.append(Merge(a, b, z, len(occ), length, q, score, occ))
         if q is not None:
