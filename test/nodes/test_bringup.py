@@ -1,0 +1,126 @@
+"""bringup: clear errors for bad input, signal forwarding, and no process left behind."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+import yaml
+
+from sas_ros.ros_env import apply_network_defaults
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def write_graph(tmp_path: Path, nodes: list[dict[str, object]], **extra: object) -> Path:
+    path = tmp_path / "graph.yaml"
+    path.write_text(yaml.safe_dump({"bringup": {"startup_timeout_s": 60.0, "nodes": nodes, **extra}}))
+    return path
+
+
+def node_processes_of_this_test() -> list[psutil.Process]:
+    domain = os.environ["ROS_DOMAIN_ID"]
+    found = []
+    for process in psutil.process_iter(["cmdline"]):
+        try:
+            cmdline = " ".join(process.info["cmdline"] or [])
+            if "sas_ros.nodes." in cmdline and "sas_ros.nodes.bringup" not in cmdline and process.environ().get("ROS_DOMAIN_ID") == domain:
+                found.append(process)
+        except (psutil.NoSuchProcess, psutil.AccessDenied):
+            continue
+    return found
+
+
+def start_bringup(graph: Path, *args: str) -> subprocess.Popen[str]:
+    env = apply_network_defaults(dict(os.environ))
+    return subprocess.Popen(  # noqa: S603
+        [sys.executable, "-m", "sas_ros.nodes.bringup", str(graph), *args],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=REPO,
+    )
+
+
+def run_bringup(graph: Path, *args: str, timeout: float = 120) -> tuple[int, str]:
+    process = start_bringup(graph, *args)
+    output, _ = process.communicate(timeout=timeout)
+    return process.returncode, output
+
+
+def test_unknown_graph_key_is_one_clear_error(tmp_path: Path) -> None:
+    graph = write_graph(tmp_path, [{"executable": "recorder"}], startup_timeot_s=3)
+    code, output = run_bringup(graph)
+    assert code == 2
+    assert "unknown key(s) ['startup_timeot_s']" in output
+
+
+def test_unknown_executable_is_named(tmp_path: Path) -> None:
+    graph = write_graph(tmp_path, [{"executable": "recordr"}])
+    code, output = run_bringup(graph)
+    assert code == 2
+    assert "executable 'recordr' is not one of" in output
+
+
+def test_missing_graph_file(tmp_path: Path) -> None:
+    code, output = run_bringup(tmp_path / "nope.yaml")
+    assert code == 2
+    assert "bringup graph file not found" in output
+
+
+def test_unknown_node_parameter_fails_the_start_and_leaves_nothing(tmp_path: Path) -> None:
+    graph = write_graph(
+        tmp_path,
+        [
+            {"executable": "recorder", "parameters": {"output": str(tmp_path / "bag")}},
+            {"executable": "sim_bridge", "parameters": {"max_episode_step": 10}},
+        ],
+    )
+    code, output = run_bringup(graph)
+    assert code == 1, output
+    assert "[sim_bridge] error: unknown parameter(s) max_episode_step for node sim_bridge" in output
+    assert "node /sim_bridge exited with code 2 during start-up" in output
+    assert not node_processes_of_this_test()
+
+
+def test_missing_bag_is_named_and_bringup_fails(tmp_path: Path) -> None:
+    graph = write_graph(tmp_path, [{"executable": "vocab_builder", "parameters": {"bag": [str(tmp_path / "no_bag")]}}])
+    code, output = run_bringup(graph)
+    assert code == 1, output
+    assert f"demonstrations not found: {tmp_path / 'no_bag'}" in output
+    assert not node_processes_of_this_test()
+
+
+@pytest.mark.slow
+def test_sigint_shuts_everything_down_cleanly(tmp_path: Path) -> None:
+    graph = write_graph(
+        tmp_path,
+        [
+            {"executable": "recorder", "parameters": {"output": str(tmp_path / "bag")}},
+            {"executable": "sim_bridge", "parameters": {"max_episode_steps": 50}},
+        ],
+    )
+    process = start_bringup(graph)
+    deadline = time.monotonic() + 60
+    lines = []
+    assert process.stdout is not None
+    while time.monotonic() < deadline:
+        line = process.stdout.readline()
+        lines.append(line)
+        if "all nodes up" in line:
+            break
+    else:
+        process.kill()
+        pytest.fail("graph did not come up:\n" + "".join(lines))
+    assert len(node_processes_of_this_test()) == 2
+    process.send_signal(signal.SIGINT)
+    output, _ = process.communicate(timeout=60)
+    output = "".join(lines) + output
+    assert process.returncode == 0, output
+    assert "received SIGINT, shutting down" in output
+    assert "all nodes shut down cleanly" in output
+    assert (tmp_path / "bag" / "metadata.yaml").is_file()  # the recorder closed its bag
+    assert not node_processes_of_this_test()

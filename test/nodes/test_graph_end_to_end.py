@@ -1,0 +1,105 @@
+"""The whole graph through bringup: separate processes over DDS, recorded to a bag."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from sas_ros.data.bag import bag_topics
+from sas_ros.data.run_summary import summarize_run
+from sas_ros.rl import SacDiscrete
+from sas_ros.ros_env import apply_network_defaults
+from sas_ros.skills import Vocabulary
+
+REPO = Path(__file__).resolve().parents[2]
+CONFIG = REPO / "config"
+
+
+def small_graph(tmp_path: Path) -> Path:
+    def node(executable: str, **parameters: object) -> dict[str, object]:
+        return {"executable": executable, "params_file": str(CONFIG / f"{executable}.yaml"), "parameters": parameters}
+
+    graph = {
+        "bringup": {
+            "startup_timeout_s": 60.0,
+            "shutdown_timeout_s": 15.0,
+            "nodes": [
+                node(
+                    "recorder",
+                    output=str(tmp_path / "bag"),
+                    topics=[
+                        "/task/state:std_msgs/msg/Float64MultiArray",
+                        "/command:std_msgs/msg/Float64MultiArray",
+                        "/joint_states:sensor_msgs/msg/JointState",
+                        "/skill_id:std_msgs/msg/Int32",
+                        "/skill_status:std_msgs/msg/Int32MultiArray",
+                        "/transitions:std_msgs/msg/Float64MultiArray",
+                        "/skill_vocabulary",
+                    ],
+                ),
+                node(
+                    "vocab_builder",
+                    bag=[str(REPO / "bags" / "point_maze_medium_diverse")],
+                    output=str(tmp_path / "vocabulary.json"),
+                    n_max=24,
+                    n_min=8,
+                ),
+                node(
+                    "learner",
+                    learning_starts=16,
+                    batch_size=32,
+                    hidden=[32, 32],
+                    publish_period_s=0.5,
+                    checkpoint=str(tmp_path / "learner.ckpt"),
+                ),
+                node("sim_bridge", max_episode_steps=100, wait_for_subscribers=3),
+                node("skill_executor"),
+                node("policy", progress_period_episodes=1),
+            ],
+        },
+    }
+    path = tmp_path / "graph.yaml"
+    path.write_text(yaml.safe_dump(graph))
+    return path
+
+
+@pytest.mark.slow
+def test_graph_runs_learns_and_records(tmp_path: Path) -> None:
+    graph = small_graph(tmp_path)
+    env = apply_network_defaults(dict(os.environ))
+    result = subprocess.run(
+        [sys.executable, "-m", "sas_ros.nodes.bringup", str(graph), "--duration", "25"],
+        capture_output=True, text=True, timeout=180, env=env, cwd=REPO, check=False,
+    )
+    output = result.stdout + result.stderr
+    assert result.returncode == 0, output[-5000:]
+    assert "all nodes up" in output
+    assert "all nodes shut down cleanly" in output
+
+    counts = {topic: n for topic, (_, n) in bag_topics(tmp_path / "bag").items()}
+    for topic in ("/task/state", "/command", "/joint_states", "/skill_id", "/skill_status", "/transitions", "/skill_vocabulary"):
+        assert counts.get(topic, 0) > 0, f"nothing recorded on {topic}: {counts}"
+    assert counts["/skill_vocabulary"] == 1
+
+    run = summarize_run(tmp_path / "bag")
+    assert run.episodes >= 3, output[-3000:]
+    # Lockstep: exactly one simulator step per command, none lost, none doubled.
+    assert run.env_steps == counts["/command"]
+    assert counts["/joint_states"] == counts["/task/state"]
+    # Every chosen skill was executed (completed or cut by an episode end) and reported.
+    assert counts["/skill_status"] == counts["/skill_id"]
+    vocab = Vocabulary.load(tmp_path / "vocabulary.json")
+    assert len(vocab) == 8
+
+    # Every transition the policy published reached the learner's replay buffer.
+    agent, replay = SacDiscrete.load(tmp_path / "learner.ckpt")
+    assert replay is not None
+    assert len(replay) == counts["/transitions"]
+    assert agent.n_actions == len(vocab)
+    assert agent.num_updates > 0
+    assert "policy weights v" in output  # the policy received trained weights
