@@ -44,6 +44,8 @@ class VocabConfig:
     """k-means iteration cap per run (the authors' release uses 1000)."""
     kmeans_sample: int | None = 20_000
     """Steps the restarts run on (one full Lloyd run follows from the best); None: all steps."""
+    threads: int | None = 1
+    """CPU threads for k-means (None: all cores); 1 is fastest on 2 shared cores."""
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -58,6 +60,11 @@ class VocabConfig:
             isinstance(self.kmeans_sample, bool) or not isinstance(self.kmeans_sample, int) or self.kmeans_sample < 1
         ):
             msg = f"kmeans_sample must be None or an integer >= 1, got {self.kmeans_sample!r}"
+            raise ConfigError(msg)
+        if self.threads is not None and (
+            isinstance(self.threads, bool) or not isinstance(self.threads, int) or self.threads < 1
+        ):
+            msg = f"threads must be None or an integer >= 1, got {self.threads!r}"
             raise ConfigError(msg)
         if self.k is not None and (isinstance(self.k, bool) or not isinstance(self.k, int) or self.k < 1):
             msg = f"k must be None or an integer >= 1, got {self.k!r}"

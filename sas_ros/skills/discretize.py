@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from threadpoolctl import threadpool_limits
 
 from sas_ros.errors import SkillVocabError
 
@@ -35,6 +37,7 @@ def discretize(
     n_init: int = 10,
     max_iter: int = 300,
     sample: int | None = 20_000,
+    threads: int | None = 1,
 ) -> Discretization:
     """Cluster ``actions`` into ``k`` primitives with scikit-learn's KMeans.
 
@@ -47,6 +50,10 @@ def discretize(
     With ``standardize`` each dimension is scaled to zero mean and unit variance
     before clustering (a constant dimension is only centred) and the centroids are
     mapped back, so ``centroids[labels]`` always lives in action units.
+
+    ``threads`` caps scikit-learn's OpenMP and BLAS threads (None: the libraries' default,
+    all cores). One thread is the default: on 2 cores it was faster than two (1.3 s against
+    2.4 s for 1M x 8 steps, k=16) and does not collapse when the cores are shared (10 s).
 
     Example:
         >>> acts = np.array([[0.0, 0.0], [0.1, 0.0], [5.0, 5.0], [5.1, 5.0]])
@@ -71,7 +78,8 @@ def discretize(
         fit_x = (x - mean) / std
     else:
         fit_x = x
-    with warnings.catch_warnings():
+    limits = contextlib.nullcontext() if threads is None else threadpool_limits(limits=threads)
+    with warnings.catch_warnings(), limits:
         warnings.simplefilter("ignore", ConvergenceWarning)  # checked below with a clearer message
         if sample is not None and len(fit_x) > sample:
             rng = np.random.default_rng(seed)

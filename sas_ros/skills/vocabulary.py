@@ -308,6 +308,7 @@ def build_vocabulary(
         n_init=config.kmeans_n_init,
         max_iter=config.kmeans_max_iter,
         sample=config.kmeans_sample,
+        threads=config.threads,
     )
     kmeans_seconds = time.perf_counter() - start
 

@@ -27,6 +27,7 @@ from sas_ros.skills import VocabConfig
         ({"seed": 1.5}, "seed must be an integer"),
         ({"n_max": True}, "n_max must be an integer"),
         ({"kmeans_sample": 0}, "kmeans_sample"),
+        ({"threads": 0}, "threads must be"),
     ],
 )
 def test_invalid_config_raises(kwargs, match):
