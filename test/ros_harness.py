@@ -49,7 +49,8 @@ class NodeProcess:
         self.process = subprocess.Popen(args, env=env, stdout=self._log, stderr=subprocess.STDOUT, cwd=REPO)  # noqa: S603
 
     def log(self) -> str:
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         return self.log_path.read_text(errors="replace")
 
     def alive(self) -> bool:
@@ -123,3 +124,6 @@ def spin_for(node: Any, seconds: float) -> None:  # noqa: ANN401
     deadline = time.monotonic() + seconds
     while time.monotonic() < deadline:
         node.executor_for_tests.spin_once(timeout_sec=0.05)
+
+
+test_node.__test__ = False  # type: ignore[attr-defined]  # a helper, not a test, when imported into test modules

@@ -28,6 +28,9 @@ from sas_ros.nodes.convert import fields_from
 from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete
 from sas_ros.skills import Vocabulary
 
+UNTHROTTLED_REJECTIONS = 20
+"""Rejections logged one by one; after that at most one line a second."""
+
 
 @dataclass(frozen=True)
 class LearnerParams:
@@ -148,18 +151,26 @@ class Learner(Node):
         try:
             transition = SkillTransition.unpack(*fields_from(msg))
         except LayoutError as err:
-            self.rejected += 1
-            self.get_logger().error(f"rejected transition: {err}", throttle_duration_sec=1.0)
+            self._reject(str(err))
             return
         self._add(transition)
+
+    def _reject(self, reason: str) -> None:
+        self.rejected += 1
+        if self.rejected <= UNTHROTTLED_REJECTIONS:
+            self.get_logger().error(f"rejected transition: {reason}")
+        else:  # a misbehaving publisher must not flood the log
+            self.get_logger().error(
+                f"rejected transition: {reason} ({self.rejected} rejected so far)",
+                throttle_duration_sec=1.0,
+            )
 
     def _add(self, transition: SkillTransition) -> None:
         if self.n_actions is None:
             self.get_logger().warning("transition dropped: no vocabulary yet", throttle_duration_sec=2.0)
             return
         if not 0 <= transition.skill < self.n_actions:
-            self.rejected += 1
-            self.get_logger().error(f"rejected transition: skill {transition.skill} not in [0, {self.n_actions})")
+            self._reject(f"skill {transition.skill} not in [0, {self.n_actions})")
             return
         obs_dim = len(transition.obs)
         with self.lock:
@@ -168,8 +179,7 @@ class Learner(Node):
             if self.agent is None:
                 self.agent = SacDiscrete(obs_dim, self.n_actions, self.config, seed=self.params.seed)
             if obs_dim != self.buffer.obs_dim:
-                self.rejected += 1
-                self.get_logger().error(f"rejected transition: obs dim {obs_dim}, expected {self.buffer.obs_dim}")
+                self._reject(f"obs dim {obs_dim}, expected {self.buffer.obs_dim}")
                 return
             self.buffer.add_transition(transition, self.config.gamma, authors_release=self.config.authors_release_returns)
             self.received += 1

@@ -1,0 +1,109 @@
+"""learner and policy over real DDS: transitions in, validation, weights out."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from ros_harness import NodeProcess, node_processes, spin_until, test_node
+from std_msgs.msg import Float64MultiArray, Int32, UInt8MultiArray
+
+from sas_ros.data.layout import SkillTransition, TaskState
+from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS
+from sas_ros.nodes.convert import task_state_msg, to_float64_array, transition_msg
+from sas_ros.rl import SacDiscrete, SkillPolicy
+from sas_ros.skills import Vocabulary
+
+
+def random_transition(rng: np.random.Generator, n_skills: int, obs_dim: int = 8) -> SkillTransition:
+    length = int(rng.integers(1, 6))
+    return SkillTransition(
+        obs=rng.normal(size=obs_dim),
+        skill=int(rng.integers(n_skills)),
+        terminated=bool(rng.random() < 0.1),
+        truncated=False,
+        next_obs=rng.normal(size=obs_dim),
+        rewards=(rng.random(length) < 0.1).astype(np.float64),
+    )
+
+
+def test_learner_trains_on_transitions_from_another_process_and_rejects_bad_ones(
+    tmp_path: Path, log_dir: Path, small_vocabulary: tuple[Path, Vocabulary]
+) -> None:
+    vocab_path, vocab = small_vocabulary
+    checkpoint = tmp_path / "learner.ckpt"
+    learner = NodeProcess(
+        "learner",
+        log_dir,
+        params={
+            "vocabulary_file": str(vocab_path),
+            "learning_starts": 8,
+            "batch_size": 8,
+            "hidden": [16, 16],
+            "publish_period_s": 0.2,
+            "checkpoint": str(checkpoint),
+        },
+    )
+    blobs: list[bytes] = []
+    rng = np.random.default_rng(0)
+    with node_processes(learner), test_node() as node:
+        node.create_subscription(UInt8MultiArray, "/policy_weights", lambda m: blobs.append(bytes(m.data)), LATCHED_QOS)
+        pub = node.create_publisher(Float64MultiArray, "/transitions", STREAM_QOS)
+        spin_until(node, lambda: pub.get_subscription_count() > 0, 30, "the learner to subscribe")
+        for _ in range(40):
+            pub.publish(transition_msg(random_transition(rng, len(vocab))))
+        bad_skill = random_transition(rng, len(vocab))
+        pub.publish(transition_msg(SkillTransition(bad_skill.obs, len(vocab) + 3, False, False, bad_skill.next_obs, bad_skill.rewards)))
+        data, fields = random_transition(rng, len(vocab)).pack()
+        pub.publish(to_float64_array(data[:-1], fields))  # the layout promises one value more
+        nan = random_transition(rng, len(vocab))
+        pub.publish(transition_msg(SkillTransition(nan.obs * np.nan, nan.skill, False, False, nan.next_obs, nan.rewards)))
+        spin_until(node, lambda: any(SkillPolicy.from_weights(b).version > 0 for b in blobs), 60, "trained weights")
+        assert learner.stop() == 0, learner.log()
+    log = learner.log()
+    assert f"rejected transition: skill {len(vocab) + 3} not in [0, {len(vocab)})" in log
+    assert "rejected transition: /transitions: layout promises" in log
+    assert "rejected transition: /transitions: non-finite values" in log
+    agent, replay = SacDiscrete.load(checkpoint)
+    assert replay is not None and len(replay) == 40
+    assert agent.num_updates > 0
+    policy = SkillPolicy.from_weights(blobs[-1])
+    assert policy.n_actions == len(vocab) and policy.obs_dim == 8
+
+
+def test_policy_picks_skills_and_reports_smdp_transitions(
+    log_dir: Path, small_vocabulary: tuple[Path, Vocabulary]
+) -> None:
+    """The test plays the simulator: the policy must decide at skill boundaries only."""
+    vocab_path, vocab = small_vocabulary
+    policy = NodeProcess("policy", log_dir, params={"vocabulary_file": str(vocab_path), "seed": 3})
+    skills: list[int] = []
+    transitions: list[SkillTransition] = []
+    with node_processes(policy), test_node() as node:
+        node.create_subscription(Int32, "skill_id", lambda m: skills.append(m.data), STREAM_QOS)
+        node.create_subscription(
+            Float64MultiArray,
+            "/transitions",
+            lambda m: transitions.append(SkillTransition.unpack(np.asarray(m.data), [(d.label, d.size) for d in m.layout.dim])),
+            STREAM_QOS,
+        )
+        state_pub = node.create_publisher(Float64MultiArray, "task/state", STREAM_QOS)
+        spin_until(node, lambda: state_pub.get_subscription_count() > 0, 30, "the policy to subscribe")
+        obs = np.zeros(8)
+        state_pub.publish(task_state_msg(TaskState(0, 0, 0.0, False, False, False, obs)))
+        spin_until(node, lambda: len(skills) == 1, 20, "the first decision")
+        first_length = len(vocab.skills[skills[0]].actions)
+        for step in range(1, first_length + 1):
+            state_pub.publish(task_state_msg(TaskState(0, step, float(step == first_length), False, False, False, obs + step)))
+        spin_until(node, lambda: len(skills) == 2 and len(transitions) == 1, 20, "the second decision")
+        # The episode ends in the middle of the second skill: a transition of its real length.
+        end = first_length + 2
+        state_pub.publish(task_state_msg(TaskState(0, first_length + 1, 0.0, False, False, False, obs)))
+        state_pub.publish(task_state_msg(TaskState(0, end, 1.0, True, False, True, obs - 1)))
+        spin_until(node, lambda: len(transitions) == 2, 20, "the cut transition")
+    first, cut = transitions
+    assert first.skill == skills[0] and first.length == first_length
+    assert first.rewards[-1] == 1.0 and not first.terminated
+    np.testing.assert_array_equal(first.next_obs, obs + first_length)
+    assert cut.skill == skills[1] and cut.length == 2 and cut.terminated
+    np.testing.assert_array_equal(cut.rewards, [0.0, 1.0])

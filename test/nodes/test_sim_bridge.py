@@ -1,0 +1,168 @@
+"""sim_bridge over real DDS: the node in its own process, this test as its controller."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from ros_harness import NodeProcess, node_processes, spin_for, spin_until, test_node
+from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options
+
+pytestmark = pytest.mark.ros
+
+
+class Controller:
+    """The test's side of the bridge: commands out, states (as TaskState) in."""
+
+    def __init__(self, node) -> None:  # noqa: ANN001
+        from std_msgs.msg import Float64MultiArray
+
+        from sas_ros.nodes.common import STREAM_QOS
+        from sas_ros.nodes.convert import task_state_from
+
+        self.node = node
+        self.states: list = []
+        self.pub = node.create_publisher(Float64MultiArray, "command", STREAM_QOS)
+        node.create_subscription(Float64MultiArray, "task/state", lambda m: self.states.append(task_state_from(m)),
+                                 STREAM_QOS)
+
+    def wait_first(self) -> None:
+        spin_until(self.node, lambda: self.states and self.pub.get_subscription_count() > 0, 30.0, "the first state")
+
+    def step(self, action, expect_state: bool = True) -> object:  # noqa: ANN001
+        from std_msgs.msg import Float64MultiArray
+
+        before = len(self.states)
+        self.pub.publish(Float64MultiArray(data=[float(a) for a in action]))
+        if expect_state:
+            spin_until(self.node, lambda: len(self.states) > before, 10.0, "the state after a command")
+            return self.states[-1]
+        spin_for(self.node, 0.3)
+        return None
+
+
+def test_observations_equal_the_plain_env_and_bad_commands_are_ignored(log_dir) -> None:  # noqa: ANN001
+    """Same seed, same actions: the bridge's observations are bit-identical to gymnasium's."""
+    actions = np.random.default_rng(3).uniform(-1, 1, (60, 2))
+    task = MazeTask()
+    env = make_env(task)
+    obs, _ = env.reset(seed=7, options=reset_options(task))
+    expected = [flatten_observation(obs)]
+    for a in actions:
+        obs, *_ = env.step(a)
+        expected.append(flatten_observation(obs))
+    env.close()
+
+    bridge = NodeProcess("sim_bridge", log_dir, params={"seed": 7, "wait_for_subscribers": 1})
+    with test_node() as node, node_processes(bridge):
+        ctl = Controller(node)
+        ctl.wait_first()
+        for i, a in enumerate(actions):
+            if i == 10:  # wrong shape, NaN, empty: logged and ignored, no step, no crash
+                for bad in ([0.1, 0.2, 0.3], [float("nan"), 0.0], []):
+                    assert ctl.step(bad, expect_state=False) is None
+                    assert len(ctl.states) == 11
+            ctl.step(a)
+        assert bridge.alive()
+    got = [s.observation for s in ctl.states]
+    assert [s.step for s in ctl.states] == list(range(61))
+    np.testing.assert_array_equal(np.asarray(got), np.asarray(expected))
+    log = bridge.log()
+    assert "ignored command: expected 2 finite values, got [0.1, 0.2, 0.3]" in log
+    assert "3 commands ignored" in log  # the close() summary counts the NaN and the empty one too
+
+
+def test_truncation_then_auto_reset_and_success_radius(log_dir) -> None:  # noqa: ANN001
+    params = {"max_episode_steps": 5, "wait_for_subscribers": 1}
+    bridge = NodeProcess("sim_bridge", log_dir, params=params)
+    with test_node() as node, node_processes(bridge):
+        ctl = Controller(node)
+        ctl.wait_first()
+        for _ in range(5):
+            ctl.step([0.0, 0.0])
+        spin_until(node, lambda: len(ctl.states) >= 7, 10.0, "the reset after truncation")
+    last, reset = ctl.states[5], ctl.states[6]
+    assert (last.episode, last.step, last.truncated, last.terminated, last.success) == (0, 5, True, False, False)
+    assert (reset.episode, reset.step, reset.reward, reset.done) == (1, 0, 0.0, False)
+
+    # A radius larger than the maze: the first step reaches the goal (reward 1, terminated, success).
+    bridge = NodeProcess("sim_bridge", log_dir, params={"success_radius": 50.0, "wait_for_subscribers": 1,
+                                                         "auto_reset": False}, name="wide_goal")
+    with test_node() as node, node_processes(bridge):
+        ctl = Controller(node)
+        ctl.wait_first()
+        state = ctl.step([0.0, 0.0])
+        assert (state.reward, state.terminated, state.success) == (1.0, True, True)
+        assert ctl.step([0.0, 0.0], expect_state=False) is None  # no auto_reset: the episode stays over
+
+
+def test_reset_service_with_cells_from_parameters(log_dir) -> None:  # noqa: ANN001
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    from std_srvs.srv import Trigger
+
+    bridge = NodeProcess("sim_bridge", log_dir, params={"wait_for_subscribers": 1})
+    with test_node() as node, node_processes(bridge):
+        ctl = Controller(node)
+        ctl.wait_first()
+        for _ in range(3):
+            ctl.step([1.0, 0.0])
+        reset = node.create_client(Trigger, "task/reset")
+        set_params = node.create_client(SetParameters, "sim_bridge/set_parameters")
+        spin_until(node, lambda: reset.service_is_ready() and set_params.service_is_ready(), 10.0, "the services")
+
+        def call(client, request):  # noqa: ANN001, ANN202
+            future = client.call_async(request)
+            spin_until(node, future.done, 10.0, "a service reply")
+            return future.result()
+
+        def set_cell(name: str, cell: list[int]):  # noqa: ANN202
+            value = ParameterValue(type=ParameterType.PARAMETER_INTEGER_ARRAY, integer_array_value=cell)
+            return call(set_params, SetParameters.Request(parameters=[Parameter(name=name, value=value)])).results[0]
+
+        assert not set_cell("goal_cell", [0, 0]).successful  # a wall
+        assert set_cell("goal_cell", [3, 4]).successful
+        assert set_cell("start_cell", [5, 4]).successful
+        reply = call(reset, Trigger.Request())
+        assert reply.success
+        spin_until(node, lambda: ctl.states[-1].episode == 1, 10.0, "the state after the reset")
+        state = ctl.states[-1]
+        assert (state.step, state.done) == (0, False)
+        # Maze cells are 1 m with ±0.25 m noise (the env's own); Medium's (3, 4) is at (0.5, 0.5).
+        np.testing.assert_allclose(state.observation[-2:], [0.5, 0.5], atol=0.26)
+        np.testing.assert_allclose(state.observation[:2], [0.5, -1.5], atol=0.26)
+        assert ctl.step([0.0, 0.0]).step == 1  # the new episode steps on
+
+
+def test_realtime_mode_holds_the_command_and_publishes_sim_time(log_dir) -> None:  # noqa: ANN001
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    from sas_ros.nodes.common import STREAM_QOS
+
+    bridge = NodeProcess("sim_bridge", log_dir, params={"mode": "realtime", "wait_for_subscribers": 1})
+    with test_node() as node, node_processes(bridge):
+        clocks: list[int] = []
+        joints: list = []
+        node.create_subscription(Clock, "/clock", lambda m: clocks.append(m.clock.sec * 10**9 + m.clock.nanosec),
+                                 STREAM_QOS)
+        node.create_subscription(JointState, "joint_states", joints.append, STREAM_QOS)
+        ctl = Controller(node)
+        ctl.wait_first()
+        spin_until(node, lambda: len(clocks) > 10 and len(joints) > 10, 10.0, "clock and joint states")
+        ctl.pub.publish(Float64MultiArray(data=[1.0, 0.0]))
+        wall0, sim0 = time.monotonic(), clocks[-1]
+        spin_for(node, 1.0)
+        wall, sim = time.monotonic() - wall0, (clocks[-1] - sim0) / 1e9
+    # Sim time follows wall time at the physics rate (100 Hz, dt 0.01 s), within scheduling slack.
+    assert 0.6 * wall < sim <= 1.05 * wall + 0.02
+    assert np.all(np.diff(clocks) == 10_000_000)  # one 10 ms step per message, none skipped
+    last = joints[-1]
+    assert last.name == ["ball_x", "ball_y"]
+    assert last.header.stamp.sec * 10**9 + last.header.stamp.nanosec in clocks  # stamped with sim time
+    assert last.velocity[0] > 0.5 and list(last.effort) == [1.0, 0.0]  # the held command drives the ball
+    states = ctl.states
+    assert all(b.step == a.step + 1 for a, b in zip(states[1:], states[2:]) if b.episode == a.episode)
