@@ -5,12 +5,14 @@
   ros__parameters:
     # gymnasium-robotics maze id (PointMaze_*-v3, AntMaze_*-v5)
     env_id: "PointMaze_Medium-v3"
-    # [row, col] start cell; [] lets the env draw one
+    # [row, col] start cell of later resets; [] lets the env draw one
     start_cell: [6, 1]
-    # [row, col] goal cell; [] lets the env draw one
+    # [row, col] goal cell of later resets; [] lets the env draw one
     goal_cell: [1, 6]
     # primitive steps before truncation
     max_episode_steps: 600
+    # goal reached (reward 1, terminated) within this distance (env's own: 0.45)
+    success_radius: 0.45
     # AntMaze: keep contact forces in the observation
     include_cfrc_ext_in_observation: true
     # seed of the first reset

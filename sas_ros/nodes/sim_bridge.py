@@ -2,46 +2,62 @@
 
 Lockstep mode steps once per command; real-time mode steps at the physics rate
 holding the last command. After every reset and step it publishes the task
-state record, the robot's joint states and the sim clock.
+state record, the robot's joint states and the sim clock (those two only while
+someone subscribes). docs/interfaces.md ("sim_bridge and skill_executor")
+documents topics, layouts and parameters.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import PointStamped
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
 
+from sas_ros.data.layout import TASK_STATE_HEADER, TaskState
 from sas_ros.errors import ConfigError
 from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, run_node
-from sas_ros.nodes.convert import action_from, goal_msg, joint_state_msg, task_state_msg, time_msg
+from sas_ros.nodes.convert import action_from, goal_msg, joint_state_msg, time_msg
 from sas_ros.sim.mazes import MazeSim, MazeTask
 
 
 @dataclass(frozen=True)
 class SimBridgeParams:
     env_id: str = param("PointMaze_Medium-v3", "gymnasium-robotics maze id (PointMaze_*-v3, AntMaze_*-v5)", read_only=True)
-    start_cell: list[int] = param([6, 1], "[row, col] start cell; [] lets the env draw one")
-    goal_cell: list[int] = param([1, 6], "[row, col] goal cell; [] lets the env draw one")
+    start_cell: list[int] = param([6, 1], "[row, col] start cell of later resets; [] lets the env draw one")
+    goal_cell: list[int] = param([1, 6], "[row, col] goal cell of later resets; [] lets the env draw one")
     max_episode_steps: int = param(600, "primitive steps before truncation", read_only=True)
+    success_radius: float = param(0.45, "goal reached (reward 1, terminated) within this distance (env's own: 0.45)")
     include_cfrc_ext_in_observation: bool = param(True, "AntMaze: keep contact forces in the observation", read_only=True)
     seed: int = param(0, "seed of the first reset", read_only=True)
-    mode: str = param("lockstep", "'lockstep' (one step per command) or 'realtime' (physics rate, hold last command)")
+    mode: str = param(
+        "lockstep", "'lockstep' (one step per command) or 'realtime' (physics rate, hold last command)", read_only=True,
+    )
     auto_reset: bool = param(True, "start the next episode as soon as one terminates or truncates")
     max_episodes: int = param(0, "stop stepping after this many episodes (0: no limit)")
-    republish_period_s: float = param(1.0, "lockstep: republish the last state if no command came for this long")
-    publish_clock: bool = param(True, "publish sim time on /clock")
-    wait_for_subscribers: int = param(0, "hold the first state until task/state has this many subscribers")
-    wait_timeout_s: float = param(30.0, "give up waiting for subscribers after this long and start anyway")
+    republish_period_s: float = param(
+        1.0, "lockstep: republish the last state if no command came for this long", read_only=True,
+    )
+    publish_clock: bool = param(True, "publish sim time on /clock", read_only=True)
+    wait_for_subscribers: int = param(
+        0, "hold the first state until task/state has this many subscribers", read_only=True,
+    )
+    wait_timeout_s: float = param(
+        30.0, "give up waiting for subscribers after this long and start anyway", read_only=True,
+    )
 
     def __post_init__(self) -> None:
         if self.mode not in ("lockstep", "realtime"):
@@ -50,6 +66,13 @@ class SimBridgeParams:
         if self.republish_period_s <= 0:
             msg = f"republish_period_s must be > 0, got {self.republish_period_s}"
             raise ConfigError(msg)
+        if self.success_radius <= 0:
+            msg = f"success_radius must be > 0, got {self.success_radius}"
+            raise ConfigError(msg)
+        for name in ("start_cell", "goal_cell"):
+            if len(getattr(self, name)) not in (0, 2):
+                msg = f"{name} must be [row, col] or [], got {getattr(self, name)}"
+                raise ConfigError(msg)
 
     def task(self) -> MazeTask:
         return MazeTask.from_dict(
@@ -63,22 +86,43 @@ class SimBridgeParams:
         )
 
 
+ENV_SUCCESS_RADIUS = 0.45
+"""The goal distance at which gymnasium-robotics mazes pay the sparse reward and terminate."""
+
+
+
+def _cell(value: list[int]) -> tuple[int, int] | None:
+    return (int(value[0]), int(value[1])) if value else None
+
+
 class SimBridge(Node):
     def __init__(self) -> None:
         super().__init__("sim_bridge")
         self.params = declare_params(self, SimBridgeParams)
         self.sim = MazeSim(self.params.task(), seed=self.params.seed)
+        self.maze_map = self.sim.env.unwrapped.maze.maze_map  # type: ignore[attr-defined]
         self.state_pub = self.create_publisher(Float64MultiArray, "task/state", STREAM_QOS)
         self.joint_pub = self.create_publisher(JointState, "joint_states", STREAM_QOS)
         self.goal_pub = self.create_publisher(PointStamped, "task/goal", LATCHED_QOS)
         self.clock_pub = self.create_publisher(Clock, "/clock", STREAM_QOS) if self.params.publish_clock else None
         self.create_subscription(Float64MultiArray, "command", self._on_command, STREAM_QOS)
         self.create_service(Trigger, "task/reset", self._on_reset)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        # One state message, its layout built once: only ``data`` changes from step to step.
+        self.state_msg = Float64MultiArray()
+        sizes = [*(1,) * len(TASK_STATE_HEADER), self.sim.observation_dim]
+        self.state_msg.layout.dim = [
+            MultiArrayDimension(label=label, size=size, stride=size)
+            for label, size in zip((*TASK_STATE_HEADER, "observation"), sizes, strict=True)
+        ]
         self.held_action = np.zeros(self.sim.action_dim)
         self.episodes_done = 0
+        self.steps_done = 0
+        self.ignored_commands = 0
         self.idle_since_ns = time.monotonic_ns()
         self.started = False
         self.created_ns = time.monotonic_ns()
+        self.first_step_ns: int | None = None
         # The bridge is the source of sim time: its own timers run on the steady clock.
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
         if self.params.mode == "realtime":
@@ -88,13 +132,14 @@ class SimBridge(Node):
         self.start_timer = self.create_timer(0.05, self._on_start_check, clock=steady)
         self.get_logger().info(
             f"{self.params.env_id} ({self.params.mode}), obs dim {self.sim.observation_dim}, "
-            f"action dim {self.sim.action_dim}, dt {self.sim.dt} s",
+            f"action dim {self.sim.action_dim}, dt {self.sim.dt} s, success radius {self.params.success_radius}",
         )
 
     # --- callbacks --------------------------------------------------------------------------
     def _on_command(self, msg: Float64MultiArray) -> None:
         action = action_from(msg)
         if action.shape != (self.sim.action_dim,) or not np.isfinite(action).all():
+            self.ignored_commands += 1
             self.get_logger().error(
                 f"ignored command: expected {self.sim.action_dim} finite values, got {action.tolist()}",
                 throttle_duration_sec=1.0,
@@ -104,6 +149,34 @@ class SimBridge(Node):
             self.held_action = action
             return
         self._step(action)
+
+    def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:
+        """Validate run-time changes through the parameter dataclass (and the maze, for cells)."""
+        values: dict[str, Any] = {}
+        for change in changes:
+            if change.name not in self.params.__dataclass_fields__:
+                continue  # use_sim_time and other rclpy parameters
+            value = change.value
+            if isinstance(value, list | tuple) or type(value).__name__ == "array":
+                value = [int(v) for v in value] if change.name.endswith("_cell") else list(value)
+            if change.name == "success_radius" and isinstance(value, int):
+                value = float(value)
+            values[change.name] = value
+        try:
+            updated = dataclasses.replace(self.params, **values)
+        except (ConfigError, TypeError, ValueError) as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        for name in ("start_cell", "goal_cell"):
+            cell = _cell(getattr(updated, name))
+            if cell is not None and not self._free(cell):
+                return SetParametersResult(successful=False, reason=f"{name} {list(cell)} is a wall or outside the maze")
+        self.params = updated
+        return SetParametersResult(successful=True)
+
+    def _free(self, cell: tuple[int, int]) -> bool:
+        row, col = cell
+        grid = self.maze_map
+        return 0 <= row < len(grid) and 0 <= col < len(grid[0]) and grid[row][col] != 1
 
     def _on_start_check(self) -> None:
         # A state published before its subscribers matched would be lost: wait for them.
@@ -128,6 +201,7 @@ class SimBridge(Node):
             self._publish()
 
     def _on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        """Start a new episode now (counted as an episode; cells from the current parameters)."""
         self.start_timer.cancel()
         self.started = True
         self._reset()
@@ -143,31 +217,59 @@ class SimBridge(Node):
         if not self.started or self.sim.state.done or not self._running():
             return
         state = self.sim.step(action)
+        if self.params.success_radius != ENV_SUCCESS_RADIUS:
+            state = self._apply_success_radius(state)
+        self.steps_done += 1
+        if self.first_step_ns is None:
+            self.first_step_ns = time.monotonic_ns()
         self._publish()
         if state.done:
             self.episodes_done += 1
             if self.params.auto_reset and self._running():
                 self._reset()
 
+    def _apply_success_radius(self, state: TaskState) -> TaskState:
+        """Re-judge the sparse reward and termination with ``success_radius`` instead of the env's 0.45."""
+        obs = state.observation
+        reached = bool(np.linalg.norm(obs[-4:-2] - obs[-2:]) <= self.params.success_radius)
+        state = dataclasses.replace(state, reward=float(reached), terminated=reached, success=reached)
+        self.sim.state = state  # the sim refuses to step on only once *this* state is done
+        return state
+
     def _reset(self) -> None:
         params = self.params
-        start = tuple(params.start_cell) if params.start_cell else None
-        goal = tuple(params.goal_cell) if params.goal_cell else None
-        self.sim.reset(start, goal)  # type: ignore[arg-type]
+        self.sim.reset(_cell(params.start_cell), _cell(params.goal_cell))
         self.held_action = np.zeros(self.sim.action_dim)
         self.goal_pub.publish(goal_msg(self.sim.sim_time_ns, self.sim.goal))
         self._publish()
 
     def _publish(self) -> None:
         stamp = self.sim.sim_time_ns
-        if self.clock_pub is not None:
+        # Nobody listening: skip building the messages (the lockstep loop runs thousands of steps/s).
+        if self.clock_pub is not None and self.clock_pub.get_subscription_count() > 0:
             self.clock_pub.publish(Clock(clock=time_msg(stamp)))
-        joints = self.sim.joints()
-        self.joint_pub.publish(joint_state_msg(stamp, joints.names, joints.position, joints.velocity, joints.effort))
-        self.state_pub.publish(task_state_msg(self.sim.state))
+        if self.joint_pub.get_subscription_count() > 0:
+            joints = self.sim.joints()
+            self.joint_pub.publish(
+                joint_state_msg(stamp, joints.names, joints.position, joints.velocity, joints.effort),
+            )
+        state = self.sim.state
+        msg = self.state_msg
+        msg.data = [
+            float(state.episode), float(state.step), state.reward,
+            float(state.terminated), float(state.truncated), float(state.success),
+            *state.observation.tolist(),
+        ]
+        self.state_pub.publish(msg)
         self.idle_since_ns = time.monotonic_ns()
 
     def close(self) -> None:
+        if self.first_step_ns is not None:
+            seconds = max((time.monotonic_ns() - self.first_step_ns) / 1e9, 1e-9)
+            self.get_logger().info(
+                f"{self.steps_done} steps in {seconds:.1f} s ({self.steps_done / seconds:.0f}/s), "
+                f"{self.episodes_done} episodes, {self.ignored_commands} commands ignored",
+            )
         self.state_pub.wait_for_all_acked(Duration(seconds=1.0))
         self.sim.close()
 

@@ -2,23 +2,29 @@
 
 The output is a std_msgs/Float64MultiArray stream (the ros2_control
 forward-command controller convention): remapping ``command`` to
-``/effort_controller/commands`` drives such a controller.
+``/effort_controller/commands`` drives such a controller. docs/interfaces.md
+("sim_bridge and skill_executor") documents topics, layouts and parameters.
 """
 
 from __future__ import annotations
 
 import collections
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray, Int32, Int32MultiArray, MultiArrayDimension, String
 
 from sas_ros.data.layout import LayoutError, TaskState
 from sas_ros.errors import ConfigError, SasError
 from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, run_node
-from sas_ros.nodes.convert import action_msg, task_state_from
+from sas_ros.nodes.convert import task_state_from
 from sas_ros.skills import Vocabulary
 
 STATUS_FIELDS = ("skill", "steps_executed", "length", "interrupted")
@@ -27,12 +33,17 @@ STATUS_FIELDS = ("skill", "steps_executed", "length", "interrupted")
 @dataclass(frozen=True)
 class SkillExecutorParams:
     vocabulary_file: str = param("", "vocabulary JSON file; empty: wait for the latched /skill_vocabulary", read_only=True)
-    mode: str = param("lockstep", "'lockstep' (next action when the sim reports the step) or 'timer'")
-    control_rate_hz: float = param(100.0, "timer mode: command rate (node clock: wall, or sim with use_sim_time)")
+    mode: str = param("lockstep", "'lockstep' (next action when the sim reports the step) or 'timer'", read_only=True)
+    control_rate_hz: float = param(
+        100.0, "timer mode: command rate (node clock: wall, or sim with use_sim_time)", read_only=True,
+    )
     on_new_skill: str = param("preempt", "a new skill id mid-skill: 'preempt' the running one or 'queue' it")
     command_min: float = param(-1.0, "every command value is clamped to [command_min, command_max]")
     command_max: float = param(1.0, "every command value is clamped to [command_min, command_max]")
     watchdog_timeout_s: float = param(0.5, "timer mode: send the watchdog command when idle this long (0: off)")
+    sim_time_check_s: float = param(
+        2.0, "timer mode on sim time: warn when work waits and sim time stood still this long (0: off)", read_only=True,
+    )
     watchdog_action: str = param("zero", "watchdog command: 'zero' or 'hold' (repeat the last command)")
 
     def __post_init__(self) -> None:
@@ -43,6 +54,9 @@ class SkillExecutorParams:
                 raise ConfigError(msg)
         if self.control_rate_hz <= 0:
             msg = f"control_rate_hz must be > 0, got {self.control_rate_hz}"
+            raise ConfigError(msg)
+        if self.watchdog_timeout_s < 0 or self.sim_time_check_s < 0:
+            msg = f"watchdog_timeout_s and sim_time_check_s must be >= 0, got {self.watchdog_timeout_s}, {self.sim_time_check_s}"
             raise ConfigError(msg)
         if self.command_min > self.command_max:
             msg = f"command_min {self.command_min} > command_max {self.command_max}"
@@ -86,10 +100,43 @@ class SkillExecutor(Node):
         self.last_command: np.ndarray | None = None
         self.last_command_ns = self.get_clock().now().nanoseconds
         self.skills_executed = 0
+        self.unknown_ids = 0
+        # One command message, its layout built once: only ``data`` changes from action to action.
+        self.command_msg = Float64MultiArray()
+        self.command_dim: int | None = None
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         if self.params.mode == "timer":
+            # The node clock: wall time, or /clock with use_sim_time (then the sim must run in real time).
             self.create_timer(1.0 / self.params.control_rate_hz, self._on_tick)
+            self.use_sim_time = bool(self.get_parameter("use_sim_time").value)
+            if self.use_sim_time and self.params.sim_time_check_s > 0:
+                self.sim_time_seen = self.get_clock().now().nanoseconds
+                steady = Clock(clock_type=ClockType.STEADY_TIME)
+                self.create_timer(self.params.sim_time_check_s, self._on_sim_time_check, clock=steady)
 
     # --- inputs -----------------------------------------------------------------------------
+    def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:
+        """Run-time changes (clamps, watchdog, preempt/queue) are checked by the parameter dataclass."""
+        values = {c.name: float(c.value) if isinstance(c.value, int) and c.name.startswith(("command_", "watchdog_t"))
+                  else c.value for c in changes if c.name in self.params.__dataclass_fields__}
+        try:
+            self.params = dataclasses.replace(self.params, **values)
+        except (ConfigError, TypeError, ValueError) as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
+
+    def _on_sim_time_check(self) -> None:
+        # A timer on sim time fires only while /clock advances: a lockstep bridge (which steps only
+        # on commands) or no bridge at all leaves a timer-mode executor silent forever.
+        now = self.get_clock().now().nanoseconds
+        stalled = now == self.sim_time_seen
+        self.sim_time_seen = now
+        if stalled and (self.running is not None or self.queue):
+            self.get_logger().warning(
+                f"timer mode on sim time, but sim time stood still for {self.params.sim_time_check_s} s with a skill "
+                "waiting: is /clock published by a sim_bridge in 'realtime' mode?",
+            )
+
     def _set_vocabulary(self, vocab: Vocabulary) -> None:
         self.vocab = vocab
         lengths = [len(s.actions) for s in vocab.skills]
@@ -112,6 +159,7 @@ class SkillExecutor(Node):
             self.get_logger().warning(f"skill {skill} ignored: no vocabulary yet", throttle_duration_sec=1.0)
             return
         if not 0 <= skill < len(self.vocab):
+            self.unknown_ids += 1
             self.get_logger().error(f"unknown skill id {skill} ignored (vocabulary has {len(self.vocab)} skills)")
             return
         if self.params.mode == "lockstep" and self.outstanding and self.params.on_new_skill == "preempt":
@@ -194,6 +242,9 @@ class SkillExecutor(Node):
     # --- streaming --------------------------------------------------------------------------
     def _start(self, skill: int) -> None:
         assert self.vocab is not None  # checked by the caller
+        if skill >= len(self.vocab):  # queued before a smaller vocabulary replaced the old one
+            self.get_logger().error(f"queued skill {skill} dropped: the vocabulary now has {len(self.vocab)} skills")
+            return
         self.running = _Running(skill, self.vocab.skills[skill].actions)
         ready = self.latest is not None and not self.latest.done
         if self.params.mode == "lockstep" and ready:
@@ -209,7 +260,12 @@ class SkillExecutor(Node):
 
     def _publish(self, action: np.ndarray) -> None:
         command = np.clip(action, self.params.command_min, self.params.command_max)
-        self.command_pub.publish(action_msg(command))
+        msg = self.command_msg
+        if self.command_dim != len(command):
+            self.command_dim = len(command)
+            msg.layout.dim = [MultiArrayDimension(label="action", size=len(command), stride=len(command))]
+        msg.data = command.tolist()
+        self.command_pub.publish(msg)
         self.outstanding = self.params.mode == "lockstep"
         self.last_command = command
         self.last_command_ns = self.get_clock().now().nanoseconds
@@ -225,7 +281,9 @@ class SkillExecutor(Node):
         self.status_pub.publish(status)
 
     def close(self) -> None:
-        self.get_logger().info(f"executed {self.skills_executed} skills")
+        self.get_logger().info(f"executed {self.skills_executed} skills, {self.unknown_ids} unknown ids ignored")
+        self.command_pub.wait_for_all_acked(Duration(seconds=1.0))
+        self.status_pub.wait_for_all_acked(Duration(seconds=1.0))
 
 
 def main(args: list[str] | None = None) -> int:

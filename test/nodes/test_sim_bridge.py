@@ -154,7 +154,7 @@ def test_realtime_mode_holds_the_command_and_publishes_sim_time(log_dir) -> None
         ctl.wait_first()
         spin_until(node, lambda: len(clocks) > 10 and len(joints) > 10, 10.0, "clock and joint states")
         ctl.pub.publish(Float64MultiArray(data=[1.0, 0.0]))
-        wall0, sim0 = time.monotonic(), clocks[-1]
+        wall0, sim0, before = time.monotonic(), clocks[-1], len(joints)
         spin_for(node, 1.0)
         wall, sim = time.monotonic() - wall0, (clocks[-1] - sim0) / 1e9
     # Sim time follows wall time at the physics rate (100 Hz, dt 0.01 s), within scheduling slack.
@@ -163,6 +163,9 @@ def test_realtime_mode_holds_the_command_and_publishes_sim_time(log_dir) -> None
     last = joints[-1]
     assert last.name == ["ball_x", "ball_y"]
     assert last.header.stamp.sec * 10**9 + last.header.stamp.nanosec in clocks  # stamped with sim time
-    assert last.velocity[0] > 0.5 and list(last.effort) == [1.0, 0.0]  # the held command drives the ball
+    assert list(last.effort) == [1.0, 0.0]
+    # The held command drives the ball right until it meets the wall two cells on.
+    assert max(j.velocity[0] for j in joints[before:]) > 0.5
+    assert last.position[0] > joints[before].position[0] + 0.5
     states = ctl.states
     assert all(b.step == a.step + 1 for a, b in zip(states[1:], states[2:]) if b.episode == a.episode)

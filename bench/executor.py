@@ -1,0 +1,210 @@
+"""Executor benchmark (issue 5, item 4): lockstep throughput through DDS and real-time streaming jitter.
+
+Run: ``.venv/bin/python bench/executor.py`` (about 3.5 minutes on 2 cores). The last line printed is
+one JSON object. Every ROS process runs with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and its own
+``ROS_DOMAIN_ID`` (``--domain``, default 91), so DDS never leaves loopback.
+
+1. Lockstep: ``policy`` (uniform random over the vocabulary, seeded) → ``skill_executor`` →
+   ``sim_bridge`` on PointMaze-Medium, each its own process over DDS, all with default parameters
+   (joint_states and /clock published). Primitive steps/s is counted from ``skill_status`` (steps
+   executed per finished skill) over a window after a warm-up. The same rollout without ROS — the
+   plain gymnasium env wrapped in ``SkillEnv``, the same random policy — runs in this process, in
+   the same run, for the headless figure.
+2. Real time: ``sim_bridge`` in ``realtime`` mode (physics at 100 Hz holding the last command) and
+   ``skill_executor`` in ``timer`` mode at 100 Hz, then at 500 Hz, for ``--rt-s`` seconds each,
+   ``on_new_skill: queue`` kept fed with random skill ids so the stream never idles. This process
+   stamps every ``command`` on arrival (steady clock, its own thread spinning): period error
+   ``|Δt − 1/f|`` p50/p99 and missed ticks (a gap of n periods counts n − 1).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "test"))  # the ROS test harness: NodeProcess, test_node, spin_until
+
+
+def _args() -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--domain", type=int, default=91, help="ROS_DOMAIN_ID of every process (1..100)")
+    parser.add_argument("--lockstep-s", type=float, default=30.0, help="lockstep measurement window")
+    parser.add_argument("--headless-steps", type=int, default=100_000, help="primitive steps of the headless run")
+    parser.add_argument("--rt-s", type=float, default=60.0, help="seconds of each real-time run")
+    parser.add_argument("--rates", type=float, nargs="+", default=[100.0, 500.0], help="real-time rates (Hz)")
+    parser.add_argument("--skip-rt", action="store_true", help="lockstep and headless only")
+    return parser.parse_args()
+
+
+def build_vocab(path: Path) -> int:
+    from sas_ros.data.reader import load_demonstrations
+    from sas_ros.skills import VocabConfig, build_vocabulary
+
+    vocab = build_vocabulary(load_demonstrations(REPO / "bags/point_maze_medium_diverse"), VocabConfig(method="freq"))
+    vocab.save(path)
+    return len(vocab)
+
+
+def headless(vocab_path: Path, steps: int, seed: int = 0) -> dict[str, float]:
+    """The lockstep rollout without ROS: plain env + SkillEnv, uniform random skills."""
+    from sas_ros.rl import SkillEnv
+    from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options
+    from sas_ros.skills import Vocabulary
+
+    task = MazeTask()
+    vocab = Vocabulary.load(vocab_path)
+    env = SkillEnv(make_env(task), vocab, obs_fn=flatten_observation)
+    rng = np.random.default_rng(seed)
+    episodes = 0
+    start = time.perf_counter()
+    env.reset(seed=seed, options=reset_options(task))
+    while env.primitive_steps_total < steps:
+        _, _, terminated, truncated, _ = env.step(int(rng.integers(len(vocab))))
+        if terminated or truncated:
+            episodes += 1
+            env.reset(options=reset_options(task))
+    seconds = time.perf_counter() - start
+    env.close()
+    return {"steps_per_s": env.primitive_steps_total / seconds, "episodes": episodes}
+
+
+def lockstep(vocab_path: Path, log_dir: Path, window_s: float, warmup_s: float = 5.0) -> dict[str, float]:
+    from std_msgs.msg import Int32MultiArray
+
+    from ros_harness import NodeProcess, node_processes, spin_for, spin_until, test_node
+    from sas_ros.nodes.common import STREAM_QOS
+
+    with test_node("bench_lockstep") as node:
+        statuses: list[tuple[float, int]] = []
+        node.create_subscription(
+            Int32MultiArray, "skill_status", lambda m: statuses.append((time.monotonic(), int(m.data[1]))), STREAM_QOS,
+        )
+        vocab = str(vocab_path)
+        with node_processes(
+            NodeProcess("sim_bridge", log_dir, params={"wait_for_subscribers": 2}),
+            NodeProcess("skill_executor", log_dir, params={"vocabulary_file": vocab}),
+            NodeProcess("policy", log_dir, params={"vocabulary_file": vocab, "seed": 0}),
+        ) as procs:
+            spin_until(node, lambda: len(statuses) > 0, 60.0, "the first skill_status")
+            spin_for(node, warmup_s)
+            t0 = time.monotonic()
+            spin_for(node, window_s)
+            t1 = time.monotonic()
+            for proc in procs:
+                assert proc.alive(), proc.log()
+        steps = sum(n for t, n in statuses if t0 <= t < t1)
+        skills = sum(1 for t, _ in statuses if t0 <= t < t1)
+    return {"steps_per_s": steps / (t1 - t0), "skills_per_s": skills / (t1 - t0)}
+
+
+def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float) -> dict[str, float]:
+    import threading
+
+    import rclpy
+    from std_msgs.msg import Float64MultiArray, Int32, Int32MultiArray
+
+    from ros_harness import NodeProcess, node_processes, spin_until, test_node
+    from sas_ros.nodes.common import STREAM_QOS
+    from sas_ros.skills import Vocabulary
+
+    n_skills = len(Vocabulary.load(vocab_path))
+    rng = np.random.default_rng(1)
+    arrivals: list[int] = []
+    with test_node(f"bench_rt{int(rate_hz)}") as node:
+        skill_pub = node.create_publisher(Int32, "skill_id", STREAM_QOS)
+
+        def on_status(_msg: Int32MultiArray) -> None:
+            skill_pub.publish(Int32(data=int(rng.integers(n_skills))))  # one out, one in: the queue never empties
+
+        node.create_subscription(Float64MultiArray, "command", lambda _m: arrivals.append(time.monotonic_ns()), STREAM_QOS)
+        node.create_subscription(Int32MultiArray, "skill_status", on_status, STREAM_QOS)
+        params = {"vocabulary_file": str(vocab_path), "mode": "timer", "control_rate_hz": rate_hz, "on_new_skill": "queue"}
+        name = f"executor_{int(rate_hz)}"
+        with node_processes(
+            NodeProcess("sim_bridge", log_dir, params={"mode": "realtime"}, name=f"bridge_{int(rate_hz)}"),
+            NodeProcess("skill_executor", log_dir, params=params, name=name),
+        ) as procs:
+            spin_until(node, lambda: skill_pub.get_subscription_count() > 0 and node.count_publishers("command") > 0,
+                       30.0, "the executor")
+            for _ in range(3):
+                skill_pub.publish(Int32(data=int(rng.integers(n_skills))))
+            spin_until(node, lambda: len(arrivals) > rate_hz, 30.0, "the command stream")
+            # Spin in a thread of its own, as a controller would: the main thread only waits.
+            stop = threading.Event()
+
+            def spin() -> None:
+                while not stop.is_set() and rclpy.ok(context=node.context):
+                    node.executor_for_tests.spin_once(timeout_sec=0.05)
+
+            start = len(arrivals)
+            thread = threading.Thread(target=spin, daemon=True)
+            thread.start()
+            time.sleep(seconds)
+            stop.set()
+            thread.join()
+            stamps = np.asarray(arrivals[start:], dtype=np.int64)
+            for proc in procs:
+                assert proc.alive(), proc.log()
+    period_ns = 1e9 / rate_hz
+    gaps = np.diff(stamps)
+    error_ms = np.abs(gaps - period_ns) / 1e6
+    missed = int(np.maximum(np.rint(gaps / period_ns) - 1, 0).sum())
+    return {
+        "commands": int(len(stamps)),
+        "expected": round(seconds * rate_hz),
+        "p50_ms": float(np.percentile(error_ms, 50)),
+        "p99_ms": float(np.percentile(error_ms, 99)),
+        "max_ms": float(error_ms.max()),
+        "missed": missed,
+    }
+
+
+def main() -> None:
+    args = _args()
+    os.environ["ROS_DOMAIN_ID"] = str(args.domain)
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    from sas_ros.ros_env import apply_network_defaults
+
+    apply_network_defaults()
+    result: dict[str, object] = {
+        "date": time.strftime("%Y-%m-%d"),
+        "machine": f"{platform.system()} {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
+    }
+    with tempfile.TemporaryDirectory(prefix="bench_executor_") as tmp:
+        tmp_path = Path(tmp)
+        vocab_path = tmp_path / "vocabulary.json"
+        result["n_skills"] = build_vocab(vocab_path)
+        head = headless(vocab_path, args.headless_steps)
+        print(f"headless: {head['steps_per_s']:.0f} primitive steps/s", flush=True)  # noqa: T201
+        lock = lockstep(vocab_path, tmp_path, args.lockstep_s)
+        print(f"lockstep over DDS: {lock['steps_per_s']:.0f} primitive steps/s, {lock['skills_per_s']:.0f} skills/s",  # noqa: T201
+              flush=True)
+        result["headless_steps_per_s"] = round(head["steps_per_s"])
+        result["lockstep_steps_per_s"] = round(lock["steps_per_s"])
+        result["lockstep_skills_per_s"] = round(lock["skills_per_s"], 1)
+        result["headless_over_lockstep"] = round(head["steps_per_s"] / lock["steps_per_s"], 2)
+        if not args.skip_rt:
+            for rate in args.rates:
+                rt = realtime(vocab_path, tmp_path, rate, args.rt_s)
+                print(f"real time {rate:.0f} Hz for {args.rt_s:.0f} s: {rt}", flush=True)  # noqa: T201
+                key = f"rt{int(rate)}"
+                result[f"{key}_p50_ms"] = round(rt["p50_ms"], 3)
+                result[f"{key}_p99_ms"] = round(rt["p99_ms"], 3)
+                result[f"{key}_max_ms"] = round(rt["max_ms"], 3)
+                result[f"{key}_missed"] = rt["missed"]
+                result[f"{key}_commands"] = rt["commands"]
+    print(json.dumps(result))  # noqa: T201
+
+
+if __name__ == "__main__":
+    main()
