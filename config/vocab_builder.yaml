@@ -16,7 +16,7 @@
     # vocabulary size after pruning (the RL action space)
     n_min: 16
     # SaS-dist: ridge added to the covariance of q
-    epsilon: 1e-06
+    epsilon: 1.0e-06
     # SaS-dist: observation dims feeding q; empty: all
     obs_dims: []
     # a pair must occur this often to be merged

@@ -46,3 +46,14 @@ def test_bringup_graph_is_valid() -> None:
     for spec in graph.nodes:
         known = {f.name for f in dataclasses.fields(NODE_PARAMS[spec.executable])}
         assert set(spec.parameters) <= known, f"bringup.yaml: unknown parameters for {spec.name}"
+
+
+def test_readme_parameter_table_is_current() -> None:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("write_node_configs", REPO / "scripts" / "write_node_configs.py")
+    assert spec is not None and spec.loader is not None
+    generator = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(generator)
+    readme = (REPO / "README.md").read_text()
+    assert generator.readme_with_table(readme) == readme, "run .venv/bin/python scripts/write_node_configs.py"
