@@ -201,7 +201,7 @@ def test_skills_import_without_rclpy():
     code = (
         "import sys; sys.modules['rclpy'] = None; sys.modules['std_msgs'] = None\n"
         "import sas_ros.skills, sas_ros.skills.vocabulary, sas_ros.skills.bpe, sas_ros.skills.prune\n"
-        "import sas_ros.tools.vocab_show\n"
+        "import sas_ros.tools.vocab_show, sas_ros.tools.vocab_render\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
 
