@@ -7,6 +7,7 @@ import logging
 import math
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -299,30 +300,39 @@ def build_vocabulary(
     k = config.resolved_k(demos.action_dim)
     obs_dims = config.resolved_obs_dims(demos.obs_dim)
 
-    start = time.perf_counter()
-    disc = discretize(
-        demos.all_actions(),
-        k,
-        seed=config.seed,
-        standardize=config.standardize,
-        n_init=config.kmeans_n_init,
-        max_iter=config.kmeans_max_iter,
-        sample=config.kmeans_sample,
-        threads=config.threads,
-    )
-    kmeans_seconds = time.perf_counter() - start
+    all_dims = obs_dims == tuple(range(demos.obs_dim))
+
+    def prepare() -> tuple[ObsPrefix, str]:
+        # observation prefix sums and the input hash, on the second core while k-means runs
+        # (numpy and hashlib release the GIL on large arrays)
+        prefix = ObsPrefix.from_episodes(
+            [e.observations if all_dims else e.observations[:, list(obs_dims)] for e in demos.episodes],
+            dims=len(obs_dims),
+        )
+        return prefix, demos.content_hash()
+
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="sas_vocab") as pool:
+        prepared = pool.submit(prepare)
+        start = time.perf_counter()
+        disc = discretize(
+            demos.all_actions(),
+            k,
+            seed=config.seed,
+            standardize=config.standardize,
+            n_init=config.kmeans_n_init,
+            max_iter=config.kmeans_max_iter,
+            sample=config.kmeans_sample,
+            threads=config.threads,
+        )
+        kmeans_seconds = time.perf_counter() - start
+        prefix, content_hash = prepared.result()
 
     lengths = np.asarray([len(e.actions) for e in demos.episodes], dtype=np.int64)
-    all_dims = obs_dims == tuple(range(demos.obs_dim))
-    prefix = ObsPrefix.from_episodes(
-        [e.observations if all_dims else e.observations[:, list(obs_dims)] for e in demos.episodes],
-        dims=len(obs_dims),
-    )
     provenance = dict(demos.provenance)
     provenance.update(
         episodes=len(demos.episodes),
         transitions=demos.num_transitions,
-        content_sha256=demos.content_hash(),
+        content_sha256=content_hash,
     )
     vocab = vocabulary_from_labels(
         disc.labels,
