@@ -9,7 +9,8 @@ HuggingFace ``tokenizers`` ``BpeTrainer`` (each episode one word of ``chr(label)
 1,000,000 vocabulary cap), then their pick: the earliest-merged subwords of length ``--subword-len``,
 then of the next length down, until ``n_min`` are chosen.
 
-Every variant runs in its own process (so peak RSS is its own) and is timed per stage. The last
+Every variant runs in its own process (so peak RSS is its own), ``--repeat`` times (default 2; the
+fastest run is reported, all totals are printed) and is timed per stage. The last
 line printed is one JSON object (``freq_s``, ``dist_s``, ``reference_s``, ``speedup_freq``,
 ``peak_rss_mb``, ...).
 
@@ -142,10 +143,14 @@ def worker(ns: argparse.Namespace) -> None:
     demos = load_data(ns.data, ns)
     data_rss = peak_rss_mb()
     k = ns.k if ns.data == "synthetic" else None  # bags: the default 2 * action_dim
-    if ns.worker == "reference":
-        result = run_reference(demos, ns, k if k is not None else 2 * demos.action_dim)
-    else:
-        result = run_ours(demos, ns.worker, ns, k)
+    runs = []
+    for _ in range(ns.repeat):
+        if ns.worker == "reference":
+            runs.append(run_reference(demos, ns, k if k is not None else 2 * demos.action_dim))
+        else:
+            runs.append(run_ours(demos, ns.worker, ns, k))
+    result = min(runs, key=lambda r: r["total_s"])  # best of the repeats: the least disturbed by other load
+    result["all_totals_s"] = [round(r["total_s"], 3) for r in runs]
     result.update(variant=ns.worker, data=ns.data, transitions=demos.num_transitions, episodes=len(demos.episodes))
     result.update(data_rss_mb=data_rss, peak_rss_mb=peak_rss_mb())
     print(json.dumps(result))
@@ -153,7 +158,8 @@ def worker(ns: argparse.Namespace) -> None:
 
 def spawn(variant: str, data: str, ns: argparse.Namespace) -> dict[str, Any]:
     cmd = [sys.executable, __file__, "--worker", variant, "--data", data]
-    for name in ("transitions", "episode_steps", "action_dim", "obs_dim", "k", "n_max", "n_min", "seed", "subword_len"):
+    for name in ("transitions", "episode_steps", "action_dim", "obs_dim", "k", "n_max", "n_min", "seed", "subword_len",
+                 "repeat"):
         cmd += [f"--{name.replace('_', '-')}", str(getattr(ns, name))]
     done = subprocess.run(cmd, check=True, capture_output=True, text=True, env=os.environ.copy())
     return json.loads(done.stdout.strip().splitlines()[-1])
@@ -164,7 +170,8 @@ def describe(r: dict[str, Any]) -> str:
     return (
         f"{r['variant']:>9} on {r['data']} ({r['transitions']:,} steps): total {r['total_s']:.3f} s  [{stages}]  "
         f"peak RSS {r['peak_rss_mb']:.0f} MB (data {r['data_rss_mb']:.0f} MB)  "
-        f"{r['n_skills']} skills, length {r['length_mean']:.2f} +- {r['length_std']:.2f}"
+        f"{r['n_skills']} skills, length {r['length_mean']:.2f} +- {r['length_std']:.2f}  "
+        f"(runs: {', '.join(map(str, r['all_totals_s']))} s)"
     )
 
 
@@ -179,6 +186,7 @@ def main() -> None:
     parser.add_argument("--n-min", type=int, default=16)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--subword-len", type=int, default=10, help="reference pick: the release's max_subword_len")
+    parser.add_argument("--repeat", type=int, default=2, help="runs per variant in one process; the fastest is kept")
     parser.add_argument("--skip-reference", action="store_true", help="time sas_ros only (e.g. at 10M transitions)")
     parser.add_argument("--skip-bags", action="store_true", help="synthetic data only")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
