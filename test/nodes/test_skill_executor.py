@@ -1,0 +1,212 @@
+"""skill_executor over real DDS: executor and sim_bridge in their own processes, this test as the policy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ros_harness import NodeProcess, node_processes, spin_for, spin_until, test_node
+from sas_ros.skills import Vocabulary
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture(scope="module")
+def vocab_file(tmp_path_factory: pytest.TempPathFactory):  # noqa: ANN201
+    """A small vocabulary (8 skills of 1-16 steps) built from the bundled PointMaze bag, saved to a file."""
+    from sas_ros.data.reader import load_demonstrations
+    from sas_ros.skills import VocabConfig, build_vocabulary
+
+    vocab = build_vocabulary(load_demonstrations("bags/point_maze_medium_diverse"),
+                             VocabConfig(n_max=20, n_min=8, kmeans_n_init=1))
+    path = tmp_path_factory.mktemp("vocab") / "vocabulary.json"
+    vocab.save(path)
+    return path
+
+
+def _skills(path) -> list[np.ndarray]:  # noqa: ANN001
+    return [s.actions for s in Vocabulary.load(path).skills]
+
+
+class Policy:
+    """The test's side: skill ids out; commands, skill_status and states in."""
+
+    def __init__(self, node) -> None:  # noqa: ANN001
+        from std_msgs.msg import Float64MultiArray, Int32, Int32MultiArray
+
+        from sas_ros.nodes.common import STREAM_QOS
+        from sas_ros.nodes.convert import task_state_from
+
+        self.node = node
+        self.commands: list[list[float]] = []
+        self.statuses: list[tuple[int, ...]] = []
+        self.states: list = []
+        self.pub = node.create_publisher(Int32, "skill_id", STREAM_QOS)
+        node.create_subscription(Float64MultiArray, "command", lambda m: self.commands.append(list(m.data)), STREAM_QOS)
+        node.create_subscription(Int32MultiArray, "skill_status", lambda m: self.statuses.append(tuple(m.data)),
+                                 STREAM_QOS)
+        node.create_subscription(Float64MultiArray, "task/state", lambda m: self.states.append(task_state_from(m)),
+                                 STREAM_QOS)
+
+    def ready(self, with_bridge: bool = True) -> None:
+        spin_until(self.node, lambda: self.pub.get_subscription_count() > 0 and (self.states or not with_bridge),
+                   30.0, "the executor and the first state")
+
+    def send(self, *skills: int) -> None:
+        from std_msgs.msg import Int32
+
+        for skill in skills:
+            self.pub.publish(Int32(data=skill))
+
+    def run(self, skill: int) -> tuple[int, ...]:
+        before = len(self.statuses)
+        self.send(skill)
+        spin_until(self.node, lambda: len(self.statuses) > before, 10.0, f"the status of skill {skill}")
+        return self.statuses[-1]
+
+
+def _graph(log_dir, vocab_file, executor: dict | None = None, bridge: dict | None = None):  # noqa: ANN001, ANN202
+    return (
+        NodeProcess("sim_bridge", log_dir, params={"wait_for_subscribers": 2, **(bridge or {})}),
+        NodeProcess("skill_executor", log_dir, params={"vocabulary_file": str(vocab_file), **(executor or {})}),
+    )
+
+
+def test_every_skill_streams_exactly_its_actions(log_dir, vocab_file) -> None:  # noqa: ANN001
+    skills = _skills(vocab_file)
+    with test_node() as node, node_processes(*_graph(log_dir, vocab_file)) as (bridge, executor):
+        policy = Policy(node)
+        policy.ready()
+        for k, actions in enumerate(skills):
+            before = len(policy.commands)
+            assert policy.run(k) == (k, len(actions), len(actions), 0)
+            np.testing.assert_array_equal(np.asarray(policy.commands[before:]), actions)  # in order, bit-exact
+        total = sum(len(a) for a in skills)
+        # Lockstep: one sim step per command, in order, and nothing else was sent.
+        assert [s.step for s in policy.states] == list(range(total + 1))
+        assert len(policy.commands) == total
+        assert bridge.alive() and executor.alive()
+
+
+@pytest.mark.parametrize("on_new_skill", ["preempt", "queue"])
+def test_a_new_id_mid_skill_preempts_or_queues(log_dir, vocab_file, on_new_skill) -> None:  # noqa: ANN001
+    skills = _skills(vocab_file)
+    a = int(np.argmax([len(s) for s in skills]))
+    b = next(k for k, s in enumerate(skills) if k != a and len(s) >= 2)
+    with test_node() as node, node_processes(*_graph(log_dir, vocab_file, {"on_new_skill": on_new_skill})):
+        policy = Policy(node)
+        policy.ready()
+        policy.send(a, b)  # b arrives while a's first command is out
+        spin_until(node, lambda: len(policy.statuses) == 2, 10.0, "two statuses")
+        spin_for(node, 0.2)
+    (sa, na, la, ia), (sb, nb, lb, ib) = policy.statuses
+    assert (sa, la, sb, nb, lb, ib) == (a, len(skills[a]), b, len(skills[b]), len(skills[b]), 0)
+    if on_new_skill == "preempt":
+        assert ia == 1 and 1 <= na < la
+    else:
+        assert (ia, na) == (0, la)
+    expected = np.concatenate([skills[a][:na], skills[b]])
+    np.testing.assert_array_equal(np.asarray(policy.commands), expected)
+
+
+def test_truncation_cuts_the_skill_and_the_next_episode_starts_clean(log_dir, vocab_file) -> None:  # noqa: ANN001
+    skills = _skills(vocab_file)
+    a = int(np.argmax([len(s) for s in skills]))
+    b = int(np.argmin([len(s) for s in skills]))
+    graph = _graph(log_dir, vocab_file, bridge={"max_episode_steps": 5})
+    with test_node() as node, node_processes(*graph):
+        policy = Policy(node)
+        policy.ready()
+        assert policy.run(a) == (a, 5, len(skills[a]), 1)
+        spin_for(node, 0.3)
+        assert len(policy.commands) == 5  # nothing of a leaks into the next episode
+        assert policy.run(b) == (b, len(skills[b]), len(skills[b]), 0)
+    np.testing.assert_array_equal(np.asarray(policy.commands), np.concatenate([skills[a][:5], skills[b]]))
+    assert [(s.episode, s.step) for s in policy.states][-2:] == [(1, 0), (1, len(skills[b]))]
+
+
+def test_clamping_and_unknown_ids(log_dir, vocab_file) -> None:  # noqa: ANN001
+    skills = _skills(vocab_file)
+    a = int(np.argmax([np.abs(s).max() for s in skills]))
+    params = {"command_min": -0.3, "command_max": 0.25}
+    with test_node() as node, node_processes(*_graph(log_dir, vocab_file, params)) as (_, executor):
+        policy = Policy(node)
+        policy.ready()
+        policy.send(99, -1, len(skills))
+        spin_for(node, 0.5)
+        assert policy.commands == [] and policy.statuses == []
+        assert executor.alive()
+        assert policy.run(a) == (a, len(skills[a]), len(skills[a]), 0)
+    assert np.abs(skills[a]).max() > 0.3  # the limits really cut this skill
+    np.testing.assert_array_equal(np.asarray(policy.commands), np.clip(skills[a], -0.3, 0.25))
+    log = executor.log()
+    for bad in (99, -1, len(skills)):
+        assert f"unknown skill id {bad} ignored (vocabulary has {len(skills)} skills)" in log
+    assert "3 unknown ids ignored" in log
+
+
+def test_timer_mode_reset_stops_the_stream_then_the_watchdog_zeroes(log_dir, vocab_file) -> None:  # noqa: ANN001
+    from std_srvs.srv import Trigger
+
+    skills = _skills(vocab_file)
+    a = int(np.argmax([len(s) for s in skills]))
+    executor = {"mode": "timer", "control_rate_hz": 20.0, "watchdog_timeout_s": 0.3}
+    graph = _graph(log_dir, vocab_file, executor, bridge={"mode": "realtime"})
+    with test_node() as node, node_processes(*graph):
+        policy = Policy(node)
+        reset = node.create_client(Trigger, "task/reset")
+        policy.ready()
+        spin_until(node, reset.service_is_ready, 10.0, "task/reset")
+        spin_for(node, 0.5)
+        policy.commands.clear()  # watchdog zeros before any skill
+        policy.send(a)
+        spin_until(node, lambda: len(policy.commands) >= 4, 10.0, "four commands")
+        future = reset.call_async(Trigger.Request())
+        spin_until(node, lambda: future.done() and policy.statuses, 10.0, "the cut status")
+        spin_for(node, 0.8)
+    skill, sent, length, interrupted = policy.statuses[0]
+    assert (skill, length, interrupted) == (a, len(skills[a]), 1) and 4 <= sent < length
+    np.testing.assert_array_equal(np.asarray(policy.commands[:sent]), skills[a][:sent])
+    after = np.asarray(policy.commands[sent:])
+    assert len(after) >= 1 and not after.any()  # only watchdog zeros once the episode was reset
+
+
+def test_timer_mode_on_sim_time_ticks_with_clock(log_dir, vocab_file) -> None:  # noqa: ANN001
+    """With use_sim_time the timer runs on /clock: a frozen clock sends nothing, each 10 ms tick one action."""
+    from rosgraph_msgs.msg import Clock
+
+    from sas_ros.nodes.common import STREAM_QOS
+    from sas_ros.nodes.convert import time_msg
+
+    skills = _skills(vocab_file)
+    a = int(np.argmax([len(s) for s in skills]))
+    params = {"vocabulary_file": str(vocab_file), "mode": "timer", "control_rate_hz": 100.0,
+              "watchdog_timeout_s": 0.2, "sim_time_check_s": 0.5, "use_sim_time": True}
+    executor = NodeProcess("skill_executor", log_dir, params=params)
+    with test_node() as node, node_processes(executor):
+        clock = node.create_publisher(Clock, "/clock", STREAM_QOS)
+        policy = Policy(node)
+        policy.ready(with_bridge=False)
+        spin_until(node, lambda: clock.get_subscription_count() > 0, 10.0, "the executor's /clock subscription")
+        now = 1_000_000_000
+        clock.publish(Clock(clock=time_msg(now)))
+        spin_for(node, 0.5)
+        policy.commands.clear()
+        policy.send(a)
+        spin_for(node, 1.5)  # sim time frozen: the timer never fires
+        assert policy.commands == []
+        for i in range(len(skills[a])):
+            now += 10_000_000
+            clock.publish(Clock(clock=time_msg(now)))
+            spin_until(node, lambda i=i: len(policy.commands) > i, 5.0, f"the action of tick {i}")
+        spin_until(node, lambda: policy.statuses, 5.0, "the status")
+        np.testing.assert_array_equal(np.asarray(policy.commands), skills[a])
+        for _ in range(30):  # 0.3 s of sim time with nothing to do: the sim-time watchdog fires
+            now += 10_000_000
+            clock.publish(Clock(clock=time_msg(now)))
+            spin_for(node, 0.01)
+        spin_for(node, 0.3)
+    zeros = np.asarray(policy.commands[len(skills[a]):])
+    assert len(zeros) >= 1 and not zeros.any()
+    assert policy.statuses == [(a, len(skills[a]), len(skills[a]), 0)]
+    assert "sim time stood still" in executor.log()
