@@ -1,4 +1,4 @@
-"""Step 2 of Algorithm 1: byte-pair merging of primitive-label sequences (paper Section 3.3).
+"""Step 2 of Algorithm 1: byte-pair merging of primitive-label sequences (paper Section 3, Algorithm 1).
 
 Two layers, minbpe style:
 

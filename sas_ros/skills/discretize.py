@@ -1,4 +1,4 @@
-"""Step 1 of Algorithm 1: k-means discretisation of demonstration actions (paper Section 3.2)."""
+"""Step 1 of Algorithm 1: k-means discretisation of demonstration actions (paper Section 3, Algorithm 1)."""
 
 from __future__ import annotations
 
