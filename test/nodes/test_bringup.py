@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+import uuid
 from pathlib import Path
 
 import psutil
@@ -25,16 +26,25 @@ def write_graph(tmp_path: Path, nodes: list[dict[str, object]], **extra: object)
 
 
 def node_processes_of_this_test() -> list[psutil.Process]:
-    domain = os.environ["ROS_DOMAIN_ID"]
+    """Node processes (bringup's children) started by this test, found by the marker in their environment."""
+    marker = os.environ["SAS_TEST_MARKER"]
     found = []
     for process in psutil.process_iter(["cmdline"]):
         try:
             cmdline = " ".join(process.info["cmdline"] or [])
-            if "sas_ros.nodes." in cmdline and "sas_ros.nodes.bringup" not in cmdline and process.environ().get("ROS_DOMAIN_ID") == domain:
+            is_node = "sas_ros.nodes." in cmdline and "sas_ros.nodes.bringup" not in cmdline
+            if is_node and process.environ().get("SAS_TEST_MARKER") == marker:
                 found.append(process)
         except (psutil.NoSuchProcess, psutil.AccessDenied):
             continue
     return found
+
+
+@pytest.fixture(autouse=True)
+def test_marker(monkeypatch: pytest.MonkeyPatch) -> str:
+    marker = uuid.uuid4().hex
+    monkeypatch.setenv("SAS_TEST_MARKER", marker)
+    return marker
 
 
 def start_bringup(graph: Path, *args: str) -> subprocess.Popen[str]:
@@ -47,8 +57,21 @@ def start_bringup(graph: Path, *args: str) -> subprocess.Popen[str]:
 
 def run_bringup(graph: Path, *args: str, timeout: float = 120) -> tuple[int, str]:
     process = start_bringup(graph, *args)
-    output, _ = process.communicate(timeout=timeout)
+    try:
+        output, _ = process.communicate(timeout=timeout)
+    finally:
+        stop(process)
     return process.returncode, output
+
+
+def stop(process: subprocess.Popen[str]) -> None:
+    """A failing test must not leave its graph running: bringup takes its children down with it."""
+    if process.poll() is None:
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            process.kill()
 
 
 def test_unknown_graph_key_is_one_clear_error(tmp_path: Path) -> None:
@@ -104,20 +127,22 @@ def test_sigint_shuts_everything_down_cleanly(tmp_path: Path) -> None:
         ],
     )
     process = start_bringup(graph)
-    deadline = time.monotonic() + 60
-    lines = []
-    assert process.stdout is not None
-    while time.monotonic() < deadline:
-        line = process.stdout.readline()
-        lines.append(line)
-        if "all nodes up" in line:
-            break
-    else:
-        process.kill()
-        pytest.fail("graph did not come up:\n" + "".join(lines))
-    assert len(node_processes_of_this_test()) == 2
-    process.send_signal(signal.SIGINT)
-    output, _ = process.communicate(timeout=60)
+    try:
+        deadline = time.monotonic() + 60
+        lines = []
+        assert process.stdout is not None
+        while time.monotonic() < deadline:
+            line = process.stdout.readline()
+            lines.append(line)
+            if "all nodes up" in line:
+                break
+        else:
+            pytest.fail("graph did not come up:\n" + "".join(lines))
+        assert len(node_processes_of_this_test()) == 2
+        process.send_signal(signal.SIGINT)
+        output, _ = process.communicate(timeout=60)
+    finally:
+        stop(process)
     output = "".join(lines) + output
     assert process.returncode == 0, output
     assert "received SIGINT, shutting down" in output
