@@ -21,6 +21,7 @@ TOOLS = {
     "demo": "sas_ros.tools.demo:main",
     "make_demos": "sas_ros.tools.make_demos:main",
     "vocab_show": "sas_ros.tools.vocab_show:main",
+    "vocab_render": "sas_ros.tools.vocab_render:main",
 }
 
 DATA_FILES = [

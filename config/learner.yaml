@@ -39,7 +39,9 @@
     checkpoint_period_s: 60.0
     # checkpoint to resume from (agent and replay buffer)
     resume: ""
-    # recorded bags whose /transitions fill the replay buffer at start
+    # topics of SMDP transitions, one per rollout worker
+    transition_topics: ["/transitions"]
+    # recorded bags whose transition topics fill the replay buffer at start
     bags: []
     # log a progress line this often (0: never)
     stats_period_s: 10.0

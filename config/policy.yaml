@@ -11,7 +11,7 @@
     deterministic: false
     # seed of skill sampling
     seed: 0
-    # publish finished SMDP transitions on /transitions
+    # publish finished SMDP transitions on transitions
     publish_transitions: true
     # log a progress line every N episodes (0: never)
     progress_period_episodes: 10

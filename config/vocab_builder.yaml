@@ -27,6 +27,14 @@
     standardize: false
     # k-means seed
     seed: 0
+    # k-means++ restarts (on a subset of kmeans_sample steps)
+    kmeans_n_init: 10
+    # k-means iteration cap per restart
+    kmeans_max_iter: 300
+    # steps the restarts run on before one full run; 0: all
+    kmeans_sample: 20000
+    # CPU threads of k-means; 0: all cores
+    threads: 1
     # '/topic[:field]' of the actions; empty: the sas_ros bag layout
     action_field: ""
     # '/topic[:field]' list concatenated into the observation

@@ -26,6 +26,7 @@ COMMAND_TOPIC = "/command"
 JOINT_STATES_TOPIC = "/joint_states"
 CLOCK_TOPIC = "/clock"
 TRANSITION_TOPIC = "/transitions"
+"""The policy publishes on ``transitions`` (relative): this is the topic of a worker at the root namespace."""
 BAG_LAYOUT = "sas_ros/v1"
 """Value of ``layout`` in the sas_ros bag metadata of bags in this layout."""
 
@@ -143,16 +144,16 @@ class SkillTransition:
 
     @classmethod
     def unpack(cls, data: FloatArray, fields: Fields) -> SkillTransition:
-        parts = split_fields(data, fields, TRANSITION_FIELDS, TRANSITION_TOPIC)
+        parts = split_fields(data, fields, TRANSITION_FIELDS, "transition record")
         if len(parts["obs"]) != len(parts["next_obs"]):
-            msg = f"{TRANSITION_TOPIC}: obs has {len(parts['obs'])} values but next_obs {len(parts['next_obs'])}"
+            msg = f"transition record: obs has {len(parts['obs'])} values but next_obs {len(parts['next_obs'])}"
             raise LayoutError(msg)
         length = int(parts["length"][0])
         if length < 1 or length != len(parts["rewards"]):
-            msg = f"{TRANSITION_TOPIC}: length {length} but {len(parts['rewards'])} rewards"
+            msg = f"transition record: length {length} but {len(parts['rewards'])} rewards"
             raise LayoutError(msg)
         if not np.isfinite(data).all():
-            msg = f"{TRANSITION_TOPIC}: non-finite values"
+            msg = "transition record: non-finite values"
             raise LayoutError(msg)
         return cls(
             obs=parts["obs"],

@@ -42,7 +42,7 @@ def summarize_run(bag: Path | str) -> RunSummary:
     summary = RunSummary(topic_counts={t: n for t, (_, n) in topics.items()})
     summary.skills_executed = summary.topic_counts.get("/skill_status", 0)
     summary.skills_chosen = summary.topic_counts.get("/skill_id", 0)
-    summary.transitions = summary.topic_counts.get("/transitions", 0)
+    summary.transitions = sum(n for t, n in summary.topic_counts.items() if t.rsplit("/", 1)[-1] == "transitions")
     if TASK_STATE_TOPIC not in topics:
         return summary
     seen: set[tuple[int, int]] = set()

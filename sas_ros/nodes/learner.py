@@ -1,6 +1,6 @@
 """learner: SAC-discrete over skills, trained asynchronously from logged SMDP transitions.
 
-Transitions arrive live on ``/transitions`` (validated on arrival) and/or are
+Transitions arrive live on ``transition_topics`` (one per rollout worker; validated on arrival) and/or are
 read from recorded bags at start-up. Training runs in its own thread; weights
 go out on ``/policy_weights`` (std_msgs/UInt8MultiArray holding a versioned
 .npz blob, transient local) whenever they changed, at most every
@@ -20,7 +20,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, String, UInt8MultiArray
 
-from sas_ros.data.bag import read_messages
+from sas_ros.data.bag import bag_topics, read_messages
 from sas_ros.data.layout import TRANSITION_TOPIC, LayoutError, SkillTransition
 from sas_ros.errors import ConfigError, SasError
 from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, run_node
@@ -35,24 +35,25 @@ UNTHROTTLED_REJECTIONS = 20
 @dataclass(frozen=True)
 class LearnerParams:
     vocabulary_file: str = param("", "vocabulary JSON file; empty: wait for the latched /skill_vocabulary", read_only=True)
-    gamma: float = param(0.99, "discount per primitive step (a skill of L steps bootstraps with gamma^L)", read_only=True)
-    lr: float = param(3e-4, "Adam learning rate (actor, critics, temperature)", read_only=True)
-    tau: float = param(0.005, "Polyak factor of the target critics", read_only=True)
-    batch_size: int = param(256, "transitions per update", read_only=True)
-    hidden: list[int] = param([256, 256, 256, 256], "hidden widths of actor and critics", read_only=True)
-    target_entropy_scale: float = param(0.98, "target entropy = scale * log|V| (Christodoulou 2019)", read_only=True)
-    buffer_size: int = param(1_000_000, "replay capacity in transitions", read_only=True)
-    learning_starts: int = param(1000, "transitions before the first update", read_only=True)
-    updates_per_transition: int = param(1, "gradient updates per received transition", read_only=True)
-    authors_release_returns: bool = param(False, "undiscounted skill reward sum + fixed gamma (authors' release)", read_only=True)
-    device: str = param("cpu", "torch device ('cpu', 'cuda')", read_only=True)
+    gamma: float = param(SacConfig.gamma, "discount per primitive step (a skill of L steps bootstraps with gamma^L)", read_only=True)
+    lr: float = param(SacConfig.lr, "Adam learning rate (actor, critics, temperature)", read_only=True)
+    tau: float = param(SacConfig.tau, "Polyak factor of the target critics", read_only=True)
+    batch_size: int = param(SacConfig.batch_size, "transitions per update", read_only=True)
+    hidden: list[int] = param(list(SacConfig.hidden), "hidden widths of actor and critics", read_only=True)
+    target_entropy_scale: float = param(SacConfig.target_entropy_scale, "target entropy = scale * log|V| (Christodoulou 2019)", read_only=True)
+    buffer_size: int = param(SacConfig.buffer_size, "replay capacity in transitions", read_only=True)
+    learning_starts: int = param(SacConfig.learning_starts, "transitions before the first update", read_only=True)
+    updates_per_transition: int = param(SacConfig.updates_per_transition, "gradient updates per received transition", read_only=True)
+    authors_release_returns: bool = param(SacConfig.authors_release_returns, "undiscounted skill reward sum + fixed gamma (authors' release)", read_only=True)
+    device: str = param(SacConfig.device, "torch device ('cpu', 'cuda')", read_only=True)
     torch_threads: int = param(1, "torch intra-op threads (the sim and executor need the other cores)", read_only=True)
     seed: int = param(0, "seed of networks and replay sampling", read_only=True)
     publish_period_s: float = param(2.0, "publish new weights at most this often", read_only=True)
     checkpoint: str = param("", "checkpoint file written periodically and at shutdown; empty: none", read_only=True)
     checkpoint_period_s: float = param(60.0, "seconds between checkpoints", read_only=True)
     resume: str = param("", "checkpoint to resume from (agent and replay buffer)", read_only=True)
-    bags: list[str] = param([], "recorded bags whose /transitions fill the replay buffer at start", read_only=True)
+    transition_topics: list[str] = param([TRANSITION_TOPIC], "topics of SMDP transitions, one per rollout worker", read_only=True)
+    bags: list[str] = param([], "recorded bags whose transition topics fill the replay buffer at start", read_only=True)
     stats_period_s: float = param(10.0, "log a progress line this often (0: never)", read_only=True)
 
     def __post_init__(self) -> None:
@@ -60,6 +61,9 @@ class LearnerParams:
             if getattr(self, name) <= 0:
                 msg = f"{name} must be > 0, got {getattr(self, name)}"
                 raise ConfigError(msg)
+        if not self.transition_topics:
+            msg = "transition_topics must name at least one topic"
+            raise ConfigError(msg)
         if self.torch_threads < 1:
             msg = f"torch_threads must be >= 1, got {self.torch_threads}"
             raise ConfigError(msg)
@@ -109,7 +113,11 @@ class Learner(Node):
         self.pending_bag_transitions = [t for bag in self.params.bags for t in self._read_bag(bag)]
         self.weights_pub = self.create_publisher(UInt8MultiArray, "/policy_weights", LATCHED_QOS)
         self.create_subscription(String, "/skill_vocabulary", self._on_vocabulary, LATCHED_QOS)
-        self.create_subscription(Float64MultiArray, TRANSITION_TOPIC, self._on_transition, STREAM_QOS)
+        self.received_by_topic = dict.fromkeys(self.params.transition_topics, 0)
+        for topic in self.params.transition_topics:
+            self.create_subscription(
+                Float64MultiArray, topic, lambda msg, topic=topic: self._on_transition(msg, topic), STREAM_QOS,
+            )
         self.published_version = -1
         self.create_timer(self.params.publish_period_s, self._publish_weights)
         self.create_timer(self.params.checkpoint_period_s, self._checkpoint)
@@ -122,8 +130,13 @@ class Learner(Node):
 
     # --- data in ---------------------------------------------------------------------------
     def _read_bag(self, bag: str) -> list[SkillTransition]:
+        recorded = bag_topics(bag)
+        topics = [t for t in self.params.transition_topics if t in recorded]
+        if not topics:
+            msg = f"bag {bag} has none of the transition topics {self.params.transition_topics}"
+            raise ConfigError(msg)
         transitions = []
-        for message in read_messages(bag, [TRANSITION_TOPIC]):
+        for message in read_messages(bag, topics):
             try:
                 transitions.append(SkillTransition.unpack(*fields_from(message.message)))
             except LayoutError as err:
@@ -147,13 +160,14 @@ class Learner(Node):
             self._add(transition)
         self.pending_bag_transitions = []
 
-    def _on_transition(self, msg: Float64MultiArray) -> None:
+    def _on_transition(self, msg: Float64MultiArray, topic: str) -> None:
         try:
             transition = SkillTransition.unpack(*fields_from(msg))
         except LayoutError as err:
-            self._reject(str(err))
+            self._reject(f"on {topic}: {err}")
             return
-        self._add(transition)
+        if self._add(transition):
+            self.received_by_topic[topic] += 1
 
     def _reject(self, reason: str) -> None:
         self.rejected += 1
@@ -165,13 +179,13 @@ class Learner(Node):
                 throttle_duration_sec=1.0,
             )
 
-    def _add(self, transition: SkillTransition) -> None:
+    def _add(self, transition: SkillTransition) -> bool:
         if self.n_actions is None:
             self.get_logger().warning("transition dropped: no vocabulary yet", throttle_duration_sec=2.0)
-            return
+            return False
         if not 0 <= transition.skill < self.n_actions:
             self._reject(f"skill {transition.skill} not in [0, {self.n_actions})")
-            return
+            return False
         obs_dim = len(transition.obs)
         with self.lock:
             if self.buffer is None:
@@ -180,9 +194,10 @@ class Learner(Node):
                 self.agent = SacDiscrete(obs_dim, self.n_actions, self.config, seed=self.params.seed)
             if obs_dim != self.buffer.obs_dim:
                 self._reject(f"obs dim {obs_dim}, expected {self.buffer.obs_dim}")
-                return
+                return False
             self.buffer.add_transition(transition, self.config.gamma, authors_release=self.config.authors_release_returns)
             self.received += 1
+        return True
 
     # --- training --------------------------------------------------------------------------
     def _updates_allowed(self) -> int:
@@ -230,14 +245,18 @@ class Learner(Node):
         rate = updates / max(time.monotonic() - self.started_s, 1e-9)
         metrics = self.metrics
         losses = ", ".join(f"{k.split('/')[-1]} {v:.3g}" for k, v in metrics.items() if k.startswith("losses/"))
+        sources = ""
+        if len(self.received_by_topic) > 1:
+            sources = " from " + ", ".join(f"{t} {n}" for t, n in self.received_by_topic.items())
         self.get_logger().info(
-            f"transitions {self.received} (rejected {self.rejected}), updates {updates} ({rate:.0f}/s), "
+            f"transitions {self.received}{sources} (rejected {self.rejected}), updates {updates} ({rate:.0f}/s), "
             f"weights v{self.published_version}{'; ' + losses if losses else ''}",
         )
 
     def close(self) -> None:
         self.stop.set()
         self.thread.join(timeout=10.0)
+        self._log_stats()  # the final counts
         self._checkpoint()
         if self.params.checkpoint and self.agent is not None:
             self.get_logger().info(f"checkpoint {self.params.checkpoint} ({self.agent.num_updates} updates)")

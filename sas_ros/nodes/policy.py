@@ -3,7 +3,7 @@
 It follows the task state itself: a skill of length L ends after L steps or at
 the episode's end, which is when the next skill is chosen. At every boundary
 it publishes the finished SMDP transition (per-step rewards included) on
-``/transitions`` for the learner. Until weights arrive (``/policy_weights`` or
+``transitions`` for the learner. Until weights arrive (``/policy_weights`` or
 the ``checkpoint`` parameter) it picks skills uniformly at random.
 """
 
@@ -31,7 +31,7 @@ class PolicyParams:
     checkpoint: str = param("", "policy weights file (learner checkpoint's policy blob); empty: random until weights arrive")
     deterministic: bool = param(False, "pick the most probable skill instead of sampling")
     seed: int = param(0, "seed of skill sampling", read_only=True)
-    publish_transitions: bool = param(True, "publish finished SMDP transitions on /transitions")
+    publish_transitions: bool = param(True, "publish finished SMDP transitions on transitions")
     progress_period_episodes: int = param(10, "log a progress line every N episodes (0: never)")
 
     def __post_init__(self) -> None:
@@ -68,7 +68,8 @@ class Policy(Node):
                 raise ConfigError(msg)
             self.policy = SkillPolicy.from_weights(path.read_bytes())
         self.skill_pub = self.create_publisher(Int32, "skill_id", STREAM_QOS)
-        self.transition_pub = self.create_publisher(Float64MultiArray, "/transitions", STREAM_QOS)
+        # Relative: each rollout worker's transitions are on its own namespace's topic.
+        self.transition_pub = self.create_publisher(Float64MultiArray, "transitions", STREAM_QOS)
         self.create_subscription(String, "/skill_vocabulary", self._on_vocabulary, LATCHED_QOS)
         self.create_subscription(UInt8MultiArray, "/policy_weights", self._on_weights, LATCHED_QOS)
         self.create_subscription(Float64MultiArray, "task/state", self._on_state, STREAM_QOS)

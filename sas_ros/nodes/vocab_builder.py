@@ -27,16 +27,20 @@ from sas_ros.skills import VocabConfig, build_vocabulary
 class VocabBuilderParams:
     bag: list[str] = param([], "demonstration bag(s) (rosbag2 dir, .mcap, Minari dir, .hdf5, .npz)", read_only=True)
     output: str = param("vocabulary.json", "where to write the vocabulary file", read_only=True)
-    method: str = param("freq", "'freq' (SaS-freq) or 'dist' (SaS-dist)", read_only=True)
+    method: str = param(VocabConfig.method, "'freq' (SaS-freq) or 'dist' (SaS-dist)", read_only=True)
     k: int = param(0, "k-means clusters; 0: 2 x action dimension", read_only=True)
-    n_max: int = param(128, "vocabulary size at which merging stops", read_only=True)
-    n_min: int = param(16, "vocabulary size after pruning (the RL action space)", read_only=True)
-    epsilon: float = param(1e-6, "SaS-dist: ridge added to the covariance of q", read_only=True)
+    n_max: int = param(VocabConfig.n_max, "vocabulary size at which merging stops", read_only=True)
+    n_min: int = param(VocabConfig.n_min, "vocabulary size after pruning (the RL action space)", read_only=True)
+    epsilon: float = param(VocabConfig.epsilon, "SaS-dist: ridge added to the covariance of q", read_only=True)
     obs_dims: list[int] = param([], "SaS-dist: observation dims feeding q; empty: all", read_only=True)
-    min_occurrences: int = param(1, "a pair must occur this often to be merged", read_only=True)
+    min_occurrences: int = param(VocabConfig.min_occurrences, "a pair must occur this often to be merged", read_only=True)
     max_length: int = param(0, "longest subword in primitive steps; 0: unbounded", read_only=True)
-    standardize: bool = param(False, "standardise action dims before k-means", read_only=True)
-    seed: int = param(0, "k-means seed", read_only=True)
+    standardize: bool = param(VocabConfig.standardize, "standardise action dims before k-means", read_only=True)
+    seed: int = param(VocabConfig.seed, "k-means seed", read_only=True)
+    kmeans_n_init: int = param(VocabConfig.kmeans_n_init, "k-means++ restarts (on a subset of kmeans_sample steps)", read_only=True)
+    kmeans_max_iter: int = param(VocabConfig.kmeans_max_iter, "k-means iteration cap per restart", read_only=True)
+    kmeans_sample: int = param(VocabConfig.kmeans_sample or 0, "steps the restarts run on before one full run; 0: all", read_only=True)
+    threads: int = param(VocabConfig.threads or 0, "CPU threads of k-means; 0: all cores", read_only=True)
     action_field: str = param("", "'/topic[:field]' of the actions; empty: the sas_ros bag layout", read_only=True)
     observation_fields: list[str] = param([], "'/topic[:field]' list concatenated into the observation", read_only=True)
     episode_marker: str = param("", "topic whose every message starts an episode", read_only=True)
@@ -78,6 +82,10 @@ class VocabBuilderParams:
             max_length=self.max_length or None,
             standardize=self.standardize,
             seed=self.seed,
+            kmeans_n_init=self.kmeans_n_init,
+            kmeans_max_iter=self.kmeans_max_iter,
+            kmeans_sample=self.kmeans_sample or None,
+            threads=self.threads or None,
         )
 
 

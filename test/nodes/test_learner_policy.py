@@ -62,8 +62,8 @@ def test_learner_trains_on_transitions_from_another_process_and_rejects_bad_ones
         assert learner.stop() == 0, learner.log()
     log = learner.log()
     assert f"rejected transition: skill {len(vocab) + 3} not in [0, {len(vocab)})" in log
-    assert "rejected transition: /transitions: layout promises" in log
-    assert "rejected transition: /transitions: non-finite values" in log
+    assert "rejected transition: on /transitions: transition record: layout promises" in log
+    assert "rejected transition: on /transitions: transition record: non-finite values" in log
     agent, replay = SacDiscrete.load(checkpoint)
     assert replay is not None and len(replay) == 40
     assert agent.num_updates > 0
@@ -83,7 +83,7 @@ def test_policy_picks_skills_and_reports_smdp_transitions(
         node.create_subscription(Int32, "skill_id", lambda m: skills.append(m.data), STREAM_QOS)
         node.create_subscription(
             Float64MultiArray,
-            "/transitions",
+            "transitions",
             lambda m: transitions.append(SkillTransition.unpack(np.asarray(m.data), [(d.label, d.size) for d in m.layout.dim])),
             STREAM_QOS,
         )
