@@ -18,7 +18,13 @@ if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] && (cd / && "$venv/bin/pyt
 fi
 
 echo "[bootstrap] installing pinned dependencies (first run takes a few minutes)"
-"$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$root/requirements.txt"
-"$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e "$root"
+log="$venv/bootstrap.log"
+if ! { "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$root/requirements.txt" &&
+       "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation \
+           -e "$root"; } > "$log" 2>&1; then
+    cat "$log" >&2
+    echo "[bootstrap] installation failed (log: $log)" >&2
+    exit 1
+fi
 echo "$want" > "$stamp"
 echo "[bootstrap] ready: $venv"
