@@ -22,6 +22,7 @@ TOOLS = {
     "make_demos": "sas_ros.tools.make_demos:main",
     "vocab_show": "sas_ros.tools.vocab_show:main",
     "vocab_render": "sas_ros.tools.vocab_render:main",
+    "train": "sas_ros.tools.train:main",
 }
 
 DATA_FILES = [
