@@ -14,7 +14,11 @@ one JSON object. Every ROS process runs with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOC
    ``skill_executor`` in ``timer`` mode at 100 Hz, then at 500 Hz, for ``--rt-s`` seconds each,
    ``on_new_skill: queue`` kept fed with random skill ids so the stream never idles. This process
    stamps every ``command`` on arrival (steady clock, its own thread spinning): period error
-   ``|Δt − 1/f|`` p50/p99 and missed ticks (a gap of n periods counts n − 1).
+   ``|Δt − 1/f|`` p50/p99 and missed ticks (a gap of n periods counts n − 1). Each rate runs once
+   with normal scheduling and once with ``thread_priority`` (SCHED_FIFO, ``--priority``).
+3. Controls, because the 2 cores may be shared: a bare Python loop sleeping to absolute deadlines at
+   each rate (``--control-s``), the floor any Python timer could reach at that moment, and the CPU
+   pressure (``/proc/pressure/cpu`` "some" avg10, %) at the start of each phase.
 """
 
 from __future__ import annotations
@@ -43,6 +47,8 @@ def _args() -> argparse.Namespace:
     parser.add_argument("--rt-s", type=float, default=60.0, help="seconds of each real-time run")
     parser.add_argument("--rates", type=float, nargs="+", default=[100.0, 500.0], help="real-time rates (Hz)")
     parser.add_argument("--skip-rt", action="store_true", help="lockstep and headless only")
+    parser.add_argument("--priority", type=int, default=50, help="SCHED_FIFO priority of the second runs (0: skip)")
+    parser.add_argument("--control-s", type=float, default=15.0, help="seconds of each bare sleep-loop control")
     return parser.parse_args()
 
 
@@ -107,7 +113,43 @@ def lockstep(vocab_path: Path, log_dir: Path, window_s: float, warmup_s: float =
     return {"steps_per_s": steps / (t1 - t0), "skills_per_s": skills / (t1 - t0)}
 
 
-def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float) -> dict[str, float]:
+def cpu_pressure() -> float | None:
+    """Share of the last 10 s in which some runnable task waited for a CPU (%), or None."""
+    try:
+        line = Path("/proc/pressure/cpu").read_text().splitlines()[0]
+    except OSError:
+        return None
+    return float(line.split()[1].split("=")[1])
+
+
+def period_stats(stamps: np.ndarray, rate_hz: float) -> dict[str, float]:
+    period_ns = 1e9 / rate_hz
+    gaps = np.diff(stamps)
+    error_ms = np.abs(gaps - period_ns) / 1e6
+    return {
+        "p50_ms": float(np.percentile(error_ms, 50)),
+        "p99_ms": float(np.percentile(error_ms, 99)),
+        "max_ms": float(error_ms.max()),
+        "missed": int(np.maximum(np.rint(gaps / period_ns) - 1, 0).sum()),
+    }
+
+
+def sleep_loop(rate_hz: float, seconds: float) -> dict[str, float]:
+    """The control: a bare loop sleeping to absolute deadlines (no ROS, no work)."""
+    period = round(1e9 / rate_hz)
+    stamps = []
+    deadline = time.monotonic_ns() + period
+    end = deadline + round(seconds * 1e9)
+    while deadline < end:
+        wait = deadline - time.monotonic_ns()
+        if wait > 0:
+            time.sleep(wait / 1e9)
+        stamps.append(time.monotonic_ns())
+        deadline += period
+    return period_stats(np.asarray(stamps, dtype=np.int64), rate_hz)
+
+
+def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, priority: int = 0) -> dict[str, float]:
     import threading
 
     import rclpy
@@ -128,10 +170,11 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float) ->
 
         node.create_subscription(Float64MultiArray, "command", lambda _m: arrivals.append(time.monotonic_ns()), STREAM_QOS)
         node.create_subscription(Int32MultiArray, "skill_status", on_status, STREAM_QOS)
-        params = {"vocabulary_file": str(vocab_path), "mode": "timer", "control_rate_hz": rate_hz, "on_new_skill": "queue"}
-        name = f"executor_{int(rate_hz)}"
+        params = {"vocabulary_file": str(vocab_path), "mode": "timer", "control_rate_hz": rate_hz,
+                  "on_new_skill": "queue", "thread_priority": priority}
+        name = f"executor_{int(rate_hz)}_{priority}"
         with node_processes(
-            NodeProcess("sim_bridge", log_dir, params={"mode": "realtime"}, name=f"bridge_{int(rate_hz)}"),
+            NodeProcess("sim_bridge", log_dir, params={"mode": "realtime"}, name=f"bridge_{int(rate_hz)}_{priority}"),
             NodeProcess("skill_executor", log_dir, params=params, name=name),
         ) as procs:
             spin_until(node, lambda: skill_pub.get_subscription_count() > 0 and node.count_publishers("command") > 0,
@@ -155,18 +198,16 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float) ->
             stamps = np.asarray(arrivals[start:], dtype=np.int64)
             for proc in procs:
                 assert proc.alive(), proc.log()
-    period_ns = 1e9 / rate_hz
-    gaps = np.diff(stamps)
-    error_ms = np.abs(gaps - period_ns) / 1e6
-    missed = int(np.maximum(np.rint(gaps / period_ns) - 1, 0).sum())
-    return {
-        "commands": int(len(stamps)),
-        "expected": round(seconds * rate_hz),
-        "p50_ms": float(np.percentile(error_ms, 50)),
-        "p99_ms": float(np.percentile(error_ms, 99)),
-        "max_ms": float(error_ms.max()),
-        "missed": missed,
-    }
+        executor_log = procs[1].log_path
+    # The executor's own view of its timer (steady clock, whole run), logged at close.
+    import re
+
+    found = re.search(r"period error p50 ([\d.]+) ms p99 ([\d.]+) ms max ([\d.]+) ms, (\d+) missed",
+                      executor_log.read_text())
+    sender = dict(zip(("sender_p50_ms", "sender_p99_ms", "sender_max_ms"), map(float, found.groups()[:3]), strict=True))
+    sender["sender_missed"] = int(found.group(4))
+    return {"commands": int(len(stamps)), "expected": round(seconds * rate_hz), **period_stats(stamps, rate_hz),
+            **sender}
 
 
 def main() -> None:
@@ -184,6 +225,7 @@ def main() -> None:
         tmp_path = Path(tmp)
         vocab_path = tmp_path / "vocabulary.json"
         result["n_skills"] = build_vocab(vocab_path)
+        result["cpu_pressure_lockstep_pct"] = cpu_pressure()
         head = headless(vocab_path, args.headless_steps)
         print(f"headless: {head['steps_per_s']:.0f} primitive steps/s", flush=True)  # noqa: T201
         lock = lockstep(vocab_path, tmp_path, args.lockstep_s)
@@ -195,14 +237,24 @@ def main() -> None:
         result["headless_over_lockstep"] = round(head["steps_per_s"] / lock["steps_per_s"], 2)
         if not args.skip_rt:
             for rate in args.rates:
-                rt = realtime(vocab_path, tmp_path, rate, args.rt_s)
-                print(f"real time {rate:.0f} Hz for {args.rt_s:.0f} s: {rt}", flush=True)  # noqa: T201
                 key = f"rt{int(rate)}"
-                result[f"{key}_p50_ms"] = round(rt["p50_ms"], 3)
-                result[f"{key}_p99_ms"] = round(rt["p99_ms"], 3)
-                result[f"{key}_max_ms"] = round(rt["max_ms"], 3)
-                result[f"{key}_missed"] = rt["missed"]
-                result[f"{key}_commands"] = rt["commands"]
+                result[f"{key}_control_cpu_pressure_pct"] = cpu_pressure()
+                control = sleep_loop(rate, args.control_s)
+                print(f"control sleep loop {rate:.0f} Hz for {args.control_s:.0f} s: {control}", flush=True)  # noqa: T201
+                result[f"{key}_control_p99_ms"] = round(control["p99_ms"], 3)
+                result[f"{key}_control_missed_per_min"] = round(control["missed"] * 60 / args.control_s, 1)
+                for priority in (0, args.priority) if args.priority else (0,):
+                    suffix = f"_fifo{priority}" if priority else ""
+                    result[f"{key}{suffix}_cpu_pressure_pct"] = cpu_pressure()
+                    rt = realtime(vocab_path, tmp_path, rate, args.rt_s, priority)
+                    print(f"real time {rate:.0f} Hz, priority {priority}, {args.rt_s:.0f} s: {rt}", flush=True)  # noqa: T201
+                    result[f"{key}{suffix}_p50_ms"] = round(rt["p50_ms"], 3)
+                    result[f"{key}{suffix}_p99_ms"] = round(rt["p99_ms"], 3)
+                    result[f"{key}{suffix}_max_ms"] = round(rt["max_ms"], 3)
+                    result[f"{key}{suffix}_missed"] = rt["missed"]
+                    result[f"{key}{suffix}_commands"] = rt["commands"]
+                    result[f"{key}{suffix}_sender_p99_ms"] = rt["sender_p99_ms"]
+                    result[f"{key}{suffix}_sender_missed"] = rt["sender_missed"]
     print(json.dumps(result))  # noqa: T201
 
 

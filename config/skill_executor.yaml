@@ -17,6 +17,8 @@
     command_max: 1.0
     # timer mode: send the watchdog command when idle this long (0: off)
     watchdog_timeout_s: 0.5
+    # timer mode: SCHED_FIFO priority 1-99 of the executor's thread (needs CAP_SYS_NICE; 0: normal)
+    thread_priority: 0
     # timer mode on sim time: warn when work waits and sim time stood still this long (0: off)
     sim_time_check_s: 2.0
     # watchdog command: 'zero' or 'hold' (repeat the last command)

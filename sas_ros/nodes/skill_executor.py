@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import os
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,6 +30,8 @@ from sas_ros.nodes.convert import task_state_from
 from sas_ros.skills import Vocabulary
 
 STATUS_FIELDS = ("skill", "steps_executed", "length", "interrupted")
+TICK_HISTORY = 1 << 16
+"""Timer mode: periods kept for the timing summary logged at close."""
 
 
 @dataclass(frozen=True)
@@ -41,6 +45,10 @@ class SkillExecutorParams:
     command_min: float = param(-1.0, "every command value is clamped to [command_min, command_max]")
     command_max: float = param(1.0, "every command value is clamped to [command_min, command_max]")
     watchdog_timeout_s: float = param(0.5, "timer mode: send the watchdog command when idle this long (0: off)")
+    thread_priority: int = param(
+        0, "timer mode: SCHED_FIFO priority 1-99 of the executor's thread (needs CAP_SYS_NICE; 0: normal)",
+        read_only=True,
+    )
     sim_time_check_s: float = param(
         2.0, "timer mode on sim time: warn when work waits and sim time stood still this long (0: off)", read_only=True,
     )
@@ -57,6 +65,9 @@ class SkillExecutorParams:
             raise ConfigError(msg)
         if self.watchdog_timeout_s < 0 or self.sim_time_check_s < 0:
             msg = f"watchdog_timeout_s and sim_time_check_s must be >= 0, got {self.watchdog_timeout_s}, {self.sim_time_check_s}"
+            raise ConfigError(msg)
+        if not 0 <= self.thread_priority <= 99:  # noqa: PLR2004 - the SCHED_FIFO range
+            msg = f"thread_priority must be in 0..99, got {self.thread_priority}"
             raise ConfigError(msg)
         if self.command_min > self.command_max:
             msg = f"command_min {self.command_min} > command_max {self.command_max}"
@@ -105,14 +116,30 @@ class SkillExecutor(Node):
         self.command_msg = Float64MultiArray()
         self.command_dim: int | None = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.use_sim_time = bool(self.get_parameter("use_sim_time").value)
         if self.params.mode == "timer":
             # The node clock: wall time, or /clock with use_sim_time (then the sim must run in real time).
             self.create_timer(1.0 / self.params.control_rate_hz, self._on_tick)
-            self.use_sim_time = bool(self.get_parameter("use_sim_time").value)
+            # Tick timing on the steady clock (last TICK_HISTORY periods), reported by close().
+            self.tick_gaps = np.zeros(TICK_HISTORY, dtype=np.int64)
+            self.ticks = 0
+            self.missed_ticks = 0
+            self.last_tick_ns: int | None = None
+            if self.params.thread_priority:
+                self._raise_priority(self.params.thread_priority)
             if self.use_sim_time and self.params.sim_time_check_s > 0:
                 self.sim_time_seen = self.get_clock().now().nanoseconds
                 steady = Clock(clock_type=ClockType.STEADY_TIME)
                 self.create_timer(self.params.sim_time_check_s, self._on_sim_time_check, clock=steady)
+
+    def _raise_priority(self, priority: int) -> None:
+        """Run this (the spinning) thread under SCHED_FIFO, as ros2_control's controller manager does."""
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        except (OSError, AttributeError) as err:
+            self.get_logger().warning(f"thread_priority {priority} not applied ({err}): normal scheduling")
+        else:
+            self.get_logger().info(f"timer thread runs SCHED_FIFO priority {priority}")
 
     # --- inputs -----------------------------------------------------------------------------
     def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:
@@ -225,6 +252,13 @@ class SkillExecutor(Node):
         )
 
     def _on_tick(self) -> None:
+        now_steady = time.monotonic_ns()
+        if self.last_tick_ns is not None and not self.use_sim_time:
+            gap = now_steady - self.last_tick_ns
+            self.tick_gaps[self.ticks % TICK_HISTORY] = gap
+            self.ticks += 1
+            self.missed_ticks += max(round(gap * self.params.control_rate_hz / 1e9) - 1, 0)
+        self.last_tick_ns = now_steady
         running = self.running
         now = self.get_clock().now().nanoseconds
         if running is not None:
@@ -282,6 +316,14 @@ class SkillExecutor(Node):
 
     def close(self) -> None:
         self.get_logger().info(f"executed {self.skills_executed} skills, {self.unknown_ids} unknown ids ignored")
+        if self.params.mode == "timer" and self.ticks:
+            gaps = self.tick_gaps[: min(self.ticks, TICK_HISTORY)]
+            error_ms = np.abs(gaps - 1e9 / self.params.control_rate_hz) / 1e6
+            p50, p99 = np.percentile(error_ms, [50, 99])
+            self.get_logger().info(
+                f"timer {self.params.control_rate_hz:g} Hz: {self.ticks} ticks, period error p50 {p50:.3f} ms "
+                f"p99 {p99:.3f} ms max {error_ms.max():.3f} ms, {self.missed_ticks} missed",
+            )
         self.command_pub.wait_for_all_acked(Duration(seconds=1.0))
         self.status_pub.wait_for_all_acked(Duration(seconds=1.0))
 

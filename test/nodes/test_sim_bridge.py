@@ -55,7 +55,8 @@ def test_observations_equal_the_plain_env_and_bad_commands_are_ignored(log_dir) 
         expected.append(flatten_observation(obs))
     env.close()
 
-    bridge = NodeProcess("sim_bridge", log_dir, params={"seed": 7, "wait_for_subscribers": 1})
+    # republish_period_s: the idle time around the bad commands must not bring a repeated state.
+    bridge = NodeProcess("sim_bridge", log_dir, params={"seed": 7, "wait_for_subscribers": 1, "republish_period_s": 10.0})
     with test_node() as node, node_processes(bridge):
         ctl = Controller(node)
         ctl.wait_first()
@@ -169,3 +170,15 @@ def test_realtime_mode_holds_the_command_and_publishes_sim_time(log_dir) -> None
     assert last.position[0] > joints[before].position[0] + 0.5
     states = ctl.states
     assert all(b.step == a.step + 1 for a, b in zip(states[1:], states[2:]) if b.episode == a.episode)
+
+
+@pytest.mark.parametrize(("params", "message"), [
+    ({"start_cell": [0, 0]}, "start_cell [0, 0] is a wall or outside the PointMaze_Medium-v3 maze"),
+    ({"mode": "fast"}, "mode must be 'lockstep' or 'realtime', got 'fast'"),
+    ({"success_radius": 0.0}, "success_radius must be > 0, got 0.0"),
+])
+def test_bad_parameters_stop_the_node_with_one_line(log_dir, params, message) -> None:  # noqa: ANN001
+    bridge = NodeProcess("sim_bridge", log_dir, params=params)
+    assert bridge.wait(timeout=30) == 2
+    assert message in bridge.log()
+    assert "Traceback" not in bridge.log()

@@ -65,6 +65,15 @@ class Policy:
         return self.statuses[-1]
 
 
+def _steps(states: list) -> list[tuple[int, int]]:
+    """(episode, step) of each state, a state the bridge repeated (no command for 1 s) counted once."""
+    out: list[tuple[int, int]] = []
+    for state in states:
+        if not out or out[-1] != (state.episode, state.step):
+            out.append((state.episode, state.step))
+    return out
+
+
 def _graph(log_dir, vocab_file, executor: dict | None = None, bridge: dict | None = None):  # noqa: ANN001, ANN202
     return (
         NodeProcess("sim_bridge", log_dir, params={"wait_for_subscribers": 2, **(bridge or {})}),
@@ -82,8 +91,9 @@ def test_every_skill_streams_exactly_its_actions(log_dir, vocab_file) -> None:  
             assert policy.run(k) == (k, len(actions), len(actions), 0)
             np.testing.assert_array_equal(np.asarray(policy.commands[before:]), actions)  # in order, bit-exact
         total = sum(len(a) for a in skills)
+        spin_until(node, lambda: policy.states[-1].step == total, 5.0, "the last state")
         # Lockstep: one sim step per command, in order, and nothing else was sent.
-        assert [s.step for s in policy.states] == list(range(total + 1))
+        assert _steps(policy.states) == [(0, i) for i in range(total + 1)]
         assert len(policy.commands) == total
         assert bridge.alive() and executor.alive()
 
@@ -121,8 +131,12 @@ def test_truncation_cuts_the_skill_and_the_next_episode_starts_clean(log_dir, vo
         spin_for(node, 0.3)
         assert len(policy.commands) == 5  # nothing of a leaks into the next episode
         assert policy.run(b) == (b, len(skills[b]), len(skills[b]), 0)
+        # The bridge's last state may reach this node after the executor's status.
+        spin_until(node, lambda: policy.states[-1].step == len(skills[b]), 5.0, "the last state")
     np.testing.assert_array_equal(np.asarray(policy.commands), np.concatenate([skills[a][:5], skills[b]]))
-    assert [(s.episode, s.step) for s in policy.states][-2:] == [(1, 0), (1, len(skills[b]))]
+    steps = _steps(policy.states)
+    assert steps[steps.index((1, 0)):] == [(1, i) for i in range(len(skills[b]) + 1)]
+    assert steps[:6] == [(0, i) for i in range(6)]
 
 
 def test_clamping_and_unknown_ids(log_dir, vocab_file) -> None:  # noqa: ANN001
@@ -210,3 +224,15 @@ def test_timer_mode_on_sim_time_ticks_with_clock(log_dir, vocab_file) -> None:  
     assert len(zeros) >= 1 and not zeros.any()
     assert policy.statuses == [(a, len(skills[a]), len(skills[a]), 0)]
     assert "sim time stood still" in executor.log()
+
+
+@pytest.mark.parametrize(("params", "message"), [
+    ({"thread_priority": 120}, "thread_priority must be in 0..99, got 120"),
+    ({"command_min": 1.0, "command_max": -1.0}, "command_min 1.0 > command_max -1.0"),
+    ({"vocabulary_file": "/nonexistent/vocabulary.json"}, "vocabulary_file not found: /nonexistent/vocabulary.json"),
+])
+def test_bad_parameters_stop_the_node_with_one_line(log_dir, params, message) -> None:  # noqa: ANN001
+    executor = NodeProcess("skill_executor", log_dir, params=params)
+    assert executor.wait(timeout=30) == 2
+    assert message in executor.log()
+    assert "Traceback" not in executor.log()
