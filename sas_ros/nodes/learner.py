@@ -105,11 +105,7 @@ class Learner(Node):
                 f"{len(self.buffer) if self.buffer else 0} transitions",
             )
         if self.params.vocabulary_file:
-            path = Path(self.params.vocabulary_file)
-            if not path.is_file():
-                msg = f"vocabulary_file not found: {path}"
-                raise ConfigError(msg)
-            self._set_action_count(len(Vocabulary.load(path)))
+            self._set_action_count(len(Vocabulary.load(self.params.vocabulary_file)))
         self.pending_bag_transitions = [t for bag in self.params.bags for t in self._read_bag(bag)]
         self.weights_pub = self.create_publisher(UInt8MultiArray, "/policy_weights", LATCHED_QOS)
         self.create_subscription(String, "/skill_vocabulary", self._on_vocabulary, LATCHED_QOS)

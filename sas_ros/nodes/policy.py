@@ -56,11 +56,7 @@ class Policy(Node):
         self.vocab: Vocabulary | None = None
         self.policy: SkillPolicy | None = None
         if self.params.vocabulary_file:
-            path = Path(self.params.vocabulary_file)
-            if not path.is_file():
-                msg = f"vocabulary_file not found: {path}"
-                raise ConfigError(msg)
-            self.vocab = Vocabulary.load(path)
+            self.vocab = Vocabulary.load(self.params.vocabulary_file)  # SkillVocabError names a bad file
         if self.params.checkpoint:
             path = Path(self.params.checkpoint)
             if not path.is_file():
