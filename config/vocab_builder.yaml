@@ -33,6 +33,8 @@
     kmeans_max_iter: 300
     # steps the restarts run on before one full run; 0: all
     kmeans_sample: 20000
+    # the final k-means run uses at most this many steps; 0: all
+    kmeans_fit_max: 1000000
     # CPU threads of k-means; 0: all cores
     threads: 1
     # '/topic[:field]' of the actions; empty: the sas_ros bag layout

@@ -40,6 +40,7 @@ class VocabBuilderParams:
     kmeans_n_init: int = param(VocabConfig.kmeans_n_init, "k-means++ restarts (on a subset of kmeans_sample steps)", read_only=True)
     kmeans_max_iter: int = param(VocabConfig.kmeans_max_iter, "k-means iteration cap per restart", read_only=True)
     kmeans_sample: int = param(VocabConfig.kmeans_sample or 0, "steps the restarts run on before one full run; 0: all", read_only=True)
+    kmeans_fit_max: int = param(VocabConfig.kmeans_fit_max or 0, "the final k-means run uses at most this many steps; 0: all", read_only=True)
     threads: int = param(VocabConfig.threads or 0, "CPU threads of k-means; 0: all cores", read_only=True)
     action_field: str = param("", "'/topic[:field]' of the actions; empty: the sas_ros bag layout", read_only=True)
     observation_fields: list[str] = param([], "'/topic[:field]' list concatenated into the observation", read_only=True)
@@ -85,6 +86,7 @@ class VocabBuilderParams:
             kmeans_n_init=self.kmeans_n_init,
             kmeans_max_iter=self.kmeans_max_iter,
             kmeans_sample=self.kmeans_sample or None,
+            kmeans_fit_max=self.kmeans_fit_max or None,
             threads=self.threads or None,
         )
 

@@ -44,6 +44,9 @@ class VocabConfig:
     """k-means iteration cap per run (the authors' release uses 1000)."""
     kmeans_sample: int | None = 20_000
     """Steps the restarts run on (one full Lloyd run follows from the best); None: all steps."""
+    kmeans_fit_max: int | None = 1_000_000
+    """The final Lloyd run uses at most this many (seeded, random) steps; every step is then
+    labelled by its nearest centroid. None: all steps. Keeps 10M-step builds near 10x the 1M cost."""
     threads: int | None = 1
     """CPU threads for k-means (None: all cores); 1 is fastest on 2 shared cores."""
 
@@ -60,6 +63,11 @@ class VocabConfig:
             isinstance(self.kmeans_sample, bool) or not isinstance(self.kmeans_sample, int) or self.kmeans_sample < 1
         ):
             msg = f"kmeans_sample must be None or an integer >= 1, got {self.kmeans_sample!r}"
+            raise ConfigError(msg)
+        if self.kmeans_fit_max is not None and (
+            isinstance(self.kmeans_fit_max, bool) or not isinstance(self.kmeans_fit_max, int) or self.kmeans_fit_max < 1
+        ):
+            msg = f"kmeans_fit_max must be None or an integer >= 1, got {self.kmeans_fit_max!r}"
             raise ConfigError(msg)
         if self.threads is not None and (
             isinstance(self.threads, bool) or not isinstance(self.threads, int) or self.threads < 1

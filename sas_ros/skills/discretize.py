@@ -37,13 +37,15 @@ def discretize(
     n_init: int = 10,
     max_iter: int = 300,
     sample: int | None = 20_000,
+    fit_max: int | None = 1_000_000,
     threads: int | None = 1,
 ) -> Discretization:
     """Cluster ``actions`` into ``k`` primitives with scikit-learn's KMeans.
 
     The ``n_init`` k-means++ restarts run on a seeded random subset of ``sample`` steps
     (all steps when there are fewer, or when ``sample`` is None); one Lloyd run on all
-    steps then starts from the best of them. Restarts matter (a single k-means++ run on
+    steps (or, beyond ``fit_max`` steps, on a seeded subset of ``fit_max``; every step is
+    then labelled by its nearest centroid) starts from the best of them. Restarts matter (a single k-means++ run on
     the bundled PointMaze bag has a 37 % worse inertia) and on a 20k subset they cost a
     fraction of one full run, which also converges in a few iterations from there.
 
@@ -81,14 +83,20 @@ def discretize(
     limits = contextlib.nullcontext() if threads is None else threadpool_limits(limits=threads)
     with warnings.catch_warnings(), limits:
         warnings.simplefilter("ignore", ConvergenceWarning)  # checked below with a clearer message
+        rng = np.random.default_rng(seed)
         if sample is not None and len(fit_x) > sample:
-            rng = np.random.default_rng(seed)
             subset = fit_x[np.sort(rng.choice(len(fit_x), size=sample, replace=False))]
             init = KMeans(n_clusters=k, n_init=n_init, max_iter=max_iter, random_state=seed).fit(subset)
             km = KMeans(n_clusters=k, init=init.cluster_centers_, n_init=1, max_iter=max_iter, random_state=seed)
         else:
             km = KMeans(n_clusters=k, n_init=n_init, max_iter=max_iter, random_state=seed)
-        labels = km.fit_predict(fit_x).astype(np.int64)
+        if fit_max is not None and len(fit_x) > fit_max:
+            km.fit(fit_x[np.sort(rng.choice(len(fit_x), size=fit_max, replace=False))])
+            labels = km.predict(fit_x).astype(np.int64)
+            inertia = -float(km.score(fit_x))
+        else:
+            labels = km.fit_predict(fit_x).astype(np.int64)
+            inertia = float(km.inertia_)
     used = np.bincount(labels, minlength=k)
     if (used == 0).any():
         msg = (
@@ -99,4 +107,4 @@ def discretize(
     centroids = np.asarray(km.cluster_centers_, dtype=np.float64)
     if standardize:
         centroids = centroids * std + mean
-    return Discretization(centroids=centroids, labels=labels, inertia=float(km.inertia_))
+    return Discretization(centroids=centroids, labels=labels, inertia=inertia)

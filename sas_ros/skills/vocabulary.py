@@ -322,6 +322,7 @@ def build_vocabulary(
             n_init=config.kmeans_n_init,
             max_iter=config.kmeans_max_iter,
             sample=config.kmeans_sample,
+            fit_max=config.kmeans_fit_max,
             threads=config.threads,
         )
         kmeans_seconds = time.perf_counter() - start
