@@ -1,0 +1,1 @@
+"""Experiment grid of the Subwords-as-Skills reproduction: definition, runner, report (ROS-free)."""

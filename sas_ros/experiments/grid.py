@@ -1,0 +1,203 @@
+"""What the experiment command runs: tasks, methods, budgets, vocabularies, and the grids built from them.
+
+A run is identified by its ``run_id``, which depends only on what it computes (task, method,
+vocabulary variant, budget, seed), so the ``reduced`` grid run now and the ``full`` grid run later
+share their finished runs: the full grid skips them.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any
+
+from sas_ros.errors import ConfigError
+
+METHODS = ("sas-dist", "sas-freq", "sac-discrete", "sac")
+"""SaS with the distance / frequency criterion, SAC-discrete on the k-means primitives, SB3 SAC."""
+
+GROUPS = ("main", "ablation", "demos", "transfer")
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """One sparse maze task and the budget every method gets on it."""
+
+    name: str
+    """Short name used in run ids, tables and figures."""
+    env_id: str
+    start_cell: tuple[int, int]
+    goal_cell: tuple[int, int]
+    max_episode_steps: int
+    budget: int
+    """Primitive env steps per run, the same for every method."""
+    demos: str
+    """Demonstration source: a bag directory, or ``collect:<episodes>`` for the scripted expert."""
+    eval_every: int
+    eval_episodes: int = 5
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    """SAC hyperparameters shared by all methods (documented in results/README.md)."""
+
+    hidden: tuple[int, ...] = (128, 128)
+    batch_size: int = 256
+    learning_starts: int = 100
+    """Transitions (skill decisions for SaS, primitive steps for the baselines) before the first update."""
+    updates_per_transition: int = 1
+    """SaS and SAC-discrete: updates per SMDP transition. SB3 SAC: always one per primitive step."""
+
+
+@dataclass(frozen=True)
+class VocabSpec:
+    """A vocabulary: which demonstrations, which fraction of them, which Algorithm-1 settings."""
+
+    source_task: str
+    method: str = "dist"
+    k_per_dof: int = 2
+    n_max: int = 128
+    n_min: int = 16
+    demo_fraction: float = 1.0
+
+    @property
+    def name(self) -> str:
+        parts = [self.source_task, self.method]
+        if self.k_per_dof != 2:  # noqa: PLR2004 - the paper's default k = 2 x DoF
+            parts.append(f"k{self.k_per_dof}x")
+        if self.n_max != 128:  # noqa: PLR2004
+            parts.append(f"nmax{self.n_max}")
+        if self.n_min != 16:  # noqa: PLR2004
+            parts.append(f"nmin{self.n_min}")
+        if self.demo_fraction != 1.0:
+            parts.append(f"demo{round(self.demo_fraction * 100)}")
+        return "-".join(parts)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One training run."""
+
+    group: str
+    task: TaskSpec
+    method: str
+    seed: int
+    vocab: VocabSpec | None
+    """The skills (SaS) or the primitives' source (SAC-discrete); None for SB3 SAC."""
+    variant: str = "default"
+    """Label inside the group: ``default``, ``k=1xDoF``, ``N_max=64``, ``10%``, ``transfer``..."""
+    agent: AgentSpec = field(default_factory=AgentSpec)
+    record_fraction: float = 0.25
+    """Positions of the first this-fraction of the budget are kept for the heatmaps."""
+
+    @property
+    def run_id(self) -> str:
+        vocab = self.vocab.name if self.vocab is not None else "novocab"
+        return f"{self.task.name}__{self.method}__{vocab}__b{self.task.budget}__s{self.seed}"
+
+    @property
+    def cost(self) -> float:
+        """Rough relative cost: gradient updates dominate (SaS makes ~1/L as many as the baselines)."""
+        return float(self.task.budget) * (1.0 if self.method in ("sac", "sac-discrete") else 0.05)
+
+    @property
+    def priority(self) -> tuple[int, int]:
+        """Scheduling order: every cheap SaS run first, then the baselines seed by seed, so that a grid
+        stopped early still has every method with as many seeds as possible."""
+        return (0 if self.method.startswith("sas-") else 1, self.seed)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+TASKS: dict[str, TaskSpec] = {
+    "pointmaze-medium": TaskSpec("pointmaze-medium", "PointMaze_Medium-v3", (6, 1), (1, 6), 600, 20_000,
+                                 "bags/point_maze_medium_diverse", eval_every=2_000),
+    "pointmaze-large": TaskSpec("pointmaze-large", "PointMaze_Large-v3", (7, 1), (1, 10), 800, 20_000,
+                                "collect:300", eval_every=2_000),
+    "antmaze-umaze": TaskSpec("antmaze-umaze", "AntMaze_UMaze-v5", (3, 1), (1, 1), 700, 20_000,
+                              "bags/ant_maze_umaze_diverse", eval_every=4_000),
+    "antmaze-medium": TaskSpec("antmaze-medium", "AntMaze_Medium-v5", (6, 1), (1, 6), 1000, 20_000,
+                               "collect:40", eval_every=4_000),
+}
+"""Budgets fit this 2-core machine (see results/README.md); AntMaze-Medium is the stretch task."""
+
+ABLATION_TASK = "pointmaze-medium"
+TRANSFER = ("pointmaze-large", "pointmaze-medium")
+"""(vocabulary source, RL task) of the Table-5 analog."""
+
+
+def _main_runs(tasks: list[str], methods: tuple[str, ...], seeds: range) -> list[RunSpec]:
+    runs = []
+    for name in tasks:
+        task = TASKS[name]
+        for method in methods:
+            vocab = None
+            if method.startswith("sas-"):
+                vocab = VocabSpec(name, method=method.removeprefix("sas-"))
+            elif method == "sac-discrete":
+                vocab = VocabSpec(name, method="dist")  # its k-means centroids (same for freq and dist)
+            runs.extend(RunSpec("main", task, method, seed, vocab) for seed in seeds)
+    return runs
+
+
+def _study_runs(seeds: range, *, ablation: bool = True, demos: bool = True, transfer: bool = True,
+                k_values: tuple[int, ...] = (1, 2, 4), n_max_values: tuple[int, ...] = (32, 64, 128, 256),
+                n_min_values: tuple[int, ...] = (8, 16, 32), fractions: tuple[float, ...] = (0.1, 0.25, 0.5, 1.0),
+                ) -> list[RunSpec]:
+    task = TASKS[ABLATION_TASK]
+    runs: list[RunSpec] = []
+
+    def add(group: str, variant: str, vocab: VocabSpec, rl_task: TaskSpec = task) -> None:
+        runs.extend(RunSpec(group, rl_task, "sas-dist", seed, vocab, variant) for seed in seeds)
+
+    base = VocabSpec(ABLATION_TASK)
+    if ablation:
+        for k in k_values:
+            add("ablation", f"k={k}xDoF", replace(base, k_per_dof=k))
+        for n_max in n_max_values:
+            add("ablation", f"N_max={n_max}", replace(base, n_max=n_max))
+        for n_min in n_min_values:
+            add("ablation", f"N_min={n_min}", replace(base, n_min=n_min))
+    if demos:
+        for fraction in fractions:
+            add("demos", f"{round(fraction * 100)}%", replace(base, demo_fraction=fraction))
+    if transfer:
+        source, target = TRANSFER
+        add("transfer", f"vocab from {source}", VocabSpec(source), TASKS[target])
+        add("transfer", f"vocab from {target}", VocabSpec(target), TASKS[target])
+    return runs
+
+
+def quick_task(task: TaskSpec) -> TaskSpec:
+    """The smoke-test version of a task: a tiny budget and few evaluation episodes."""
+    demos = "collect:20" if task.demos.startswith("collect:") else task.demos
+    return replace(task, budget=600, eval_every=300, eval_episodes=1, max_episode_steps=150, demos=demos)
+
+
+def build_grid(name: str) -> list[RunSpec]:
+    """``quick`` (smoke test), ``reduced`` (what fits this machine now) or ``full`` (5 seeds, all tasks)."""
+    if name == "quick":
+        runs = _main_runs(["pointmaze-medium"], ("sas-dist", "sas-freq", "sac-discrete", "sac"), range(1))
+        runs += _study_runs(range(1), k_values=(1,), n_max_values=(32,), n_min_values=(8,), fractions=(0.5,))
+        small = AgentSpec(hidden=(32, 32), batch_size=32, learning_starts=20)
+        return [replace(r, task=quick_task(r.task), agent=small) for r in runs]
+    if name == "reduced":
+        return (_main_runs(["pointmaze-medium", "pointmaze-large"], METHODS, range(3))
+                + _study_runs(range(3)))
+    if name == "full":
+        return (_main_runs(list(TASKS), METHODS, range(5)) + _study_runs(range(5)))
+    msg = f"unknown grid {name!r}; use quick, reduced or full"
+    raise ConfigError(msg)
+
+
+def select(runs: list[RunSpec], only: list[str] | None) -> list[RunSpec]:
+    """Keep runs whose group, task, method or run id matches one of ``only`` (fnmatch patterns)."""
+    if not only:
+        return runs
+    keep = []
+    for run in runs:
+        keys = (run.group, run.task.name, run.method, run.run_id)
+        if any(fnmatch.fnmatch(key, pattern) for pattern in only for key in keys):
+            keep.append(run)
+    return keep

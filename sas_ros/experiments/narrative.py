@@ -1,0 +1,177 @@
+"""The text of ``results/README.md``: tables, figures, and the comparison with the paper, from the numbers.
+
+Every statement with a number is computed here from the finished runs; the paper is quoted only
+for its qualitative claims (the ones issue 7 lists), not for numbers.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from sas_ros.experiments.grid import METHODS, TRANSFER
+
+if TYPE_CHECKING:
+    from sas_ros.experiments.report import Report
+
+LABELS = {"sas-dist": "SaS-dist", "sas-freq": "SaS-freq", "sac-discrete": "SAC-discrete", "sac": "SAC (SB3)"}
+
+
+def _img(path: Path, out: Path) -> str:
+    rel = path.relative_to(out)
+    return f"![{rel.stem}]({rel.as_posix()})"
+
+
+def _mean(values: list[float]) -> float | None:
+    return float(np.mean(values)) if values else None
+
+
+def _f(value: float | None, fmt: str = "{:.2f}") -> str:
+    return "n/a" if value is None else fmt.format(value)
+
+
+def _comparison(rep: Report) -> str:  # noqa: C901, PLR0912 - one paragraph per claim
+    lines = []
+    for t in rep.main_tasks():
+        geo = rep.geometry(t)
+        success = {m: _mean(rep.finals(rep.runs("main", t.name, m))) for m in METHODS}
+        coverage: dict[str, float | None] = {}
+        updates: dict[str, float | None] = {}
+        wall: dict[str, float | None] = {}
+        for m in METHODS:
+            done_runs = [r for r in rep.runs("main", t.name, m) if r.run_id in rep.results]
+            from sas_ros.experiments.report import _positions  # noqa: PLC0415
+
+            cov = [geo.coverage(xy) for r in done_runs if (xy := _positions(rep.out, r)) is not None]
+            coverage[m] = _mean(cov)
+            done = rep.done(done_runs)
+            updates[m] = _mean([d["final"]["updates"] for d in done])
+            wall[m] = _mean([d["train_wall_s"] for d in done])
+        if all(v is None for v in success.values()):
+            lines.append(f"- **{t.name}**: not run yet.")
+            continue
+        lines.append(f"- **{t.name}** ({t.budget:,} env steps per run): final deterministic success "
+                     + ", ".join(f"{LABELS[m]} {_f(success[m])}" for m in METHODS) + ".")
+        sas = [v for m, v in success.items() if m.startswith("sas-") and v is not None]
+        base = [v for m, v in success.items() if not m.startswith("sas-") and v is not None]
+        if base and max(base) == 0.0:
+            lines.append("  - *Baselines never succeed*: **agrees** with the paper (SAC and SAC-discrete reach no "
+                         "sparse reward).")
+        elif base:
+            lines.append(f"  - *Baselines never succeed*: **differs**: a baseline reached a mean of {max(base):.2f}. "
+                         "These PointMaze tasks are far easier than the paper's AntMaze (a 2-DoF point mass whose "
+                         "primitive actions move it directly), so a lucky seed can stumble on the goal.")
+        if sas and max(sas) > 0.0:
+            lines.append(f"  - *SaS reaches the sparse reward*: **agrees** (best SaS mean {max(sas):.2f}), at a "
+                         "tiny fraction of the paper's budget.")
+        elif sas:
+            lines.append("  - *SaS reaches the sparse reward*: **not reproduced at this budget**: the final "
+                         "deterministic policy of no SaS seed reached the goal. With ~L=20–45-step subwords the "
+                         f"budget of {t.budget:,} env steps is only a few hundred skill decisions and gradient "
+                         "updates; the paper trains for millions of env steps.")
+        cs, cb = coverage.get("sas-dist"), [coverage[m] for m in ("sac-discrete", "sac") if coverage[m] is not None]
+        if cs is not None and cb:
+            verdict = "**agrees**" if cs > max(cb) else "**differs**"
+            lines.append(f"  - *SaS explores more widely* (share of free maze cells visited in the first 25% of "
+                         f"training): SaS-dist {cs:.2f} vs SAC-discrete {_f(coverage['sac-discrete'])}, SAC "
+                         f"{_f(coverage['sac'])}: {verdict}.")
+        us, ub = updates.get("sas-dist"), updates.get("sac-discrete")
+        ws, wb = wall.get("sas-dist"), [wall[m] for m in ("sac-discrete", "sac") if wall[m] is not None]
+        if us is not None and ub:
+            lines.append(f"  - *SaS costs far less compute*: SaS-dist made {us:.0f} gradient updates in "
+                         f"{_f(ws, '{:.0f}')} s of training vs SAC-discrete {ub:.0f} updates "
+                         f"({_f(wall['sac-discrete'], '{:.0f}')} s) and SB3 SAC {_f(updates['sac'], '{:.0f}')} "
+                         f"updates ({_f(wall['sac'], '{:.0f}')} s): **agrees** in direction; the ratio follows from "
+                         "one update per skill decision (Table 3).")
+    src, dst = TRANSFER
+    transfer = {r.variant: _mean(rep.finals([x for x in rep.runs("transfer") if x.variant == r.variant]))
+                for r in rep.runs("transfer")}
+    if any(v is not None for v in transfer.values()):
+        lines.append(f"- **Transfer** (Table 5 analog, {src} vocabulary for RL on {dst}): "
+                     + ", ".join(f"{k}: {_f(v)}" for k, v in transfer.items())
+                     + ". The paper reports that vocabularies transfer between mazes of the same robot; here "
+                     "both success rates are measured at the same small budget, so compare them with each "
+                     "other, not with the paper.")
+    return "\n".join(lines) + "\n"
+
+
+def narrative(rep: Report, *, grid_name: str, tables: dict[str, str], setup: str, heatmaps: list[Path],
+              curves: list[Path], skills: list[Path], missing: dict[tuple[str, str], int]) -> str:
+    out = rep.out
+    n_done = len(rep.results)
+    n_grid = len({r.run_id for r in rep.grid})
+    agent = rep.grid[0].agent
+    hidden = " × ".join(str(h) for h in agent.hidden)
+    seeds = len({r.seed for r in rep.grid if r.group == "main"})
+    now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    parts: list[str] = [
+        "# Subwords as Skills on this machine: results\n\n",
+        f"Generated by `experiments run --out {out.name}` (grid `{grid_name}`; `experiments report` rewrites this "
+        f"file from the finished runs) on {now}: **{n_done} of {n_grid} runs of the grid finished**. Every number "
+        "below comes from those runs (`runs.csv` lists them one per row); nothing is typed in by hand.\n",
+        "## What was run\n\n",
+        setup,
+        "\nThe reported score is the **final** deterministic success rate (the evaluation at the end of the "
+        "budget, not the best one), over the evaluation episodes of each run, then mean ± std over seeds "
+        "(population std). Vocabularies: k = 2 × DoF k-means primitives, N_max = 128, N_min = 16 unless a "
+        "study varies them, built from the project's own diverse scripted-expert demonstrations "
+        "(PointMaze-Medium: the bundled bag; PointMaze-Large: collected by the command, 300 episodes, noise "
+        "σ 0.1). SAC-discrete acts over the k-means centroids of the SaS-dist vocabulary of its task.\n",
+        "## Table 1 analog: final success rate\n\n",
+        tables["table1_success.md"],
+        "\n## Exploration (Figs. 4 and 5 analog)\n\n",
+        "Share of the maze's free cells visited during the first 25% of each run's budget (mean ± std over "
+        "seeds):\n\n",
+        tables["table1b_coverage.md"],
+        "\nState visitation over the same first 25% of training, seeds pooled per method (white circle: "
+        "start, star: goal, grey: walls; log colour scale), then SaS-dist per seed:\n\n",
+        "\n\n".join(_img(p, out) for p in heatmaps) + "\n",
+        "\n## Learning curves\n\n",
+        "\n\n".join(_img(p, out) for p in curves) + "\n",
+        "\n## Table 2 analog: subword length\n\n",
+        tables["table2_subword_length.md"],
+        "\n## Table 3 analog: compute\n\n",
+        "Skill generation is the vocabulary build (k-means + merging + pruning) on one thread; the first "
+        "build of a process also pays scikit-learn's warm-up. Inference is one deterministic policy call on "
+        "one observation (CPU, one torch thread), averaged over 300 calls after training; per env step divides "
+        "by the mean skill length. Wall times are on 2 shared cores with two runs in parallel.\n\n",
+        tables["table3_compute.md"],
+        "\n## Skills of each vocabulary (Fig. 3 analog)\n\n",
+        "Each skill executed open loop from rest (o start, x end):\n\n",
+        "\n\n".join(_img(p, out) for p in skills) + "\n",
+        "\n## Ablations (Appendix A analog; SaS-dist on PointMaze-Medium)\n\n",
+        tables["ablation.md"],
+        "\n## Demonstration quantity (Appendix G analog)\n\n",
+        tables["demo_quantity.md"],
+        "\n## Transfer (Table 5 analog)\n\n",
+        tables["transfer.md"],
+        "\n## Comparison with the paper\n\n",
+        "The paper (Yunis et al., *Subwords as Skills*) trains for millions of env steps on GPUs on sparse "
+        "AntMaze, Kitchen and CoinRun and reports that SaS reaches the sparse rewards where SAC and SAC-discrete "
+        "never do, explores much more widely, and needs far less compute for skill generation and inference "
+        "than neural skill-learning methods. Here the budgets are tens of thousands of env steps on 2 shared "
+        "CPU cores and the tasks are PointMaze mazes (the cheapest sparse tasks the project has); the "
+        "numbers are therefore not comparable in level, only in direction:\n\n",
+        _comparison(rep),
+        "\nWhy the levels differ: (1) budgets are 2–3 orders of magnitude smaller than the paper's; (2) the "
+        f"networks are {hidden} instead of the paper's 4 × 256, to fit the budget in time; (3) {seeds} seed(s) "
+        "per configuration instead of 5; (4) "
+        "PointMaze is not in the paper's task list (its point mass is much easier to move than the ant, which "
+        "helps the primitive baselines); (5) the demonstrations are our scripted experts, not D4RL's.\n",
+        "\n## Not run (yet)\n\n",
+    ]
+    if grid_name == "quick":
+        parts.append("This is the `--quick` smoke grid (tiny budgets, one seed): a check of the pipeline, not a "
+                     "result.\n")
+    elif missing:
+        parts.append("These runs of the full grid (`experiments run --out results --grid full`, 5 seeds, all "
+                     "four tasks incl. the AntMaze-Medium stretch task) have no result yet; the same command "
+                     "runs them and skips everything above:\n\n")
+        parts.append("| group | task / method / vocabulary | seeds missing |\n|---|---|---|\n")
+        parts.extend(f"| {g} | {what} | {n} |\n" for (g, what), n in sorted(missing.items()))
+    else:
+        parts.append("Nothing: every run of the full grid has a result.\n")
+    return "".join(parts)

@@ -1,0 +1,264 @@
+"""Run the grid: demonstrations, vocabularies, then every training run in worker processes.
+
+Each run writes ``<out>/runs/<run_id>/result.json`` last, atomically; a run whose result file
+exists is skipped, and an interrupted run resumes from the trainer's checkpoint in its folder.
+Everything under ``<out>/runs/`` is working data (checkpoints, logs, positions), not for git.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import time
+import traceback
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import asdict
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sas_ros.experiments.grid import RunSpec, TaskSpec, VocabSpec
+from sas_ros.sim.mazes import MazeTask
+
+RESULT = "result.json"
+POSITIONS = "positions.npy"
+
+
+def runs_dir(out: Path) -> Path:
+    return out / "runs"
+
+
+def result_path(out: Path, run: RunSpec) -> Path:
+    return runs_dir(out) / run.run_id / RESULT
+
+
+def vocab_path(out: Path, vocab: VocabSpec) -> Path:
+    return runs_dir(out) / "vocabs" / f"{vocab.name}.json"
+
+
+def maze_task(task: TaskSpec) -> MazeTask:
+    return MazeTask(env_id=task.env_id, start_cell=task.start_cell, goal_cell=task.goal_cell,
+                    max_episode_steps=task.max_episode_steps,
+                    include_cfrc_ext_in_observation=True)
+
+
+def _write_json(path: Path, data: Any) -> None:  # noqa: ANN401
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data, indent=1, default=float))
+    tmp.replace(path)
+
+
+# ---------------------------------------------------------------------------------------------
+# Demonstrations and vocabularies (in the parent process, before the runs)
+
+def demos_path(out: Path, task: TaskSpec) -> Path:
+    """The bag of ``task``'s demonstrations: bundled, or collected once under ``<out>/runs/demos``."""
+    if not task.demos.startswith("collect:"):
+        return Path(task.demos)
+    episodes = int(task.demos.split(":", 1)[1])
+    return runs_dir(out) / "demos" / f"{task.name}_diverse_{episodes}"
+
+
+def ensure_demos(out: Path, task: TaskSpec) -> Path:
+    path = demos_path(out, task)
+    if task.demos.startswith("collect:") and not (path / "metadata.yaml").exists():
+        from sas_ros.data.collect import CollectConfig, collect  # noqa: PLC0415
+
+        if path.exists():
+            shutil.rmtree(path)  # an interrupted collection
+        path.parent.mkdir(parents=True, exist_ok=True)
+        episodes = int(task.demos.split(":", 1)[1])
+        print(f"collecting {episodes} diverse expert episodes on {task.env_id} -> {path}", flush=True)
+        collect(CollectConfig(env_id=task.env_id, episodes=episodes, mode="diverse", noise=0.1, seed=0), path)
+    return path
+
+
+def ensure_vocab(out: Path, vocab: VocabSpec, tasks: dict[str, TaskSpec]) -> Path:
+    """Build (once) and save the vocabulary of ``vocab``, with its build timings next to it."""
+    path = vocab_path(out, vocab)
+    if path.exists():
+        return path
+    from sas_ros.data.demos import Demonstrations  # noqa: PLC0415
+    from sas_ros.data.reader import load_demonstrations  # noqa: PLC0415
+    from sas_ros.skills import VocabConfig, build_vocabulary  # noqa: PLC0415
+
+    demos = load_demonstrations(ensure_demos(out, tasks[vocab.source_task]))
+    if vocab.demo_fraction < 1.0:
+        n = len(demos.episodes)
+        keep = sorted(np.random.default_rng(0).permutation(n)[: max(1, math.ceil(vocab.demo_fraction * n))])
+        demos = Demonstrations(tuple(demos.episodes[i] for i in keep),
+                               provenance={**demos.provenance, "demo_fraction": vocab.demo_fraction})
+    config = VocabConfig(method=vocab.method, k=vocab.k_per_dof * demos.action_dim, n_max=vocab.n_max,
+                         n_min=vocab.n_min)
+    start = time.perf_counter()
+    built = build_vocabulary(demos, config)
+    seconds = time.perf_counter() - start
+    path.parent.mkdir(parents=True, exist_ok=True)
+    built.save(path)
+    stats = built.stats()
+    stats.update(build_seconds=seconds, episodes=len(demos.episodes), transitions=demos.num_transitions,
+                 spec=asdict(vocab))
+    _write_json(path.with_suffix(".stats.json"), stats)
+    print(f"vocabulary {vocab.name}: {stats['n_skills']} skills, length {stats['length_mean']:.1f} "
+          f"± {stats['length_std']:.1f}, built in {seconds:.2f} s", flush=True)
+    return path
+
+
+# ---------------------------------------------------------------------------------------------
+# One run (in a worker process)
+
+def _time_calls(fn: Callable[[], Any], n: int = 300) -> float:
+    fn()
+    start = time.perf_counter()
+    for _ in range(n):
+        fn()
+    return (time.perf_counter() - start) / n * 1e3
+
+
+def _read_curve(csv_path: Path) -> list[dict[str, float]]:
+    import csv  # noqa: PLC0415
+
+    with csv_path.open() as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def execute(run: RunSpec, out: Path) -> dict[str, Any]:
+    """Train ``run`` (resuming from its checkpoint if one exists) and write its result file."""
+    import torch  # noqa: PLC0415
+
+    torch.set_num_threads(1)
+    from sas_ros.rl.sac_discrete import SacConfig  # noqa: PLC0415
+    from sas_ros.rl.trainer import TrainConfig  # noqa: PLC0415
+    from sas_ros.sim.mazes import flatten_observation, make_env, reset_options  # noqa: PLC0415
+
+    from sas_ros.experiments.recording import PositionRecorder, positions_from_sb3_buffer  # noqa: PLC0415
+
+    run_dir = runs_dir(out) / run.run_id
+    run_dir.mkdir(parents=True, exist_ok=True)
+    task = maze_task(run.task)
+    budget = run.task.budget
+    sac = SacConfig(hidden=run.agent.hidden, batch_size=run.agent.batch_size,
+                    learning_starts=run.agent.learning_starts,
+                    updates_per_transition=run.agent.updates_per_transition, buffer_size=max(budget, 1_000))
+    train = TrainConfig(total_steps=budget, eval_every=run.task.eval_every, eval_episodes=run.task.eval_episodes,
+                        checkpoint_every=max(budget // 4, 1), seed=run.seed, log_dir=str(run_dir),
+                        progress_bar=False, tensorboard=False)
+    limit = max(1, int(run.record_fraction * budget))
+    positions = run_dir / POSITIONS
+    start = time.perf_counter()
+    extra: dict[str, Any] = {}
+    if run.method == "sac":
+        from stable_baselines3 import SAC  # noqa: PLC0415
+
+        from sas_ros.rl.baselines import SB3_CHECKPOINT, make_flat_env, train_sb3_sac  # noqa: PLC0415
+
+        train_sb3_sac(task, sac, train, resume=True)
+        wall = time.perf_counter() - start
+        if not positions.exists():
+            obs_dim = int(make_flat_env(task).observation_space.shape[0])  # type: ignore[index]
+            xy = positions_from_sb3_buffer(run_dir / "sb3_sac.replay.pkl", limit, slice(obs_dim - 4, obs_dim - 2))
+            np.save(positions, xy.astype(np.float32))
+        env = make_flat_env(task)
+        obs, _ = env.reset(seed=0)
+        model = SAC.load(run_dir / SB3_CHECKPOINT, device="cpu")
+        extra["inference_ms_per_decision"] = _time_calls(lambda: model.predict(obs, deterministic=True))
+        extra["mean_skill_length"] = 1.0
+        env.close()
+    else:
+        from sas_ros.rl.skill_env import SkillEnv, primitive_skills  # noqa: PLC0415
+        from sas_ros.rl.trainer import DiscreteTrainer  # noqa: PLC0415
+        from sas_ros.skills import Vocabulary  # noqa: PLC0415
+
+        assert run.vocab is not None  # noqa: S101 - grid invariant
+        vocab = Vocabulary.load(vocab_path(out, run.vocab))
+        skills: Any = primitive_skills(vocab) if run.method == "sac-discrete" else vocab
+        made: list[PositionRecorder] = []
+
+        def make() -> SkillEnv:
+            inner = make_env(task)
+            if not made:  # the first env is the training env; the second evaluates
+                inner = PositionRecorder(inner, limit, positions)
+                made.append(inner)
+            return SkillEnv(inner, skills, obs_fn=flatten_observation)
+
+        trainer = DiscreteTrainer(make, sac, train, reset_options=reset_options(task), resume=True)
+        try:
+            trainer.run()
+            wall = time.perf_counter() - start
+            made[0].flush()
+            obs, _ = trainer.eval_env.reset(seed=0, options=reset_options(task))
+            extra["inference_ms_per_decision"] = _time_calls(lambda: trainer.agent.predict(obs, deterministic=True))
+        finally:
+            trainer.close()
+        lengths = [len(a) for a in SkillEnv(make_env(task), skills).skills]
+        extra["mean_skill_length"] = float(np.mean(lengths))
+    curve = _read_curve(run_dir / "progress.csv")
+    result = {"run_id": run.run_id, "spec": run.to_dict(), "final": curve[-1], "curve": curve,
+              "train_wall_s": wall, **extra}
+    _write_json(run_dir / RESULT, result)
+    return result
+
+
+def _worker(run: RunSpec, out: str) -> tuple[str, float, str | None]:
+    start = time.perf_counter()
+    try:
+        result = execute(run, Path(out))
+    except Exception:  # noqa: BLE001 - report and go on with the other runs
+        return run.run_id, time.perf_counter() - start, traceback.format_exc()
+    return run.run_id, time.perf_counter() - start, f"success {result['final']['success_rate']:.2f}"
+
+
+# ---------------------------------------------------------------------------------------------
+# The grid
+
+def unique_runs(runs: list[RunSpec]) -> list[RunSpec]:
+    """One spec per run id (studies share their default variant with the main grid)."""
+    seen: dict[str, RunSpec] = {}
+    for run in runs:
+        seen.setdefault(run.run_id, run)
+    return list(seen.values())
+
+
+def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict[str, Any]:
+    """Prepare vocabularies, then train every unfinished run on ``jobs`` processes (default: all cores).
+
+    Returns counts (``total``, ``skipped``, ``ran``, ``failed``) and ``seconds``.
+    """
+    from sas_ros.experiments.grid import TASKS  # noqa: PLC0415
+
+    start = time.perf_counter()
+    jobs = jobs or os.cpu_count() or 1
+    tasks = {**TASKS, **{r.task.name: r.task for r in runs}}
+    todo_all = unique_runs(runs)
+    for vocab in {r.vocab.name: r.vocab for r in todo_all if r.vocab is not None}.values():
+        ensure_vocab(out, vocab, tasks)
+    todo = [r for r in todo_all if not result_path(out, r).exists()]
+    skipped = len(todo_all) - len(todo)
+    print(f"{len(todo_all)} runs: {skipped} finished (skipped), {len(todo)} to run on {jobs} process(es)", flush=True)
+    todo.sort(key=lambda r: r.priority)  # stable: grid order within a priority
+    failed: list[str] = []
+    done = 0
+    if todo:
+        with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=get_context("spawn")) as pool:
+            pending: set[Future[tuple[str, float, str | None]]] = {pool.submit(_worker, r, str(out)) for r in todo}
+            while pending:
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    run_id, seconds, note = fut.result()
+                    done += 1
+                    ok = note is not None and note.startswith("success")
+                    if not ok:
+                        failed.append(run_id)
+                    print(f"[{done}/{len(todo)}] {run_id}: {seconds:.0f} s, "
+                          f"{note if ok else 'FAILED'}", flush=True)
+                    if not ok:
+                        print(note, flush=True)
+    seconds = time.perf_counter() - start
+    return {"total": len(todo_all), "skipped": skipped, "ran": len(todo) - len(failed), "failed": failed,
+            "seconds": seconds}

@@ -1,0 +1,76 @@
+"""``experiments``: run the Subwords-as-Skills reproduction grid (resumable) and write ``results/``.
+
+Examples::
+
+    experiments run --out results                    # the reduced grid that fits this machine, then the report
+    experiments run --out results --grid full        # all tasks x 5 seeds; finished runs are skipped
+    experiments run --out /tmp/q --quick             # smoke test: tiny budgets, one seed
+    experiments run --out results --only main --only 'pointmaze-large*' --jobs 2
+    experiments report --out results                 # tables, figures and README.md from finished runs
+
+Runs go under ``<out>/runs/<run_id>/`` (checkpoints, progress.csv, positions; not for git); a run
+with a ``result.json`` is skipped, an interrupted one resumes from its checkpoint.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from sas_ros.errors import SasError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="experiments", description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="train every unfinished run of the grid, then write the report")
+    run.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: results)")
+    run.add_argument("--grid", choices=("reduced", "full"), default="reduced",
+                     help="reduced: PointMaze-Medium/Large x 3 seeds + studies; full: all tasks x 5 seeds")
+    run.add_argument("--quick", action="store_true", help="tiny budgets, one seed (the smoke test)")
+    run.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    run.add_argument("--only", action="append", default=None,
+                     help="keep runs whose group/task/method/run id matches (fnmatch; repeatable)")
+    run.add_argument("--no-report", action="store_true", help="only train")
+    rep = sub.add_parser("report", help="tables, figures and README.md from the finished runs")
+    rep.add_argument("--out", type=Path, default=Path("results"))
+    rep.add_argument("--grid", choices=("reduced", "full"), default="reduced")
+    rep.add_argument("--quick", action="store_true")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    from sas_ros.experiments.grid import build_grid, select  # noqa: PLC0415
+
+    grid_name = "quick" if args.quick else args.grid
+    start = time.perf_counter()
+    try:
+        grid = build_grid(grid_name)
+        if args.command == "run":
+            from sas_ros.experiments.runner import run_grid  # noqa: PLC0415
+
+            summary = run_grid(select(grid, args.only), args.out, jobs=args.jobs)
+            print(f"runs: {summary['total']} in grid, {summary['skipped']} skipped, {summary['ran']} ran, "
+                  f"{len(summary['failed'])} failed; training took {summary['seconds']:.1f} s", flush=True)
+        if args.command == "report" or not args.no_report:
+            from sas_ros.experiments.report import write_report  # noqa: PLC0415
+
+            written = write_report(grid, args.out, grid_name=grid_name)
+            print(f"report: {len(written)} files under {args.out}", flush=True)
+    except SasError as err:
+        print(f"experiments: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    print(f"total runtime {time.perf_counter() - start:.1f} s")
+    if args.command == "run" and summary["failed"]:
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,52 @@
+"""Smoke test of the whole experiment pipeline: ``experiments run --quick`` into tmp_path, then again."""
+
+from __future__ import annotations
+
+import csv
+import re
+from pathlib import Path
+
+import pytest
+
+from sas_ros.experiments.grid import build_grid, select
+from sas_ros.experiments.runner import unique_runs
+from sas_ros.tools.experiments import main
+
+NUMBER = re.compile(r"\d+\.\d+ ± \d+\.\d+ \(n=\d+\)")
+
+
+@pytest.mark.slow
+def test_quick_grid_writes_tables_figures_and_resumes(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "results"
+    # Every method, one ablation/demo/transfer variant each, tiny budgets, one seed, two processes.
+    assert main(["run", "--out", str(out), "--quick", "--jobs", "2"]) == 0
+    first = capsys.readouterr().out
+    n_runs = len(unique_runs(build_grid("quick")))
+    assert f"{n_runs} runs: 0 finished (skipped), {n_runs} to run" in first
+    assert "total runtime" in first
+
+    table1 = (out / "table1_success.md").read_text()
+    for label in ("SaS-dist", "SaS-freq", "SAC-discrete", "SAC (SB3)"):
+        row = next(line for line in table1.splitlines() if line.startswith(f"| {label} |"))
+        assert NUMBER.search(row), row
+    for name in ("table1b_coverage.md", "table3_compute.md", "ablation.md", "demo_quantity.md", "transfer.md"):
+        assert NUMBER.search((out / name).read_text()), name
+    assert re.search(r"\d+\.\d ± \d+\.\d \(16 skills", (out / "table2_subword_length.md").read_text())
+    with (out / "runs.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == len(build_grid("quick"))  # the studies' default variants reuse the main runs
+    assert all(0.0 <= float(r["final_success"]) <= 1.0 and float(r["train_wall_s"]) > 0 for r in rows)
+    assert {r["method"] for r in rows} == {"sas-dist", "sas-freq", "sac-discrete", "sac"}
+    for fig in ("heatmap_pointmaze-medium.png", "heatmap_pointmaze-medium_sas-dist_seeds.png",
+                "curve_pointmaze-medium.png", "skills_pointmaze-medium-dist.png", "skills_pointmaze-medium-freq.png"):
+        data = (out / "figures" / fig).read_bytes()
+        assert data.startswith(b"\x89PNG") and len(data) > 5_000, fig
+    readme = (out / "README.md").read_text()
+    assert "## Comparison with the paper" in readme and "figures/heatmap_pointmaze-medium.png" in readme
+
+    # A second run skips every finished run and trains nothing; --only narrows the grid.
+    assert main(["run", "--out", str(out), "--quick", "--no-report"]) == 0
+    second = capsys.readouterr().out
+    assert f"{n_runs} runs: {n_runs} finished (skipped), 0 to run" in second
+    only = select(build_grid("quick"), ["sac"])
+    assert {r.method for r in only} == {"sac"}
