@@ -75,7 +75,7 @@ def test_observations_equal_the_plain_env_and_bad_commands_are_ignored(log_dir) 
     assert "3 commands ignored" in log  # the close() summary counts the NaN and the empty one too
 
 
-def test_truncation_then_auto_reset_and_success_radius(log_dir) -> None:  # noqa: ANN001
+def test_truncation_then_auto_reset(log_dir) -> None:  # noqa: ANN001
     params = {"max_episode_steps": 5, "wait_for_subscribers": 1}
     bridge = NodeProcess("sim_bridge", log_dir, params=params)
     with test_node() as node, node_processes(bridge):
@@ -88,7 +88,9 @@ def test_truncation_then_auto_reset_and_success_radius(log_dir) -> None:  # noqa
     assert (last.episode, last.step, last.truncated, last.terminated, last.success) == (0, 5, True, False, False)
     assert (reset.episode, reset.step, reset.reward, reset.done) == (1, 0, 0.0, False)
 
-    # A radius larger than the maze: the first step reaches the goal (reward 1, terminated, success).
+
+def test_success_radius_judges_reward_and_termination(log_dir) -> None:  # noqa: ANN001
+    """A radius larger than the maze: the first step reaches the goal (reward 1, terminated, success)."""
     bridge = NodeProcess("sim_bridge", log_dir, params={"success_radius": 50.0, "wait_for_subscribers": 1,
                                                          "auto_reset": False}, name="wide_goal")
     with test_node() as node, node_processes(bridge):
