@@ -16,7 +16,7 @@ from sas_ros.errors import ConfigError
 METHODS = ("sas-dist", "sas-freq", "sac-discrete", "sac")
 """SaS with the distance / frequency criterion, SAC-discrete on the k-means primitives, SB3 SAC."""
 
-GROUPS = ("main", "ablation", "demos", "transfer")
+GROUPS = ("main", "ablation", "demos", "transfer", "budget")
 
 
 @dataclass(frozen=True)
@@ -169,6 +169,23 @@ def _study_runs(seeds: range, *, ablation: bool = True, demos: bool = True, tran
     return runs
 
 
+LONG_BUDGET_FACTOR = 10
+"""The ``budget`` group: SaS with this many times the main budget, still fewer gradient updates than a
+baseline makes in the main budget (one update per skill decision of ~20-45 env steps)."""
+
+
+def _budget_runs(seeds: range, tasks: tuple[str, ...] = ("pointmaze-medium",)) -> list[RunSpec]:
+    runs = []
+    for name in tasks:
+        base = TASKS[name]
+        task = replace(base, budget=base.budget * LONG_BUDGET_FACTOR, eval_every=base.eval_every * LONG_BUDGET_FACTOR)
+        for method in ("sas-dist", "sas-freq"):
+            vocab = VocabSpec(name, method=method.removeprefix("sas-"))
+            runs.extend(RunSpec("budget", task, method, seed, vocab, f"{LONG_BUDGET_FACTOR}x budget")
+                        for seed in seeds)
+    return runs
+
+
 def quick_task(task: TaskSpec) -> TaskSpec:
     """The smoke-test version of a task: a tiny budget and few evaluation episodes."""
     demos = "collect:20" if task.demos.startswith("collect:") else task.demos
@@ -184,9 +201,10 @@ def build_grid(name: str) -> list[RunSpec]:
         return [replace(r, task=quick_task(r.task), agent=small) for r in runs]
     if name == "reduced":
         return (_main_runs(["pointmaze-medium", "pointmaze-large"], METHODS, range(3))
-                + _study_runs(range(3)))
+                + _study_runs(range(3)) + _budget_runs(range(1)))
     if name == "full":
-        return (_main_runs(list(TASKS), METHODS, range(5)) + _study_runs(range(5)))
+        return (_main_runs(list(TASKS), METHODS, range(5)) + _study_runs(range(5))
+                + _budget_runs(range(5), ("pointmaze-medium", "pointmaze-large")))
     msg = f"unknown grid {name!r}; use quick, reduced or full"
     raise ConfigError(msg)
 

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from sas_ros.experiments.grid import METHODS, TRANSFER
+from sas_ros.experiments.grid import METHODS, TRANSFER, VocabSpec
 
 if TYPE_CHECKING:
     from sas_ros.experiments.report import Report
@@ -78,6 +78,21 @@ def _comparison(rep: Report) -> str:  # noqa: C901, PLR0912 - one paragraph per 
             lines.append(f"  - *SaS explores more widely* (share of free maze cells visited in the first 25% of "
                          f"training): SaS-dist {cs:.2f} vs SAC-discrete {_f(coverage['sac-discrete'])}, SAC "
                          f"{_f(coverage['sac'])}: {verdict}.")
+        for method in ("dist", "freq"):
+            dirs = rep.directions(VocabSpec(t.name, method=method))
+            counts = [int(part[1:]) for part in dirs.split()] if dirs != "—" else []
+            if counts and (sum(c > 0 for c in counts) < 3 or max(counts) >= 0.75 * sum(counts)):  # noqa: PLR2004
+                lines.append(f"  - *SaS-{method} vocabulary is one-sided*: its skills push {dirs} (right/up/left/"
+                             "down), so its exploration is limited by the vocabulary, not by the RL agent: a finding "
+                             "about our Algorithm-1 build on these demonstrations (see the skill renders).")
+        long_runs = [r for r in rep.runs("budget", t.name) if r.run_id in rep.results]
+        for method in ("sas-dist", "sas-freq"):
+            done = rep.done([r for r in long_runs if r.method == method])
+            if done:
+                lines.append(f"  - *{LABELS[method]} with {long_runs[0].task.budget:,} env steps* "
+                             f"({len(done)} seed(s)): final success {_f(_mean([d['final']['success_rate'] for d in done]))} "
+                             f"with {_f(_mean([d['final']['updates'] for d in done]), '{:.0f}')} gradient updates "
+                             f"(SAC-discrete at {t.budget:,} steps: {_f(updates.get('sac-discrete'), '{:.0f}')}).")
         us, ub = updates.get("sas-dist"), updates.get("sac-discrete")
         ws, wb = wall.get("sas-dist"), [wall[m] for m in ("sac-discrete", "sac") if wall[m] is not None]
         if us is not None and ub:
@@ -104,7 +119,9 @@ def narrative(rep: Report, *, grid_name: str, tables: dict[str, str], setup: str
     n_done = len(rep.results)
     n_grid = len({r.run_id for r in rep.grid})
     agent = rep.grid[0].agent
-    hidden = " × ".join(str(h) for h in agent.hidden)
+    widths = set(agent.hidden)
+    hidden = (f"{len(agent.hidden)} × {agent.hidden[0]}" if len(widths) == 1
+              else " × ".join(str(h) for h in agent.hidden))
     seeds = len({r.seed for r in rep.grid if r.group == "main"})
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     parts: list[str] = [
@@ -122,6 +139,9 @@ def narrative(rep: Report, *, grid_name: str, tables: dict[str, str], setup: str
         "σ 0.1). SAC-discrete acts over the k-means centroids of the SaS-dist vocabulary of its task.\n",
         "## Table 1 analog: final success rate\n\n",
         tables["table1_success.md"],
+        "\nTraining episodes that reached the goal at least once (the sparse reward was seen), summed over seeds, "
+        "and how many seeds saw it:\n\n",
+        tables["table1c_training_goal_hits.md"],
         "\n## Exploration (Figs. 4 and 5 analog)\n\n",
         "Share of the maze's free cells visited during the first 25% of each run's budget (mean ± std over "
         "seeds):\n\n",
@@ -133,6 +153,9 @@ def narrative(rep: Report, *, grid_name: str, tables: dict[str, str], setup: str
         "\n\n".join(_img(p, out) for p in curves) + "\n",
         "\n## Table 2 analog: subword length\n\n",
         tables["table2_subword_length.md"],
+        "\nSkill directions (PointMaze): how many of the skills push mostly right/up/left/down (the direction of "
+        "the sum of their force actions). A vocabulary whose skills all push one way cannot leave a start "
+        "corner whose exits lie the other way; compare with the exploration table.\n",
         "\n## Table 3 analog: compute\n\n",
         "Skill generation is the vocabulary build (k-means + merging + pruning) on one thread; the first "
         "build of a process also pays scikit-learn's warm-up. Inference is one deterministic policy call on "
@@ -148,6 +171,11 @@ def narrative(rep: Report, *, grid_name: str, tables: dict[str, str], setup: str
         tables["demo_quantity.md"],
         "\n## Transfer (Table 5 analog)\n\n",
         tables["transfer.md"],
+        "\n## SaS with a longer budget at a comparable compute cost\n\n",
+        "One update per skill decision means SaS makes ~1/L as many gradient updates as the baselines for the "
+        "same env steps. The `budget` group gives SaS ten times the env steps, which still costs fewer updates "
+        "than a baseline run of the main budget (the paper's point about compute, Table 3):\n\n",
+        tables["budget.md"],
         "\n## Comparison with the paper\n\n",
         "The paper (Yunis et al., *Subwords as Skills*) trains for millions of env steps on GPUs on sparse "
         "AntMaze, Kitchen and CoinRun and reports that SaS reaches the sparse rewards where SAC and SAC-discrete "

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import shutil
 from collections import defaultdict
 from pathlib import Path
@@ -23,7 +24,7 @@ from sas_ros.experiments.grid import (
     VocabSpec,
     build_grid,
 )
-from sas_ros.experiments.runner import POSITIONS, maze_task, result_path, runs_dir, unique_runs, vocab_path
+from sas_ros.experiments.runner import POSITIONS, dedupe_curve, maze_task, result_path, runs_dir, unique_runs, vocab_path
 
 LABELS = {"sas-dist": "SaS-dist", "sas-freq": "SaS-freq", "sac-discrete": "SAC-discrete", "sac": "SAC (SB3)"}
 COLORS = {"sas-dist": "tab:blue", "sas-freq": "tab:orange", "sac-discrete": "tab:green", "sac": "tab:red"}
@@ -32,7 +33,12 @@ DPI = 80
 
 def _load(out: Path, run: RunSpec) -> dict[str, Any] | None:
     path = result_path(out, run)
-    return json.loads(path.read_text()) if path.exists() else None
+    if not path.exists():
+        return None
+    result = json.loads(path.read_text())
+    result["curve"] = dedupe_curve(result["curve"])
+    result["final"] = result["curve"][-1]
+    return result
 
 
 def _mean_std(values: list[float], fmt: str = "{:.2f}") -> str:
@@ -109,6 +115,15 @@ class MazeGeometry:
         return image
 
 
+def goal_hits(out: Path, run: RunSpec, result: dict[str, Any]) -> int:
+    """Training episodes that reached the goal (stored by the runner; older results: from the buffer)."""
+    if "train_goal_hits" not in result:
+        from sas_ros.experiments.runner import training_goal_hits  # noqa: PLC0415
+
+        result["train_goal_hits"] = training_goal_hits(runs_dir(out) / run.run_id, run.method)
+    return int(result["train_goal_hits"])
+
+
 def _positions(out: Path, run: RunSpec) -> np.ndarray | None:
     path = runs_dir(out) / run.run_id / POSITIONS
     return np.load(path).astype(np.float64) if path.exists() else None
@@ -175,7 +190,7 @@ class Report:
     def runs_csv(self) -> None:
         path = self.out / "runs.csv"
         fields = ["group", "variant", "task", "method", "vocab", "seed", "budget", "final_success",
-                  "final_mean_return", "updates", "episodes", "train_wall_s", "inference_ms_per_decision",
+                  "final_mean_return", "updates", "episodes", "train_goal_hits", "train_wall_s", "inference_ms_per_decision",
                   "mean_skill_length", "coverage_first_part"]
         with path.open("w", newline="") as f:
             writer = csv.DictWriter(f, fieldnames=fields)
@@ -190,6 +205,7 @@ class Report:
                     "vocab": run.vocab.name if run.vocab else "", "seed": run.seed, "budget": run.task.budget,
                     "final_success": res["final"]["success_rate"], "final_mean_return": res["final"]["mean_return"],
                     "updates": int(res["final"]["updates"]), "episodes": int(res["final"]["episodes"]),
+                    "train_goal_hits": goal_hits(self.out, run, res),
                     "train_wall_s": round(res["train_wall_s"], 1),
                     "inference_ms_per_decision": round(res["inference_ms_per_decision"], 4),
                     "mean_skill_length": round(res["mean_skill_length"], 2),
@@ -201,6 +217,20 @@ class Report:
         tasks = self.main_tasks()
         rows = [[LABELS[m]] + [_mean_std(self.finals(self.runs("main", t.name, m))) for t in tasks] for m in METHODS]
         return _table(["method"] + [f"{t.name} ({t.budget:,} steps)" for t in tasks], rows)
+
+    def hits_table(self) -> str:
+        tasks = self.main_tasks()
+        rows = []
+        for m in METHODS:
+            row = [LABELS[m]]
+            for t in tasks:
+                runs = [r for r in self.runs("main", t.name, m) if r.run_id in self.results]
+                hits = [goal_hits(self.out, r, self.results[r.run_id]) for r in runs]
+                eps = [int(self.results[r.run_id]["final"]["episodes"]) for r in runs]
+                row.append("not run" if not runs else
+                           f"{sum(hits)} of {sum(eps)} episodes; {sum(h > 0 for h in hits)} of {len(runs)} seeds")
+            rows.append(row)
+        return _table(["method"] + [f"{t.name}" for t in tasks], rows)
 
     def coverage_table(self) -> str:
         tasks = self.main_tasks()
@@ -214,17 +244,36 @@ class Report:
             rows.append(row)
         return _table(["method"] + [f"{t.name} (first {int(0.25 * t.budget):,} steps)" for t in tasks], rows)
 
+    def directions(self, vocab: VocabSpec) -> str:
+        """PointMaze: how many skills push mostly right/up/left/down (direction of the summed forces)."""
+        from sas_ros.skills import Vocabulary  # noqa: PLC0415
+
+        path = vocab_path(self.out, vocab)
+        if not path.exists():
+            return "—"
+        skills = Vocabulary.load(path).skills
+        if skills[0].actions.shape[1] != 2:  # noqa: PLR2004 - only PointMaze's actions are planar forces
+            return "—"
+        counts = [0, 0, 0, 0]
+        for skill in skills:
+            fx, fy = skill.actions.sum(axis=0)
+            counts[int(((math.degrees(math.atan2(fy, fx)) + 45) % 360) // 90)] += 1
+        return " ".join(f"{arrow}{n}" for arrow, n in zip("→↑←↓", counts))
+
     def table2(self) -> str:
         rows = []
         for t in self.main_tasks():
             row = [t.name]
             for method in ("dist", "freq"):
-                stats = self.vocab_stats(VocabSpec(t.name, method=method))
+                spec = VocabSpec(t.name, method=method)
+                stats = self.vocab_stats(spec)
                 row.append("not built" if stats is None else
                            f"{stats['length_mean']:.1f} ± {stats['length_std']:.1f} ({stats['n_skills']} skills, "
                            f"max {stats['length_max']})")
+                row.append(self.directions(spec))
             rows.append(row)
-        return _table(["task", "SaS-dist subword length", "SaS-freq subword length"], rows)
+        return _table(["task", "SaS-dist subword length", "SaS-dist skill directions", "SaS-freq subword length",
+                       "SaS-freq skill directions"], rows)
 
     def table3(self) -> str:
         rows = []
@@ -253,7 +302,7 @@ class Report:
     def study_table(self, group: str) -> str:
         variants: dict[str, list[RunSpec]] = defaultdict(list)
         for r in self.runs(group):
-            variants[r.variant].append(r)
+            variants[r.variant if r.method == "sas-dist" else f"{r.variant} ({LABELS[r.method]})"].append(r)
         rows = []
         for variant, runs in variants.items():
             stats = self.vocab_stats(runs[0].vocab) if runs[0].vocab else None
@@ -265,6 +314,29 @@ class Report:
                          _mean_std(self.finals(runs)), _mean_std(cov)])
         return _table(["variant", "RL task", "vocabulary", "demonstrations", "subword length", "final success",
                        "coverage (first 25%)"], rows)
+
+    def budget_table(self) -> str:
+        """SaS at the long budget next to every method at the main budget, with the updates each made."""
+        rows = []
+        tasks = {r.task.name for r in self.runs("budget")}
+        for t in [t for t in self.main_tasks() if t.name in tasks]:
+            groups = [(m, self.runs("main", t.name, m)) for m in METHODS]
+            groups += [(m, [r for r in self.runs("budget", t.name, m)]) for m in ("sas-dist", "sas-freq")]
+            for m, runs in groups:
+                if not runs:
+                    continue
+                done = [(r, self.results[r.run_id]) for r in runs if r.run_id in self.results]
+                budget = f"{runs[0].task.budget:,}"
+                if not done:
+                    rows.append([t.name, LABELS[m], budget, "not run", "not run", "not run", "not run"])
+                    continue
+                rows.append([t.name, LABELS[m], budget,
+                             _mean_std([d["final"]["updates"] for _, d in done], "{:.0f}"),
+                             _mean_std([d["train_wall_s"] for _, d in done], "{:.0f}"),
+                             _mean_std([d["final"]["success_rate"] for _, d in done]),
+                             str(sum(goal_hits(self.out, r, d) for r, d in done))])
+        return _table(["task", "method", "budget (env steps)", "gradient updates", "training wall s",
+                       "final success", "training goal hits (all seeds)"], rows)
 
     # -- figures --------------------------------------------------------------------------------
 
@@ -374,10 +446,11 @@ def write_report(grid: list[RunSpec], out: Path, *, grid_name: str) -> list[Path
     matplotlib.use("Agg")
     rep = Report(grid, out, grid_name)
     rep.runs_csv()
-    t1, cov, t2, t3 = rep.table1(), rep.coverage_table(), rep.table2(), rep.table3()
+    t1, hits, cov, t2, t3 = rep.table1(), rep.hits_table(), rep.coverage_table(), rep.table2(), rep.table3()
     ablation, demos, transfer = rep.study_table("ablation"), rep.study_table("demos"), rep.study_table("transfer")
-    tables = {"table1_success.md": t1, "table1b_coverage.md": cov, "table2_subword_length.md": t2,
-              "table3_compute.md": t3, "ablation.md": ablation, "demo_quantity.md": demos, "transfer.md": transfer}
+    tables = {"table1_success.md": t1, "table1c_training_goal_hits.md": hits, "table1b_coverage.md": cov, "table2_subword_length.md": t2,
+              "table3_compute.md": t3, "ablation.md": ablation, "demo_quantity.md": demos, "transfer.md": transfer,
+              "budget.md": rep.budget_table()}
     for name, text in tables.items():
         rep.write(name, text)
     heat, curves, skills = rep.heatmaps(), rep.curves(), rep.skill_renders()

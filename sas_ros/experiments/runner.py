@@ -121,11 +121,35 @@ def _time_calls(fn: Callable[[], Any], n: int = 300) -> float:
     return (time.perf_counter() - start) / n * 1e3
 
 
+def dedupe_curve(rows: list[dict[str, float]]) -> list[dict[str, float]]:
+    """One row per evaluation step, the last one written winning, in step order.
+
+    A resumed trainer appends to progress.csv from its checkpoint, so evaluations an interrupted
+    run logged after its last checkpoint appear twice; the rerun's row is the one that counts.
+    """
+    by_step = {row["step"]: row for row in rows}
+    return [by_step[step] for step in sorted(by_step)]
+
+
 def _read_curve(csv_path: Path) -> list[dict[str, float]]:
     import csv  # noqa: PLC0415
 
     with csv_path.open() as f:
-        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        return dedupe_curve([{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)])
+
+
+def training_goal_hits(run_dir: Path, method: str) -> int:
+    """Training episodes that reached the goal (transitions with a positive reward in the replay buffer)."""
+    if method == "sac":
+        from stable_baselines3.common.save_util import load_from_pkl  # noqa: PLC0415
+
+        buffer = load_from_pkl(run_dir / "sb3_sac.replay.pkl")
+        n = buffer.buffer_size if buffer.full else buffer.pos
+        return int((buffer.rewards[:n] > 0).sum())
+    from sas_ros.rl.sac_discrete import SacDiscrete  # noqa: PLC0415
+
+    _, replay, _ = SacDiscrete.load_with_extra(run_dir / "checkpoint.pt", device="cpu")
+    return 0 if replay is None else int((replay.reward[: replay.size] > 0).sum())
 
 
 def execute(run: RunSpec, out: Path) -> dict[str, Any]:
@@ -198,6 +222,7 @@ def execute(run: RunSpec, out: Path) -> dict[str, Any]:
             trainer.close()
         lengths = [len(a) for a in SkillEnv(make_env(task), skills).skills]
         extra["mean_skill_length"] = float(np.mean(lengths))
+    extra["train_goal_hits"] = training_goal_hits(run_dir, run.method)
     curve = _read_curve(run_dir / "progress.csv")
     result = {"run_id": run.run_id, "spec": run.to_dict(), "final": curve[-1], "curve": curve,
               "train_wall_s": wall, **extra}
