@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import datetime as _dt
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -131,6 +131,14 @@ def narrative(rep: Report, *, grid_name: str, tables: dict[str, str], setup: str
         "below comes from those runs (`runs.csv` lists them one per row); nothing is typed in by hand.\n",
         "## What was run\n\n",
         setup,
+        f"\nFinished runs add up to {sum(r['train_wall_s'] for r in rep.results.values()) / 60:.0f} minutes of "
+        "training wall time (two runs at a time on 2 cores shared with other work; the command prints its "
+        "own total runtime). Reproduce or extend with:\n\n"
+        "```bash\n"
+        "nice -n 10 experiments run --out results --jobs 2          # this grid; finished runs are skipped\n"
+        "nice -n 10 experiments run --out results --grid full       # 5 seeds, all tasks (incl. AntMaze)\n"
+        "experiments report --out results                           # rewrite tables, figures, this file\n"
+        "```\n",
         "\nThe reported score is the **final** deterministic success rate (the evaluation at the end of the "
         "budget, not the best one), over the evaluation episodes of each run, then mean ± std over seeds "
         "(population std). Vocabularies: k = 2 × DoF k-means primitives, N_max = 128, N_min = 16 unless a "
@@ -177,7 +185,7 @@ def narrative(rep: Report, *, grid_name: str, tables: dict[str, str], setup: str
         "than a baseline run of the main budget (the paper's point about compute, Table 3):\n\n",
         tables["budget.md"],
         "\n## Comparison with the paper\n\n",
-        "The paper (Yunis et al., *Subwords as Skills*) trains for millions of env steps on GPUs on sparse "
+        "The paper (Yunis et al., *Subwords as Skills*) trains for millions of env steps on sparse "
         "AntMaze, Kitchen and CoinRun and reports that SaS reaches the sparse rewards where SAC and SAC-discrete "
         "never do, explores much more widely, and needs far less compute for skill generation and inference "
         "than neural skill-learning methods. Here the budgets are tens of thousands of env steps on 2 shared "
@@ -195,6 +203,13 @@ def narrative(rep: Report, *, grid_name: str, tables: dict[str, str], setup: str
         parts.append("This is the `--quick` smoke grid (tiny budgets, one seed): a check of the pipeline, not a "
                      "result.\n")
     elif missing:
+        from sas_ros.experiments.grid import TASKS  # noqa: PLC0415
+
+        finished_tasks = {res["spec"]["task"]["name"] for res in rep.results.values()}
+        absent = [name for name in TASKS if name not in finished_tasks]
+        if absent:
+            parts.append("**Tasks with no finished run at all: " + ", ".join(absent) + "** (too slow for the time "
+                         "this grid had; their budgets are set in `sas_ros/experiments/grid.py`).\n\n")
         parts.append("These runs of the full grid (`experiments run --out results --grid full`, 5 seeds, all "
                      "four tasks incl. the AntMaze-Medium stretch task) have no result yet; the same command "
                      "runs them and skips everything above:\n\n")
