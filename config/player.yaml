@@ -17,5 +17,5 @@
     latched_topics: ["/skill_vocabulary", "/task/goal", "/policy_weights"]
     # publish bag time on /clock
     publish_clock: false
-    # pause before playing so subscribers can match
-    wait_for_subscribers_s: 1.0
+    # before playing, wait up to this long for every topic to have a subscriber
+    wait_for_subscribers_s: 5.0

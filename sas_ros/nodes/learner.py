@@ -106,7 +106,9 @@ class Learner(Node):
             )
         if self.params.vocabulary_file:
             self._set_action_count(len(Vocabulary.load(self.params.vocabulary_file)))
-        self.pending_bag_transitions = [t for bag in self.params.bags for t in self._read_bag(bag)]
+        self.pending_transitions = [t for bag in self.params.bags for t in self._read_bag(bag)]
+        if self.n_actions is not None:
+            self._add_pending()
         self.weights_pub = self.create_publisher(UInt8MultiArray, "/policy_weights", LATCHED_QOS)
         self.create_subscription(String, "/skill_vocabulary", self._on_vocabulary, LATCHED_QOS)
         self.received_by_topic = dict.fromkeys(self.params.transition_topics, 0)
@@ -152,9 +154,12 @@ class Learner(Node):
         except SasError as err:
             self.get_logger().error(f"ignored /skill_vocabulary: {err}")
             return
-        for transition in self.pending_bag_transitions:
+        self._add_pending()
+
+    def _add_pending(self) -> None:
+        pending, self.pending_transitions = self.pending_transitions, []
+        for transition in pending:
             self._add(transition)
-        self.pending_bag_transitions = []
 
     def _on_transition(self, msg: Float64MultiArray, topic: str) -> None:
         try:
@@ -177,8 +182,10 @@ class Learner(Node):
 
     def _add(self, transition: SkillTransition) -> bool:
         if self.n_actions is None:
-            self.get_logger().warning("transition dropped: no vocabulary yet", throttle_duration_sec=2.0)
-            return False
+            # Workers may start before the latched vocabulary reaches us: keep, don't drop.
+            self.get_logger().info("transitions held until the vocabulary arrives", once=True)
+            self.pending_transitions.append(transition)
+            return True
         if not 0 <= transition.skill < self.n_actions:
             self._reject(f"skill {transition.skill} not in [0, {self.n_actions})")
             return False

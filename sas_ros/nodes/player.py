@@ -36,7 +36,7 @@ class PlayerParams:
         read_only=True,
     )
     publish_clock: bool = param(False, "publish bag time on /clock", read_only=True)
-    wait_for_subscribers_s: float = param(1.0, "pause before playing so subscribers can match", read_only=True)
+    wait_for_subscribers_s: float = param(5.0, "before playing, wait up to this long for every topic to have a subscriber", read_only=True)
 
     def __post_init__(self) -> None:
         if not self.bag:
@@ -74,7 +74,12 @@ class Player(Node):
         self.create_timer(0.05, self._check_done)
 
     def _play(self) -> None:
-        time.sleep(self.params.wait_for_subscribers_s)
+        # Volatile topics drop what is published before a subscriber matched.
+        deadline = time.monotonic() + self.params.wait_for_subscribers_s
+        while time.monotonic() < deadline and not self.stop.is_set():
+            if all(pub.get_subscription_count() > 0 for pub in self.publishers_by_topic.values()):
+                break
+            self.stop.wait(0.05)
         while not self.stop.is_set():
             self._play_once()
             if not self.params.loop:

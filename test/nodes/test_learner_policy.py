@@ -107,3 +107,34 @@ def test_policy_picks_skills_and_reports_smdp_transitions(
     np.testing.assert_array_equal(first.next_obs, obs + first_length)
     assert cut.skill == skills[1] and cut.length == 2 and cut.terminated
     np.testing.assert_array_equal(cut.rewards, [0.0, 1.0])
+
+
+def test_learner_fills_its_replay_buffer_from_a_recorded_bag(
+    tmp_path: Path, log_dir: Path, small_vocabulary: tuple[Path, Vocabulary]
+) -> None:
+    from sas_ros.data.bag import BagWriter, typestore
+
+    vocab_path, vocab = small_vocabulary
+    store = typestore()
+    dim_type, layout_type = store.types["std_msgs/msg/MultiArrayDimension"], store.types["std_msgs/msg/MultiArrayLayout"]
+    array_type = store.types["std_msgs/msg/Float64MultiArray"]
+    rng = np.random.default_rng(1)
+    bag = tmp_path / "run"
+    with BagWriter(bag) as writer:
+        writer.add_topic("/transitions", "std_msgs/msg/Float64MultiArray")
+        for i in range(25):
+            data, fields = random_transition(rng, len(vocab)).pack()
+            layout = layout_type(dim=[dim_type(label=n, size=s, stride=s) for n, s in fields], data_offset=0)
+            writer.write("/transitions", 1_000 + i, array_type(layout=layout, data=data))
+    checkpoint = tmp_path / "learner.ckpt"
+    learner = NodeProcess(
+        "learner",
+        log_dir,
+        params={"vocabulary_file": str(vocab_path), "bags": [str(bag)], "learning_starts": 1000,
+                "hidden": [16], "checkpoint": str(checkpoint)},
+    )
+    with node_processes(learner), test_node() as node:
+        spin_until(node, lambda: f"{bag}: 25 transitions" in learner.log(), 60, "the learner to read the bag")
+        assert learner.stop() == 0, learner.log()
+    _, replay = SacDiscrete.load(checkpoint)
+    assert replay is not None and len(replay) == 25

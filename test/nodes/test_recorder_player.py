@@ -69,7 +69,7 @@ def test_player_replays_topics_with_their_timing(tmp_path: Path, log_dir: Path) 
         player = NodeProcess(
             "player",
             log_dir,
-            params={"bag": str(bag), "rate": 2.0, "wait_for_subscribers_s": 2.0},
+            params={"bag": str(bag), "rate": 2.0, "wait_for_subscribers_s": 30.0},
             ros_args=["-r", "/skill_id:=/remapped_skill_id"],
         )
         with node_processes(player):

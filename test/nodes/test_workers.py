@@ -46,7 +46,8 @@ def test_two_workers_feed_one_learner(tmp_path: Path) -> None:
     assert result.returncode == 0, output[-5000:]
 
     # Both workers contributed transitions (the learner counts them per topic)...
-    per_topic = re.findall(r"(/worker\d)/transitions (\d+)", output)
+    learner_lines = [line for line in output.splitlines() if "[learner]: transitions" in line]
+    per_topic = re.findall(r"(/worker\d)/transitions (\d+)", "\n".join(learner_lines))
     counts: dict[str, int] = {}
     for worker, count in per_topic:
         counts[worker] = max(counts.get(worker, 0), int(count))
