@@ -91,6 +91,10 @@ class Learner(Node):
         self.config = self.params.sac_config()
         torch.set_num_threads(self.params.torch_threads)
         self.lock = threading.Lock()
+        """Guards the replay buffer (filled by callbacks, sampled by the training thread)."""
+        self.model_lock = threading.Lock()
+        """Guards the networks (updated by the training thread, exported and saved by timers)."""
+        self.metrics: dict[str, float] = {}
         self.agent: SacDiscrete | None = None
         self.buffer: ReplayBuffer | None = None
         self.n_actions: int | None = None
@@ -219,9 +223,6 @@ class Learner(Node):
                 batch = self.buffer.sample(self.config.batch_size)  # type: ignore[union-attr]
             with self.model_lock:
                 self.metrics = agent.update(batch)
-
-    model_lock = threading.Lock()
-    metrics: dict[str, float] = {}  # noqa: RUF012 - replaced, never mutated
 
     # --- data out --------------------------------------------------------------------------
     def _publish_weights(self) -> None:
