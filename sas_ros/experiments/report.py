@@ -166,6 +166,9 @@ class Report:
                 seen.setdefault(r.task.name, r.task)
         return list(seen.values())
 
+    def finished_tasks(self) -> list[TaskSpec]:
+        return [t for t in self.main_tasks() if any(r.run_id in self.results for r in self.runs("main", t.name))]
+
     def vocab_stats(self, vocab: VocabSpec) -> dict[str, Any] | None:
         path = vocab_path(self.out, vocab).with_suffix(".stats.json")
         return json.loads(path.read_text()) if path.exists() else None
@@ -347,7 +350,7 @@ class Report:
         import matplotlib.pyplot as plt  # noqa: PLC0415
 
         paths = []
-        for t in self.main_tasks():
+        for t in self.finished_tasks():
             geo = self.geometry(t)
             fig, axes = plt.subplots(1, len(METHODS), figsize=(3.2 * len(METHODS), 3.0), squeeze=False)
             for ax, m in zip(axes[0], METHODS):
@@ -376,7 +379,7 @@ class Report:
         import matplotlib.pyplot as plt  # noqa: PLC0415
 
         paths = []
-        for t in self.main_tasks():
+        for t in self.finished_tasks():
             fig, ax = plt.subplots(figsize=(5.5, 3.5))
             for m in METHODS:
                 done = self.done(self.runs("main", t.name, m))
@@ -420,15 +423,18 @@ class Report:
         return paths
 
 
-def _setup_text(grid: list[RunSpec]) -> str:
+def _setup_text(rep: Report) -> str:
+    grid = rep.grid
     agent = grid[0].agent if grid else AgentSpec()
-    tasks: dict[str, TaskSpec] = {}
-    for r in grid:
-        tasks.setdefault(r.task.name, r.task)
-    rows = [[t.name, t.env_id, f"{list(t.start_cell)} → {list(t.goal_cell)}", str(t.max_episode_steps),
-             f"{t.budget:,}", f"{t.eval_every:,}", str(t.eval_episodes), t.demos] for t in tasks.values()]
+    rows = []
+    for t in rep.main_tasks():
+        main = [r for r in rep.runs("main", t.name) if r.run_id in rep.results]
+        per_method = ", ".join(f"{LABELS[m]} {sum(r.method == m for r in main)}" for m in METHODS)
+        rows.append([t.name, t.env_id, f"{list(t.start_cell)} → {list(t.goal_cell)}", str(t.max_episode_steps),
+                     f"{t.budget:,}", f"{t.eval_every:,}", str(t.eval_episodes), t.demos,
+                     per_method if main else "**not run**"])
     table = _table(["task", "env", "start → goal cell", "episode limit", "budget (env steps)", "eval every",
-                    "eval episodes", "demonstrations"], rows)
+                    "eval episodes", "demonstrations", "finished seeds (main grid)"], rows)
     return (table + "\n"
             f"Agent (all methods): hidden layers {list(agent.hidden)} for the actor and each critic, batch "
             f"{agent.batch_size}, lr 3e-4, γ 0.99, τ 0.005, replay = the whole budget, {agent.learning_starts} "
@@ -444,6 +450,8 @@ def write_report(grid: list[RunSpec], out: Path, *, grid_name: str) -> list[Path
     import matplotlib  # noqa: PLC0415
 
     matplotlib.use("Agg")
+    if grid_name != "quick":  # report every finished run of the full grid (the reduced grid is a subset)
+        grid = build_grid("full")
     rep = Report(grid, out, grid_name)
     rep.runs_csv()
     t1, hits, cov, t2, t3 = rep.table1(), rep.hits_table(), rep.coverage_table(), rep.table2(), rep.table3()
@@ -461,7 +469,7 @@ def write_report(grid: list[RunSpec], out: Path, *, grid_name: str) -> list[Path
             missing[(r.group, f"{r.task.name} / {r.method} / {r.vocab.name if r.vocab else '-'}")] += 1
     from sas_ros.experiments.narrative import narrative  # noqa: PLC0415
 
-    text = narrative(rep, grid_name=grid_name, tables=tables, setup=_setup_text(grid), heatmaps=heat, curves=curves,
+    text = narrative(rep, grid_name=grid_name, tables=tables, setup=_setup_text(rep), heatmaps=heat, curves=curves,
                      skills=skills, missing=missing)
     rep.write("README.md", text)
     return rep.written
