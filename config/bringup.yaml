@@ -38,3 +38,5 @@ bringup:
       params_file: skill_executor.yaml
     - executable: policy
       params_file: policy.yaml
+      parameters:
+        wait_for_subscribers: 2   # skill_executor and recorder

@@ -24,9 +24,9 @@ bringup:
     - {executable: sim_bridge, namespace: /worker1, params_file: sim_bridge.yaml,
        parameters: {seed: 1, wait_for_subscribers: 2}}
     - {executable: skill_executor, namespace: /worker1, params_file: skill_executor.yaml}
-    - {executable: policy, namespace: /worker1, params_file: policy.yaml, parameters: {seed: 1}}
+    - {executable: policy, namespace: /worker1, params_file: policy.yaml, parameters: {seed: 1, wait_for_subscribers: 2}}
     # worker 2
     - {executable: sim_bridge, namespace: /worker2, params_file: sim_bridge.yaml,
        parameters: {seed: 2, wait_for_subscribers: 2}}
     - {executable: skill_executor, namespace: /worker2, params_file: skill_executor.yaml}
-    - {executable: policy, namespace: /worker2, params_file: policy.yaml, parameters: {seed: 2}}
+    - {executable: policy, namespace: /worker2, params_file: policy.yaml, parameters: {seed: 2, wait_for_subscribers: 2}}

@@ -15,3 +15,5 @@
     publish_transitions: true
     # log a progress line every N episodes (0: never)
     progress_period_episodes: 10
+    # choose no skill until skill_id has this many subscribers (executor, recorder)
+    wait_for_subscribers: 1

@@ -33,6 +33,7 @@ class PolicyParams:
     seed: int = param(0, "seed of skill sampling", read_only=True)
     publish_transitions: bool = param(True, "publish finished SMDP transitions on transitions")
     progress_period_episodes: int = param(10, "log a progress line every N episodes (0: never)")
+    wait_for_subscribers: int = param(1, "choose no skill until skill_id has this many subscribers (executor, recorder)")
 
     def __post_init__(self) -> None:
         if self.progress_period_episodes < 0:
@@ -150,6 +151,11 @@ class Policy(Node):
 
     def _decide(self, state: TaskState) -> None:
         if self.vocab is None:
+            return
+        if self.skill_pub.get_subscription_count() < self.params.wait_for_subscribers:
+            # A choice nobody hears is repeated when the bridge repeats the state, and a
+            # recording would then hold it twice. The repeated state brings us back here.
+            self.get_logger().info("waiting for subscribers on skill_id", once=True)
             return
         if self.policy is not None and self.policy.obs_dim == len(state.observation):
             skill = int(self.policy.act(state.observation, deterministic=self.params.deterministic))

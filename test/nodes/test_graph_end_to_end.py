@@ -59,7 +59,7 @@ def small_graph(tmp_path: Path) -> Path:
                 ),
                 node("sim_bridge", max_episode_steps=100, wait_for_subscribers=3),
                 node("skill_executor"),
-                node("policy", progress_period_episodes=1),
+                node("policy", progress_period_episodes=1, wait_for_subscribers=2),
             ],
         },
     }
