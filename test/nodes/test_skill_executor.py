@@ -42,15 +42,26 @@ class Policy:
         self.statuses: list[tuple[int, ...]] = []
         self.states: list = []
         self.pub = node.create_publisher(Int32, "skill_id", STREAM_QOS)
-        node.create_subscription(Float64MultiArray, "command", lambda m: self.commands.append(list(m.data)), STREAM_QOS)
-        node.create_subscription(Int32MultiArray, "skill_status", lambda m: self.statuses.append(tuple(m.data)),
-                                 STREAM_QOS)
+        self.command_sub = node.create_subscription(
+            Float64MultiArray, "command", lambda m: self.commands.append(list(m.data)), STREAM_QOS,
+        )
+        self.status_sub = node.create_subscription(
+            Int32MultiArray, "skill_status", lambda m: self.statuses.append(tuple(m.data)), STREAM_QOS,
+        )
         node.create_subscription(Float64MultiArray, "task/state", lambda m: self.states.append(task_state_from(m)),
                                  STREAM_QOS)
 
     def ready(self, with_bridge: bool = True) -> None:
-        spin_until(self.node, lambda: self.pub.get_subscription_count() > 0 and (self.states or not with_bridge),
-                   30.0, "the executor and the first state")
+        # Commands or statuses sent before our subscriptions matched would never reach the test.
+        spin_until(
+            self.node,
+            lambda: self.pub.get_subscription_count() > 0
+            and self.command_sub.get_publisher_count() > 0
+            and self.status_sub.get_publisher_count() > 0
+            and (bool(self.states) or not with_bridge),
+            30.0,
+            "the executor and the first state",
+        )
 
     def send(self, *skills: int) -> None:
         from std_msgs.msg import Int32
