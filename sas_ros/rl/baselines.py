@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 from sas_ros.rl.sac_discrete import SacConfig
-from sas_ros.rl.trainer import RunLogger, TrainConfig, episode_success
+from sas_ros.rl.trainer import RunLogger, TrainConfig, evaluate
 from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options
 
 SB3_CHECKPOINT = "sb3_sac.zip"
@@ -65,22 +65,7 @@ def make_sb3_sac(env: gym.Env[Any, Any], sac: SacConfig, seed: int, tensorboard_
 
 def evaluate_sb3(model: Any, env: gym.Env[Any, Any], episodes: int, seed: int) -> dict[str, float]:
     """Deterministic success rate, mean return and mean length over ``episodes`` episodes."""
-    successes, returns, lengths = [], [], []
-    for i in range(episodes):
-        obs, _ = env.reset(seed=seed + i)
-        done, total, steps, ok = False, 0.0, 0, False
-        while not done:
-            action, _ = model.predict(obs, deterministic=True)
-            obs, reward, terminated, truncated, info = env.step(action)
-            total += float(reward)
-            steps += 1
-            done = terminated or truncated
-            ok = episode_success(terminated, info) if done else ok
-        successes.append(ok)
-        returns.append(total)
-        lengths.append(steps)
-    return {"success_rate": float(np.mean(successes)), "mean_return": float(np.mean(returns)),
-            "mean_length": float(np.mean(lengths))}
+    return evaluate(env, lambda obs: model.predict(obs, deterministic=True)[0], episodes, seed)
 
 
 def train_sb3_sac(task: MazeTask, sac: SacConfig, config: TrainConfig, *, resume: bool = False) -> list[dict[str, float]]:

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from sas_ros.errors import ConfigError
@@ -102,9 +103,12 @@ def episode_success(terminated: bool, info: dict[str, Any]) -> bool:  # noqa: FB
     return bool(info.get("success", terminated))
 
 
-def evaluate(env: SkillEnv, act: Callable[[np.ndarray], int], episodes: int, seed: int,
+def evaluate(env: gym.Env[Any, Any], act: Callable[[np.ndarray], Any], episodes: int, seed: int,
              reset_options: dict[str, Any] | None = None) -> dict[str, float]:
-    """Run ``episodes`` deterministic episodes; success rate, mean return, mean primitive length."""
+    """Run ``episodes`` deterministic episodes; success rate, mean return, mean primitive length.
+
+    ``env`` is a :class:`SkillEnv` (each step reports its ``primitive_steps``) or a plain env (1 each).
+    """
     successes, returns, lengths = [], [], []
     for i in range(episodes):
         obs, _ = env.reset(seed=seed + i, options=reset_options)
@@ -112,7 +116,7 @@ def evaluate(env: SkillEnv, act: Callable[[np.ndarray], int], episodes: int, see
         while not done:
             obs, reward, terminated, truncated, info = env.step(act(obs))
             total += float(reward)
-            steps += int(info["primitive_steps"])
+            steps += int(info.get("primitive_steps", 1))
             done = terminated or truncated
             ok = episode_success(terminated, info) if done else ok
         successes.append(ok)
