@@ -68,15 +68,23 @@ def _comparison(rep: Report) -> str:  # noqa: C901, PLR0912 - one paragraph per 
             lines.append(f"  - *SaS reaches the sparse reward*: **agrees** (best SaS mean {max(sas):.2f}), at a "
                          "tiny fraction of the paper's budget.")
         elif sas:
+            lengths = [st["length_mean"] for method in ("dist", "freq")
+                       if (st := rep.vocab_stats(VocabSpec(t.name, method=method))) is not None]
+            length = "/".join(f"{v:.0f}" for v in lengths) or "?"
             lines.append("  - *SaS reaches the sparse reward*: **not reproduced at this budget**: the final "
-                         "deterministic policy of no SaS seed reached the goal. With ~L=20–45-step subwords the "
-                         f"budget of {t.budget:,} env steps is only a few hundred skill decisions and gradient "
-                         "updates; the paper trains for millions of env steps.")
-        cs, cb = coverage.get("sas-dist"), [coverage[m] for m in ("sac-discrete", "sac") if coverage[m] is not None]
-        if cs is not None and cb:
-            verdict = "**agrees**" if cs > max(cb) else "**differs**"
+                         f"deterministic policy of no SaS seed reached the goal. With L≈{length}-step subwords "
+                         f"(dist/freq) the budget of {t.budget:,} env steps is only "
+                         f"{_f(updates.get('sas-dist'), '{:.0f}')}–{_f(updates.get('sas-freq'), '{:.0f}')} "
+                         "skill decisions and gradient updates per run; the paper trains for millions of env steps.")
+        cb = [coverage[m] for m in ("sac-discrete", "sac") if coverage[m] is not None]
+        for m in ("sas-freq", "sas-dist"):
+            cs = coverage.get(m)
+            if cs is None or not cb:
+                continue
+            verdict = ("**agrees**" if cs > max(cb) + 0.01 else "**no difference**" if abs(cs - max(cb)) <= 0.01
+                       else "**differs**")
             lines.append(f"  - *SaS explores more widely* (share of free maze cells visited in the first 25% of "
-                         f"training): SaS-dist {cs:.2f} vs SAC-discrete {_f(coverage['sac-discrete'])}, SAC "
+                         f"training): {LABELS[m]} {cs:.2f} vs SAC-discrete {_f(coverage['sac-discrete'])}, SAC "
                          f"{_f(coverage['sac'])}: {verdict}.")
         for method in ("dist", "freq"):
             dirs = rep.directions(VocabSpec(t.name, method=method))
@@ -184,16 +192,18 @@ def narrative(rep: Report, *, grid_name: str, tables: dict[str, str], setup: str
         tables["transfer.md"],
         "\n## SaS with a longer budget at a comparable compute cost\n\n",
         "One update per skill decision means SaS makes ~1/L as many gradient updates as the baselines for the "
-        "same env steps. The `budget` group gives SaS ten times the env steps, which still costs fewer updates "
-        "than a baseline run of the main budget (the paper's point about compute, Table 3):\n\n",
+        "same env steps. The `budget` group gives SaS ten times the env steps; the table shows the updates each "
+        "run actually made (a policy that settles on a vocabulary's short skills, e.g. its length-1 primitives, "
+        "makes many more decisions than L suggests):\n\n",
         tables["budget.md"],
         "\n## Comparison with the paper\n\n",
         "The paper (Yunis et al., *Subwords as Skills*) trains for millions of env steps on sparse "
         "AntMaze, Kitchen and CoinRun and reports that SaS reaches the sparse rewards where SAC and SAC-discrete "
         "never do, explores much more widely, and needs far less compute for skill generation and inference "
         "than neural skill-learning methods. Here the budgets are tens of thousands of env steps on 2 shared "
-        "CPU cores and the tasks are PointMaze mazes (the cheapest sparse tasks the project has); the "
-        "numbers are therefore not comparable in level, only in direction:\n\n",
+        "CPU cores and the tasks run are " + ", ".join(t.name for t in rep.finished_tasks()) + " (PointMaze is "
+        "the cheapest sparse task the project has); the numbers are therefore not comparable in level, only in "
+        "direction:\n\n",
         _comparison(rep),
         "\nWhy the levels differ: (1) budgets are 2–3 orders of magnitude smaller than the paper's; (2) the "
         f"networks are {hidden} instead of the paper's 4 × 256, to fit the budget in time; (3) at most {seeds} "
