@@ -23,6 +23,7 @@ TOOLS = {
     "vocab_show": "sas_ros.tools.vocab_show:main",
     "vocab_render": "sas_ros.tools.vocab_render:main",
     "train": "sas_ros.tools.train:main",
+    "experiments": "sas_ros.tools.experiments:main",
 }
 
 DATA_FILES = [
