@@ -147,6 +147,8 @@ def narrative(rep: Report, *, grid_name: str, tables: dict[str, str], setup: str
         "own total runtime). Reproduce or extend with:\n\n"
         "```bash\n"
         "nice -n 10 experiments run --out results --jobs 2          # this grid; finished runs are skipped\n"
+        "nice -n 10 experiments run --out results --grid full --only 'antmaze-umaze__*__s[012]' \\\n"
+        "    --only 'pointmaze-large__sas-*__b200000__s0'             # the AntMaze-UMaze and long-budget runs above\n"
         "nice -n 10 experiments run --out results --grid full       # 5 seeds, all tasks (incl. AntMaze)\n"
         "experiments report --out results                           # rewrite tables, figures, this file\n"
         "```\n",
