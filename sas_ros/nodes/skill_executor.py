@@ -13,7 +13,6 @@ import dataclasses
 import os
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -89,18 +88,13 @@ class SkillExecutor(Node):
         super().__init__("skill_executor")
         self.params = declare_params(self, SkillExecutorParams)
         self.vocab: Vocabulary | None = None
-        if self.params.vocabulary_file:
-            path = Path(self.params.vocabulary_file)
-            if not path.is_file():
-                msg = f"vocabulary_file not found: {path}"
-                raise ConfigError(msg)
-            self._set_vocabulary(Vocabulary.load(path))
+        self.skill_sub = None
         self.create_subscription(String, "/skill_vocabulary", self._on_vocabulary, LATCHED_QOS)
         self.command_pub = self.create_publisher(Float64MultiArray, "command", STREAM_QOS)
         self.status_pub = self.create_publisher(Int32MultiArray, "skill_status", STREAM_QOS)
-        # States before skill ids: when both wait, the executor takes them in creation order.
         self.create_subscription(Float64MultiArray, "task/state", self._on_state, STREAM_QOS)
-        self.create_subscription(Int32, "skill_id", self._on_skill_id, STREAM_QOS)
+        if self.params.vocabulary_file:
+            self._set_vocabulary(Vocabulary.load(self.params.vocabulary_file))  # SkillVocabError names a bad file
         self.running: _Running | None = None
         self.queue: collections.deque[int] = collections.deque()
         self.latest: TaskState | None = None
@@ -166,6 +160,11 @@ class SkillExecutor(Node):
 
     def _set_vocabulary(self, vocab: Vocabulary) -> None:
         self.vocab = vocab
+        if self.skill_sub is None:
+            # Subscribed only now that ids mean something: a policy waiting for its subscribers
+            # then makes no choice this executor would have to drop. Created after task/state,
+            # so when both wait the executor takes states first (creation order).
+            self.skill_sub = self.create_subscription(Int32, "skill_id", self._on_skill_id, STREAM_QOS)
         lengths = [len(s.actions) for s in vocab.skills]
         self.get_logger().info(
             f"vocabulary: {len(vocab)} skills, length {np.mean(lengths):.1f} ± {np.std(lengths):.1f}, "

@@ -91,8 +91,9 @@ def test_graph_runs_learns_and_records(tmp_path: Path) -> None:
     # Lockstep: exactly one simulator step per command, none lost, none doubled.
     assert run.env_steps == counts["/command"]
     assert counts["/joint_states"] == counts["/task/state"]
-    # Every chosen skill was executed (completed or cut by an episode end) and reported.
-    assert counts["/skill_status"] == counts["/skill_id"]
+    # Every chosen skill was executed (completed or cut by an episode end) and reported; only the
+    # last one may be cut by the shutdown itself.
+    assert 0 <= counts["/skill_id"] - counts["/skill_status"] <= 1
     vocab = Vocabulary.load(tmp_path / "vocabulary.json")
     assert len(vocab) == 8
 

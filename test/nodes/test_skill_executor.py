@@ -240,7 +240,7 @@ def test_timer_mode_on_sim_time_ticks_with_clock(log_dir, vocab_file) -> None:  
 @pytest.mark.parametrize(("params", "message"), [
     ({"thread_priority": 120}, "thread_priority must be in 0..99, got 120"),
     ({"command_min": 1.0, "command_max": -1.0}, "command_min 1.0 > command_max -1.0"),
-    ({"vocabulary_file": "/nonexistent/vocabulary.json"}, "vocabulary_file not found: /nonexistent/vocabulary.json"),
+    ({"vocabulary_file": "/nonexistent/vocabulary.json"}, "cannot read skill vocabulary /nonexistent/vocabulary.json"),
 ])
 def test_bad_parameters_stop_the_node_with_one_line(log_dir, params, message) -> None:  # noqa: ANN001
     executor = NodeProcess("skill_executor", log_dir, params=params)
