@@ -25,7 +25,7 @@ import io
 import math
 import os
 import zipfile
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -34,6 +34,7 @@ import numpy.typing as npt
 import torch
 from torch import nn
 
+from sas_ros.config import reject_unknown_keys
 from sas_ros.errors import CheckpointError, ConfigError
 from sas_ros.rl.replay import Batch, ReplayBuffer
 
@@ -120,11 +121,7 @@ class SacConfig:
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> SacConfig:
         """Build from a parameter mapping; unknown keys raise ConfigError."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            msg = f"unknown SAC key(s) {unknown}; known: {sorted(known)}"
-            raise ConfigError(msg)
+        reject_unknown_keys(values, cls, "SAC")
         kwargs = dict(values)
         if "hidden" in kwargs:
             kwargs["hidden"] = tuple(kwargs["hidden"])

@@ -15,6 +15,7 @@ import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 
+from sas_ros.config import reject_unknown_keys
 from sas_ros.errors import ConfigError
 
 FloatArray = npt.NDArray[np.float64]
@@ -69,11 +70,7 @@ class MazeTask:
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> MazeTask:
         """Build from a parameter mapping; cells may be lists, an empty list means None."""
-        known = set(cls.__dataclass_fields__)
-        unknown = sorted(set(values) - known)
-        if unknown:
-            msg = f"unknown task key(s) {unknown}; known: {sorted(known)}"
-            raise ConfigError(msg)
+        reject_unknown_keys(values, cls, "task")
         kwargs = dict(values)
         for key in ("start_cell", "goal_cell"):
             if key in kwargs:

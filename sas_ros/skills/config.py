@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from typing import Any
 
+from sas_ros.config import reject_unknown_keys
 from sas_ros.errors import ConfigError
 
 METHODS = ("freq", "dist")
@@ -136,11 +137,7 @@ class VocabConfig:
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> VocabConfig:
         """Build from a mapping (parameter file, vocabulary file); unknown keys are an error."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            msg = f"unknown vocabulary config key(s) {unknown}; known: {sorted(known)}"
-            raise ConfigError(msg)
+        reject_unknown_keys(values, cls, "vocabulary config")
         kwargs = dict(values)
         if kwargs.get("obs_dims") is not None:
             kwargs["obs_dims"] = tuple(kwargs["obs_dims"])
