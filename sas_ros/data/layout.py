@@ -138,7 +138,7 @@ def unpack_state_batch(data: FloatArray, fields: Fields) -> list[TaskState]:
     ]
 
 
-COMMAND_BATCH_FIELDS = ("episode", "step", "actions")
+COMMAND_BATCH_FIELDS = ("episode", "step", "length", "actions")
 
 
 @dataclass(frozen=True)
@@ -146,7 +146,8 @@ class CommandBatch:
     """A skill's actions for a lockstep simulator, to be applied back to back from state (episode, step) on.
 
     The simulator steps through ``actions`` (L x action_dim, row-major in the record) only if
-    (episode, step) is its current state, and stops early at termination or truncation.
+    (episode, step) is its current state, and stops early at termination or truncation. The record
+    carries L (``length``), so that it reads back without knowing the action dimension (a bag).
     """
 
     episode: int
@@ -154,23 +155,32 @@ class CommandBatch:
     actions: FloatArray
 
     def pack(self) -> tuple[FloatArray, Fields]:
-        return fields_of({"episode": float(self.episode), "step": float(self.step), "actions": self.actions})
+        return fields_of(
+            {"episode": float(self.episode), "step": float(self.step), "length": float(len(self.actions)),
+             "actions": self.actions},
+        )
 
     @classmethod
-    def unpack(cls, data: FloatArray, fields: Fields, action_dim: int) -> CommandBatch:
+    def unpack(cls, data: FloatArray, fields: Fields, action_dim: int | None = None) -> CommandBatch:
+        """The record's batch; with ``action_dim``, also check that its actions have that dimension."""
         what = COMMAND_BATCH_TOPIC.lstrip("/")
         parts = split_fields(data, fields, COMMAND_BATCH_FIELDS, what)
-        if len(parts["episode"]) != 1 or len(parts["step"]) != 1:
-            msg = f"{what}: episode and step must hold 1 value each, got {len(parts['episode'])} and {len(parts['step'])}"
-            raise LayoutError(msg)
-        actions = parts["actions"]
-        if actions.size == 0 or actions.size % action_dim:
-            msg = f"{what}: {actions.size} action values are not a positive multiple of the action dimension {action_dim}"
+        if any(len(parts[name]) != 1 for name in ("episode", "step", "length")):
+            sizes = {name: len(parts[name]) for name in ("episode", "step", "length")}
+            msg = f"{what}: episode, step and length must hold 1 value each, got {sizes}"
             raise LayoutError(msg)
         if not np.isfinite(data).all():
             msg = f"{what}: non-finite values"
             raise LayoutError(msg)
-        return cls(episode=int(parts["episode"][0]), step=int(parts["step"][0]), actions=actions.reshape(-1, action_dim))
+        length, actions = parts["length"][0], parts["actions"]
+        if length < 1 or length != int(length) or actions.size == 0 or actions.size % int(length):
+            msg = f"{what}: {actions.size} action values do not make {length:g} actions (length >= 1)"
+            raise LayoutError(msg)
+        actions = actions.reshape(int(length), -1)
+        if action_dim is not None and actions.shape[1] != action_dim:
+            msg = f"{what}: {actions.shape[1]}-dimensional actions, expected {action_dim}"
+            raise LayoutError(msg)
+        return cls(episode=int(parts["episode"][0]), step=int(parts["step"][0]), actions=actions)
 
 
 TRANSITION_FIELDS = ("obs", "skill", "length", "terminated", "truncated", "next_obs", "rewards")

@@ -35,6 +35,17 @@ topic: any message), when the episode field's value changes
 actions, or where consecutive observations jump by more than ``reset_jump``
 (Euclidean). The last episode is kept even if it never ended.
 
+A recorded sas_ros run whose executor sent whole skills (``lockstep_batch``)
+holds ``/command_batch`` instead of ``/command``, and its states may come
+several per message (``/task/state_batch``). Such a bag is read by keys, not
+by time (:func:`load_batch_run`): action i of a batch for state (episode e,
+step s) is paired with the recorded state (e, s + i), and counts only if the
+state (e, s + i + 1) it led to was recorded; a batch the simulator ignored
+(stale: its steps were already run, or its state was never reached) adds
+nothing, and the rest of a batch cut by the episode's end is dropped, as the
+simulator did. A step no recorded batch covers is an error naming the
+episode and steps.
+
 Each episode is validated (finite values, constant dimensions, monotonic
 time, at least 2 steps); the error names the bag, topic, episode and time.
 ``drop_invalid=True`` drops such episodes instead and logs each one.
@@ -45,7 +56,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -55,7 +66,17 @@ import numpy.typing as npt
 
 from sas_ros.data.bag import bag_topics, read_messages, read_metadata
 from sas_ros.data.demos import Demonstrations, Episode
-from sas_ros.data.layout import BAG_LAYOUT, COMMAND_TOPIC, TASK_STATE_TOPIC
+from sas_ros.data.layout import (
+    BAG_LAYOUT,
+    COMMAND_BATCH_TOPIC,
+    COMMAND_TOPIC,
+    TASK_STATE_BATCH_TOPIC,
+    TASK_STATE_TOPIC,
+    CommandBatch,
+    LayoutError,
+    TaskState,
+    unpack_state_batch,
+)
 from sas_ros.errors import BagError, ConfigError, DemonstrationError
 
 FloatArray = npt.NDArray[np.float64]
@@ -256,7 +277,8 @@ def is_sas_bag(path: Path | str) -> bool:
     if meta.get("layout") == BAG_LAYOUT:
         return True
     topics = bag_topics(path)
-    return topics.get(COMMAND_TOPIC, ("",))[0].endswith("Float64MultiArray") and TASK_STATE_TOPIC in topics
+    commands = any(topics.get(t, ("",))[0].endswith("Float64MultiArray") for t in (COMMAND_TOPIC, COMMAND_BATCH_TOPIC))
+    return commands and (TASK_STATE_TOPIC in topics or TASK_STATE_BATCH_TOPIC in topics)
 
 
 def load_bag(path: Path | str, mapping: TopicMapping | None = None, *, drop_invalid: bool = False) -> Demonstrations:
@@ -270,6 +292,8 @@ def load_bag(path: Path | str, mapping: TopicMapping | None = None, *, drop_inva
                 "pass a TopicMapping naming the action and observation topics"
             )
             raise BagError(msg)
+        if _batch_run(path):
+            return load_batch_run(path, drop_invalid=drop_invalid)
         mapping = TopicMapping.sas_layout()
     available = bag_topics(path)
     missing = [t for t in mapping.topics() if t not in available]
@@ -412,6 +436,123 @@ def load_bag(path: Path | str, mapping: TopicMapping | None = None, *, drop_inva
         "metadata": read_metadata(path),
     }
     return Demonstrations(tuple(episodes), provenance)
+
+
+def _batch_run(path: Path) -> bool:
+    """Whether a sas_ros bag must be read by keys: whole-skill commands, or states only in batches."""
+    topics = bag_topics(path)
+    count = {topic: topics.get(topic, ("", 0))[1] for topic in (COMMAND_TOPIC, COMMAND_BATCH_TOPIC, TASK_STATE_TOPIC)}
+    if count[COMMAND_BATCH_TOPIC] > 0:
+        return True
+    if count[COMMAND_TOPIC] > 0 and count[TASK_STATE_TOPIC] == 0 and TASK_STATE_BATCH_TOPIC in topics:
+        msg = (
+            f"bag {path}: per-step {COMMAND_TOPIC} with states only on {TASK_STATE_BATCH_TOPIC} "
+            f"(a sim_bridge with state_batch but an executor without lockstep_batch) cannot be paired; "
+            f"record with both or neither"
+        )
+        raise DemonstrationError(msg)
+    return False
+
+
+def read_task_states(path: Path | str) -> Iterator[tuple[int, TaskState]]:
+    """(bag time in ns, state) of every recorded task state, from ``/task/state`` and ``/task/state_batch``
+    (a ``state_batch`` sim bridge: several per message, sharing the message's time), in bag order.
+
+    Raises:
+        BagError: a record that is not a task state (naming topic and time), or a corrupt bag.
+    """
+    topics = [t for t in (TASK_STATE_TOPIC, TASK_STATE_BATCH_TOPIC) if t in bag_topics(path)]
+    for item in read_messages(path, topics):
+        data = np.asarray(item.message.data, dtype=np.float64)
+        fields = [(d.label, int(d.size)) for d in item.message.layout.dim]
+        try:
+            states = unpack_state_batch(data, fields) if item.topic == TASK_STATE_BATCH_TOPIC else [
+                TaskState.unpack(data, fields)]
+        except LayoutError as err:
+            msg = f"bag {path}: topic {item.topic} at t={item.timestamp_ns / 1e9:.6f} s: {err}"
+            raise BagError(msg) from err
+        for state in states:
+            yield item.timestamp_ns, state
+
+
+def load_batch_run(path: Path | str, *, drop_invalid: bool = False) -> Demonstrations:
+    """Read a recorded sas_ros run with whole-skill commands (``/command_batch``) by episode and step keys;
+    see the module doc. Malformed batches (which the simulator ignored too) are skipped and logged."""
+    path = Path(path)
+    states: dict[tuple[int, int], tuple[int, TaskState]] = {}
+    for t_ns, state in read_task_states(path):
+        states.setdefault((state.episode, state.step), (t_ns, state))  # an idle bridge repeats its last state
+    if not states:
+        msg = f"bag {path}: no task states on {TASK_STATE_TOPIC} or {TASK_STATE_BATCH_TOPIC}"
+        raise DemonstrationError(msg)
+    rows: dict[int, list[tuple[int, FloatArray, FloatArray, float]]] = {}  # episode -> (t, action, obs, reward)
+    covered: dict[int, int] = {}  # episode -> steps paired so far
+    stale = malformed = 0
+    for item in read_messages(path, [COMMAND_BATCH_TOPIC]):
+        fields = [(d.label, int(d.size)) for d in item.message.layout.dim]
+        try:
+            batch = CommandBatch.unpack(np.asarray(item.message.data, dtype=np.float64), fields)
+        except LayoutError as err:
+            malformed += 1
+            logger.warning("bag %s: %s at t=%.6f s skipped: %s", path, COMMAND_BATCH_TOPIC, item.timestamp_ns / 1e9, err)
+            continue
+        start = states.get((batch.episode, batch.step))
+        done = covered.get(batch.episode)  # None: the episode's first batch (a recording may start mid-episode)
+        if done is not None and done < 0:
+            continue  # an episode already dropped
+        if start is None or start[1].done or (done is not None and batch.step < done):
+            stale += 1  # the simulator ignored it: its state was never reached, or already run from
+            continue
+        if done is not None and batch.step > done:
+            msg = (
+                f"bag {path}: topic {COMMAND_BATCH_TOPIC}, episode {batch.episode}, t={item.timestamp_ns / 1e9:.6f} s: "
+                f"steps {done}..{batch.step - 1} have no recorded command_batch"
+            )
+            if not drop_invalid:
+                raise DemonstrationError(msg)
+            logger.warning("dropping invalid episode: %s", msg)
+            covered[batch.episode] = -1
+            rows.pop(batch.episode, None)
+            continue
+        episode_rows = rows.setdefault(batch.episode, [])
+        for offset, action in enumerate(batch.actions):
+            before, after = states.get((batch.episode, batch.step + offset)), states.get(
+                (batch.episode, batch.step + offset + 1))
+            if before is None or after is None:
+                break  # not recorded as run: the episode ended, or the recording did
+            episode_rows.append((before[0], action, before[1].observation, after[1].reward))
+            covered[batch.episode] = batch.step + offset + 1
+            if after[1].done:
+                break
+    if stale or malformed:
+        logger.info("bag %s: %d stale and %d malformed command batch(es) skipped", path, stale, malformed)
+    episodes: list[tuple[str, Episode]] = []
+    for number, episode_rows in rows.items():
+        if not episode_rows:
+            continue
+        last = states.get((number, covered[number]))
+        episodes.append((
+            f"bag {path}: topic {COMMAND_BATCH_TOPIC}, episode {number}",
+            Episode(
+                actions=np.stack([r[1] for r in episode_rows]),
+                observations=np.stack([r[2] for r in episode_rows]),
+                timestamps_ns=np.asarray([r[0] for r in episode_rows], dtype=np.int64),
+                rewards=np.asarray([r[3] for r in episode_rows]),
+                success=None if last is None else last[1].success,
+            ),
+        ))
+    if not episodes:
+        msg = f"bag {path}: no {COMMAND_BATCH_TOPIC} record applies to a recorded state"
+        raise DemonstrationError(msg)
+    provenance = {
+        "source": "bag",
+        "path": str(path),
+        "mapping": {"action": f"{COMMAND_BATCH_TOPIC} (by episode and step)",
+                    "observations": [f"{TASK_STATE_TOPIC}:observation"]},
+        "skipped_batches": {"stale": stale, "malformed": malformed},
+        "metadata": read_metadata(path),
+    }
+    return _finish(episodes, provenance, drop_invalid)
 
 
 def _warn_mixed_clocks(path: Path, offsets: dict[str, int | None]) -> None:

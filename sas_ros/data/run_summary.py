@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
 
-from sas_ros.data.bag import bag_topics, read_messages
-from sas_ros.data.layout import TASK_STATE_BATCH_TOPIC, TASK_STATE_TOPIC, TaskState, unpack_state_batch
+from sas_ros.data.bag import bag_topics
+from sas_ros.data.layout import TASK_STATE_BATCH_TOPIC, TASK_STATE_TOPIC
+from sas_ros.data.reader import read_task_states
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -50,7 +50,7 @@ def summarize_run(bag: Path | str) -> RunSummary:
     seen: set[tuple[int, int]] = set()
     current: list[FloatArray] = []
     current_episode: int | None = None
-    for state in _states(bag, state_topics):
+    for _, state in read_task_states(bag):
         key = (state.episode, state.step)
         if key in seen:
             continue  # the bridge repeats a state nobody acted on
@@ -70,17 +70,6 @@ def summarize_run(bag: Path | str) -> RunSummary:
     if current:
         summary.positions.append(np.asarray(current))
     return summary
-
-
-def _states(bag: Path | str, topics: list[str]) -> Iterator[TaskState]:
-    """The task states of a recording, from /task/state and /task/state_batch (a state_batch bridge)."""
-    for message in read_messages(bag, topics):
-        data = np.asarray(message.message.data)
-        fields = [(d.label, int(d.size)) for d in message.message.layout.dim]
-        if message.topic == TASK_STATE_BATCH_TOPIC:
-            yield from unpack_state_batch(data, fields)
-        else:
-            yield TaskState.unpack(data, fields)
 
 
 def plot_run(summary: RunSummary, path: Path | str, title: str = "") -> Path:

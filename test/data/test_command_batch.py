@@ -11,20 +11,27 @@ from sas_ros.data.layout import CommandBatch, LayoutError
 def test_round_trip_is_row_major_and_exact() -> None:
     actions = np.random.default_rng(0).uniform(-1, 1, (5, 2))
     data, fields = CommandBatch(3, 17, actions).pack()
-    assert fields == [("episode", 1), ("step", 1), ("actions", 10)]
-    np.testing.assert_array_equal(data[2:], actions.ravel())  # row-major: action 0, then action 1, ...
-    back = CommandBatch.unpack(data, fields, action_dim=2)
-    assert (back.episode, back.step) == (3, 17)
-    np.testing.assert_array_equal(back.actions, actions)
+    assert fields == [("episode", 1), ("step", 1), ("length", 1), ("actions", 10)]
+    np.testing.assert_array_equal(data[3:], actions.ravel())  # row-major: action 0, then action 1, ...
+    for action_dim in (2, None):  # the record says its length, so it reads back without the dimension
+        back = CommandBatch.unpack(data, fields, action_dim=action_dim)
+        assert (back.episode, back.step) == (3, 17)
+        np.testing.assert_array_equal(back.actions, actions)
+
+
+HEAD = [("episode", 1), ("step", 1), ("length", 1)]
 
 
 @pytest.mark.parametrize(("data", "fields", "message"), [
-    ([0, 0, 0.1, 0.2, 0.3], [("episode", 1), ("step", 1), ("actions", 3)], "3 action values are not a positive multiple"),
-    ([0, 0], [("episode", 1), ("step", 1), ("actions", 0)], "0 action values are not a positive multiple"),
-    ([0, 0, np.nan, 0.0], [("episode", 1), ("step", 1), ("actions", 2)], "non-finite values"),
-    ([0, 0, 0.1, 0.2], [("action", 4)], "fields ['action'] but expected ['episode', 'step', 'actions']"),
-    ([0, 0, 0.1], [("episode", 1), ("step", 1), ("actions", 2)], "layout promises 4 values but data holds 3"),
-    ([0, 0, 0.1, 0.2], [("episode", 2), ("step", 0), ("actions", 2)], "episode and step must hold 1 value each"),
+    ([0, 0, 1, 0.1, 0.2, 0.3], [*HEAD, ("actions", 3)], "3-dimensional actions, expected 2"),
+    ([0, 0, 2, 0.1, 0.2, 0.3], [*HEAD, ("actions", 3)], "3 action values do not make 2 actions"),
+    ([0, 0, 0], [*HEAD, ("actions", 0)], "0 action values do not make 0 actions (length >= 1)"),
+    ([0, 0, 0.5, 0.1, 0.2], [*HEAD, ("actions", 2)], "2 action values do not make 0.5 actions"),
+    ([0, 0, 1, np.nan, 0.0], [*HEAD, ("actions", 2)], "non-finite values"),
+    ([0, 0, 0.1, 0.2], [("action", 4)], "fields ['action'] but expected ['episode', 'step', 'length', 'actions']"),
+    ([0, 0, 1, 0.1], [*HEAD, ("actions", 2)], "layout promises 5 values but data holds 4"),
+    ([0, 0, 1, 0.1, 0.2], [("episode", 2), ("step", 0), ("length", 1), ("actions", 2)],
+     "episode, step and length must hold 1 value each"),
 ])
 def test_bad_records_are_rejected_naming_the_topic(data, fields, message) -> None:  # noqa: ANN001
     with pytest.raises(LayoutError, match="^command_batch: ") as err:

@@ -103,13 +103,13 @@ def test_stale_and_malformed_batches_are_ignored_and_the_bridge_serves_on(log_di
         ctl.wait_first()
         ctl.send_batch(0, 3, np.zeros((4, 2)))  # stale: the bridge is at step 0
         ctl.send_batch(1, 0, np.zeros((4, 2)))  # stale: an episode that has not started
-        wrong = Float64MultiArray(data=[0.0, 0.0, 0.1, 0.2, 0.3])
+        wrong = Float64MultiArray(data=[0.0, 0.0, 1.0, 0.1, 0.2, 0.3])
         wrong.layout.dim = [MultiArrayDimension(label=label, size=size, stride=size)
-                            for label, size in (("episode", 1), ("step", 1), ("actions", 3))]
-        ctl.batch_pub.publish(wrong)  # 3 values: not whole actions
-        nan = Float64MultiArray(data=[0.0, 0.0, float("nan"), 0.0])
+                            for label, size in (("episode", 1), ("step", 1), ("length", 1), ("actions", 3))]
+        ctl.batch_pub.publish(wrong)  # one 3-dimensional action for a 2-dimensional robot
+        nan = Float64MultiArray(data=[0.0, 0.0, 1.0, float("nan"), 0.0])
         nan.layout.dim = [MultiArrayDimension(label=label, size=size, stride=size)
-                          for label, size in (("episode", 1), ("step", 1), ("actions", 2))]
+                          for label, size in (("episode", 1), ("step", 1), ("length", 1), ("actions", 2))]
         ctl.batch_pub.publish(nan)
         ctl.batch_pub.publish(Float64MultiArray(data=[0.0, 0.0, 0.5, 0.5]))  # no layout
         spin_for(node, 0.5)
@@ -120,7 +120,7 @@ def test_stale_and_malformed_batches_are_ignored_and_the_bridge_serves_on(log_di
     assert [s.step for s in ctl.states] == [0, 1, 2, 3]
     log = bridge.log()
     assert "ignored stale command_batch for episode 0 step 3 (now episode 0 step 0)" in log
-    assert "ignored command_batch: 3 action values are not a positive multiple of the action dimension 2" in log
+    assert "ignored command_batch: 3-dimensional actions, expected 2" in log
     assert "Traceback" not in log
     assert "5 command batches ignored (2 stale)" in log  # the close() summary counts every one
 
