@@ -3,8 +3,9 @@
 Topics are given as a list (``/name`` waits for discovery to learn the type;
 ``/name:pkg/msg/Type`` subscribes at once, so nothing published at start-up is
 missed) or, when the list is empty, every topic discovered. Each subscription
-matches its publishers' durability, so latched topics are recorded too. On
-SIGINT/SIGTERM the bag is flushed and closed with its metadata.yaml.
+matches its publishers' durability, so latched topics are recorded too. A message's
+bag time is when the middleware received it (rosbag2's receive time), not when its
+callback ran. On SIGINT/SIGTERM the bag is flushed and closed with its metadata.yaml.
 
 With ``split_max_bytes`` or ``split_max_duration_s`` the bag is split into several
 storage files (see :class:`~sas_ros.data.bag.BagWriter`). A recording killed before
@@ -19,6 +20,7 @@ from pathlib import Path
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
+from rclpy.subscription import MessageInfo
 
 from sas_ros.data.bag import BagWriter
 from sas_ros.errors import ConfigError, SasError
@@ -105,18 +107,37 @@ class Recorder(Node):
             self.subscriptions_by_topic[topic] = None
             return
 
-        def write(data: bytes, topic: str = topic) -> None:
-            self.bag.write_raw(topic, time.time_ns(), data)
+        def write(data: bytes, info: MessageInfo, topic: str = topic) -> None:
+            # Bag time = when the middleware received the message, as rosbag2 records it: the
+            # callback may run much later, and in another order across topics than the arrivals.
+            self.bag.write_raw(topic, info.get("received_timestamp") or time.time_ns(), data)
 
         qos = LATCHED_QOS if latched else STREAM_QOS
         self.subscriptions_by_topic[topic] = self.create_subscription(msg_class, topic, write, qos, raw=True)
         self.get_logger().info(f"recording {topic} [{type_name}]")
 
     def close(self) -> None:
+        drained = self._drain()
+        if drained:
+            self.get_logger().info(f"recorded {drained} message(s) still queued at shutdown")
         self.bag.close()
         counts = ", ".join(f"{t} {n}" for t, n in sorted(self.bag.message_counts.items()))
         files = f" in {self.bag.parts} files" if self.bag.split else ""
         self.get_logger().info(f"closed {self.path}{files}: {counts}")
+
+
+    def _drain(self) -> int:
+        """Write what the middleware received but no callback has taken yet (a stop while lagging)."""
+        drained = 0
+        for subscription in self.subscriptions_by_topic.values():
+            while subscription is not None:
+                with subscription.handle:
+                    taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
+                if taken is None:
+                    break
+                subscription.callback(*taken)
+                drained += 1
+        return drained
 
 
 def main(args: list[str] | None = None) -> int:

@@ -11,6 +11,7 @@ import pytest
 import yaml
 
 from sas_ros.data.bag import bag_topics
+from sas_ros.data.reader import load_demonstrations
 from sas_ros.data.run_summary import summarize_run
 from sas_ros.rl import SacDiscrete
 from sas_ros.ros_env import apply_network_defaults
@@ -93,6 +94,13 @@ def test_graph_runs_learns_and_records(tmp_path: Path) -> None:
     # Lockstep: exactly one simulator step per command, none lost, none doubled.
     assert run.env_steps == counts["/command"]
     assert counts["/joint_states"] == counts["/task/state"]
+    # The recording reads back as demonstrations: every command, with the state it was sent in
+    # (a last episode of a single step, cut by the shutdown, is dropped).
+    demos = load_demonstrations(tmp_path / "bag", drop_invalid=True)
+    info = demos.summary()
+    assert (info["obs_dim"], info["action_dim"]) == (8, 2)
+    assert counts["/command"] - 1 <= info["transitions"] <= counts["/command"]
+    assert run.episodes <= info["episodes"] <= run.episodes + 1
     # Every chosen skill was executed (completed or cut by an episode end) and reported; only the
     # last one may be cut by the shutdown itself.
     assert 0 <= counts["/skill_id"] - counts["/skill_status"] <= 1

@@ -6,7 +6,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from ros_harness import NodeProcess, node_processes, publish_counter, spin_until, test_node
+from ros_harness import NodeProcess, node_processes, publish_counter, spin_for, spin_until, test_node
 from std_msgs.msg import Float64MultiArray, Int32, String
 
 from sas_ros.data.bag import bag_topics, read_messages
@@ -35,6 +35,54 @@ def test_recorder_keeps_every_message_published_before_sigint(tmp_path: Path, lo
     assert values == list(range(sent))
     (latched_message,) = read_messages(tmp_path / "bag", ["/latched"])
     assert latched_message.message.data == "hello"
+
+
+def test_bag_times_follow_the_arrivals_across_topics(tmp_path: Path, log_dir: Path) -> None:
+    """A burst on two topics, three messages on /a for each on /b, faster than the recorder's callbacks
+    run: read back in bag-time order, the messages come in the order they were published (callback
+    times would interleave the topics one by one, as the executor takes them), and the stop while
+    the recorder lags behind loses none of them (it writes what is still queued)."""
+    recorder = NodeProcess("recorder", log_dir, params={
+        "output": str(tmp_path / "bag"), "topics": ["/a:std_msgs/msg/Int32", "/b:std_msgs/msg/Int32"]})
+    with node_processes(recorder), test_node() as node:
+        pubs = {name: node.create_publisher(Int32, name, STREAM_QOS) for name in ("/a", "/b")}
+        spin_until(node, lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 30, "the recorder")
+        spin_for(node, 0.5)  # the recorder's side of the match
+        sent = 800
+        for seq in range(sent):
+            pubs["/b" if seq % 4 == 3 else "/a"].publish(Int32(data=seq))
+        assert all(p.wait_for_all_acked() for p in pubs.values())
+        code = recorder.stop()
+    assert code == 0, recorder.log()
+    seqs = [m.message.data for m in read_messages(tmp_path / "bag", ["/a", "/b"])]
+    assert sorted(seqs) == list(range(sent))
+    assert seqs == list(range(sent))
+
+
+def test_recorder_writes_what_is_still_queued_when_it_stops(tmp_path: Path) -> None:
+    """Messages the middleware received but no callback took yet (a recorder that lags behind when
+    it is stopped) are written at close. The recorder runs in this process and is never spun, so
+    all of them are still queued when it closes."""
+    import rclpy
+    from rclpy.duration import Duration
+
+    from sas_ros.nodes.recorder import Recorder
+
+    rclpy.init(args=["--ros-args", "-p", f"output:={tmp_path / 'bag'}", "-p", "topics:=['/queued:std_msgs/msg/Int32']"])
+    try:
+        recorder = Recorder()
+        with test_node() as node:
+            pub = node.create_publisher(Int32, "/queued", STREAM_QOS)
+            spin_until(node, lambda: pub.get_subscription_count() > 0, 30, "the recorder")
+            spin_for(node, 0.5)  # the recorder's side of the match
+            for i in range(500):
+                pub.publish(Int32(data=i))
+            assert pub.wait_for_all_acked(Duration(seconds=10))
+            recorder.close()
+        recorder.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    assert [m.message.data for m in read_messages(tmp_path / "bag", ["/queued"])] == list(range(500))
 
 
 def test_recorder_refuses_an_existing_output(tmp_path: Path, log_dir: Path) -> None:
