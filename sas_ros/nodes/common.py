@@ -151,15 +151,17 @@ def defaults_of(params_cls: type[Any]) -> dict[str, Any]:
 EXECUTOR_ENV = "SAS_ROS_EXECUTOR"
 
 
-def make_executor() -> rclpy.executors.Executor:
-    """The executor every node spins in, by ``SAS_ROS_EXECUTOR``: ``events`` (the default) or ``single``.
+def make_executor(required: str | None = None) -> rclpy.executors.Executor:
+    """The executor a node spins in: ``required`` where the node needs one kind, else ``SAS_ROS_EXECUTOR``,
+    ``events`` (the default) or ``single``.
 
     ``events`` is rclpy's EventsExecutor: it takes each message in arrival order and costs ~100 µs
     less per delivery than the SingleThreadedExecutor, which rebuilds its wait set on every spin
     (1.7x the per-step lockstep throughput here, docs/benchmarks.md). It is still marked
-    experimental in rclpy, so ``single`` remains one variable away.
+    experimental in rclpy, and it cannot call a callback that takes a ``MessageInfo`` (rclpy
+    raises SystemError), so a node that needs one requires ``single``.
     """
-    kind = os.environ.get(EXECUTOR_ENV, "events")
+    kind = required or os.environ.get(EXECUTOR_ENV, "events")
     if kind == "events":
         from rclpy.experimental import EventsExecutor
 
@@ -194,7 +196,7 @@ def run_node(
     code = 0
     try:
         node = node_factory()
-        executor = make_executor()
+        executor = make_executor(getattr(node, "required_executor", None))
         executor.add_node(node)
         finished = getattr(node, "finished", None)  # a Future for nodes that end by themselves
         try:

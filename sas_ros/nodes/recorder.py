@@ -58,6 +58,9 @@ class RecorderParams:
 
 
 class Recorder(Node):
+    required_executor = "single"
+    """Its callbacks take a MessageInfo (the receive time), which the EventsExecutor cannot pass."""
+
     def __init__(self) -> None:
         super().__init__("recorder")
         self.params = declare_params(self, RecorderParams)

@@ -29,6 +29,22 @@ def test_the_variable_picks_the_executor(monkeypatch: pytest.MonkeyPatch, value:
         rclpy.try_shutdown()
 
 
+def test_a_node_that_needs_the_single_threaded_executor_gets_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The recorder's callbacks take a MessageInfo, which the EventsExecutor cannot call (SystemError)."""
+    import rclpy
+
+    from sas_ros.nodes.recorder import Recorder
+
+    monkeypatch.setenv(EXECUTOR_ENV, "events")
+    rclpy.init()
+    try:
+        executor = make_executor(Recorder.required_executor)
+        assert type(executor).__name__ == "SingleThreadedExecutor"
+        executor.shutdown()
+    finally:
+        rclpy.try_shutdown()
+
+
 def test_an_unknown_executor_is_one_clear_error(monkeypatch: pytest.MonkeyPatch, log_dir: Path) -> None:
     monkeypatch.setenv(EXECUTOR_ENV, "multi")
     with pytest.raises(ConfigError, match="SAS_ROS_EXECUTOR='multi': expected 'events' or 'single'"):
