@@ -22,7 +22,8 @@ Alignment (bags): every message of the action field is one step. Each step is
 paired, per observation field, with the latest message at or before the
 action's time (ties: the one written last); the observation is their
 concatenation in mapping order. Time is the message's ``header.stamp`` where
-the type has a header with a non-zero stamp, otherwise the bag (receive) time.
+the type has a header with a non-zero stamp, otherwise the bag time (for the
+``recorder``: the publisher's send time).
 Actions before the first message of some observation field have no
 observation and are skipped (counted in the log). Header stamps and bag times
 must run on one clock: where some mapped topics carry header stamps (sim time,

@@ -4,8 +4,9 @@ Topics are given as a list (``/name`` waits for discovery to learn the type;
 ``/name:pkg/msg/Type`` subscribes at once, so nothing published at start-up is
 missed) or, when the list is empty, every topic discovered. Each subscription
 matches its publishers' durability, so latched topics are recorded too. A message's
-bag time is when the middleware received it (rosbag2's receive time), not when its
-callback ran. On SIGINT/SIGTERM the bag is flushed and closed with its metadata.yaml.
+bag time is when its publisher sent it (the middleware's source timestamp), not when
+it arrived or its callback ran, so that on one host a reply is never recorded before
+what it answered. On SIGINT/SIGTERM the bag is flushed and closed with its metadata.yaml.
 
 With ``split_max_bytes`` or ``split_max_duration_s`` the bag is split into several
 storage files (see :class:`~sas_ros.data.bag.BagWriter`). A recording killed before
@@ -59,7 +60,7 @@ class RecorderParams:
 
 class Recorder(Node):
     required_executor = "single"
-    """Its callbacks take a MessageInfo (the receive time), which the EventsExecutor cannot pass."""
+    """Its callbacks take a MessageInfo (the send time), which the EventsExecutor cannot pass."""
 
     def __init__(self) -> None:
         super().__init__("recorder")
@@ -111,9 +112,12 @@ class Recorder(Node):
             return
 
         def write(data: bytes, info: MessageInfo, topic: str = topic) -> None:
-            # Bag time = when the middleware received the message, as rosbag2 records it: the
-            # callback may run much later, and in another order across topics than the arrivals.
-            self.bag.write_raw(topic, info.get("received_timestamp") or time.time_ns(), data)
+            # Bag time = when the publisher sent the message. Callback times follow the order the
+            # executor takes the topics in, and even receive times can put a /command before the
+            # /task/state it answered (the bridge still delivering to this reader when the executor
+            # already replied); send times on one host keep cause before effect.
+            stamp = info.get("source_timestamp") or info.get("received_timestamp") or time.time_ns()
+            self.bag.write_raw(topic, stamp, data)
 
         qos = LATCHED_QOS if latched else STREAM_QOS
         self.subscriptions_by_topic[topic] = self.create_subscription(msg_class, topic, write, qos, raw=True)

@@ -7,11 +7,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
-from sas_ros.data.bag import bag_topics
-from sas_ros.data.reader import load_demonstrations
+from sas_ros.data.bag import bag_topics, read_messages
+from sas_ros.data.reader import load_demonstrations, read_task_states
 from sas_ros.data.run_summary import summarize_run
 from sas_ros.rl import SacDiscrete
 from sas_ros.ros_env import apply_network_defaults
@@ -101,6 +102,20 @@ def test_graph_runs_learns_and_records(tmp_path: Path) -> None:
     assert (info["obs_dim"], info["action_dim"]) == (8, 2)
     assert counts["/command"] - 1 <= info["transitions"] <= counts["/command"]
     assert run.episodes <= info["episodes"] <= run.episodes + 1
+    # ... each paired with the state it was sent in; /joint_states' effort, published with the
+    # state the command led to, says which command that was.
+    bag = tmp_path / "bag"
+    efforts = [np.asarray(m.message.effort) for m in read_messages(bag, ["/joint_states"])]
+    recorded = {}
+    for (_, state), effort in zip(read_task_states(bag), efforts, strict=True):
+        recorded.setdefault((state.episode, state.step), (state.observation, effort))
+    starts = {obs.tobytes(): key[0] for key, (obs, _) in recorded.items() if key[1] == 0}
+    for episode in demos.episodes:
+        number = starts[episode.observations[0].tobytes()]
+        for step, (obs, action) in enumerate(zip(episode.observations, episode.actions, strict=True)):
+            np.testing.assert_array_equal(obs, recorded[(number, step)][0], err_msg=f"episode {number} step {step}")
+            if (number, step + 1) in recorded:
+                np.testing.assert_allclose(action, recorded[(number, step + 1)][1])
     # Every chosen skill was executed (completed or cut by an episode end) and reported; only the
     # last one may be cut by the shutdown itself.
     assert 0 <= counts["/skill_id"] - counts["/skill_status"] <= 1
