@@ -6,7 +6,8 @@ missed) or, when the list is empty, every topic discovered. Each subscription
 matches its publishers' durability, so latched topics are recorded too. A message's
 bag time is when its publisher sent it (the middleware's source timestamp), not when
 it arrived or its callback ran, so that on one host a reply is never recorded before
-what it answered. On SIGINT/SIGTERM the bag is flushed and closed with its metadata.yaml.
+what it answered (a latched message sent before the recorder subscribed: its
+arrival). On SIGINT/SIGTERM the bag is flushed and closed with its metadata.yaml.
 
 With ``split_max_bytes`` or ``split_max_duration_s`` the bag is split into several
 storage files (see :class:`~sas_ros.data.bag.BagWriter`). A recording killed before
@@ -111,13 +112,17 @@ class Recorder(Node):
             self.subscriptions_by_topic[topic] = None
             return
 
+        # Bag time = when the publisher sent the message. Callback times follow the order the
+        # executor takes the topics in, and even receive times can put a /command before the
+        # /task/state it answered (the bridge still delivering to this reader when the executor
+        # already replied); send times on one host keep cause before effect. A latched message
+        # sent before this subscription existed counts from its arrival instead.
+        subscribed_ns = time.time_ns()
+
         def write(data: bytes, info: MessageInfo, topic: str = topic) -> None:
-            # Bag time = when the publisher sent the message. Callback times follow the order the
-            # executor takes the topics in, and even receive times can put a /command before the
-            # /task/state it answered (the bridge still delivering to this reader when the executor
-            # already replied); send times on one host keep cause before effect.
-            stamp = info.get("source_timestamp") or info.get("received_timestamp") or time.time_ns()
-            self.bag.write_raw(topic, stamp, data)
+            sent, received = info.get("source_timestamp") or 0, info.get("received_timestamp") or 0
+            stamp = received if latched and sent < subscribed_ns else sent
+            self.bag.write_raw(topic, stamp or received or time.time_ns(), data)
 
         qos = LATCHED_QOS if latched else STREAM_QOS
         self.subscriptions_by_topic[topic] = self.create_subscription(msg_class, topic, write, qos, raw=True)
@@ -131,7 +136,6 @@ class Recorder(Node):
         counts = ", ".join(f"{t} {n}" for t, n in sorted(self.bag.message_counts.items()))
         files = f" in {self.bag.parts} files" if self.bag.split else ""
         self.get_logger().info(f"closed {self.path}{files}: {counts}")
-
 
     def _drain(self) -> int:
         """Write what the middleware received but no callback has taken yet (a stop while lagging)."""

@@ -22,6 +22,7 @@ def test_recorder_keeps_every_message_published_before_sigint(tmp_path: Path, lo
     with node_processes(recorder), test_node() as node:
         latched = node.create_publisher(String, "/latched", LATCHED_QOS)
         latched.publish(String(data="hello"))  # before the recorder even discovered the topic
+        published_ns = time.time_ns()
         counter = node.create_publisher(Int32, "/counter", STREAM_QOS)
         spin_until(node, lambda: counter.get_subscription_count() > 0, 30, "the recorder to subscribe")
         spin_until(node, lambda: latched.get_subscription_count() > 0, 30, "the recorder to find /latched")
@@ -35,6 +36,7 @@ def test_recorder_keeps_every_message_published_before_sigint(tmp_path: Path, lo
     assert values == list(range(sent))
     (latched_message,) = read_messages(tmp_path / "bag", ["/latched"])
     assert latched_message.message.data == "hello"
+    assert latched_message.timestamp_ns > published_ns  # sent before the recording: stamped on arrival
 
 
 def test_bag_times_follow_the_arrivals_across_topics(tmp_path: Path, log_dir: Path) -> None:
