@@ -17,12 +17,13 @@ it was closed is turned into a valid bag by ``bag_recover``.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
-from rclpy.subscription import MessageInfo
+from rclpy.subscription import MessageInfo, Subscription
 
 from sas_ros.data.bag import BagWriter
 from sas_ros.errors import ConfigError, SasError
@@ -85,6 +86,8 @@ class Recorder(Node):
             name, _, type_name = entry.partition(":")
             self.wanted[name] = type_name or None
         self.subscriptions_by_topic: dict[str, object] = {}
+        self.writers: dict[str, tuple[Subscription, Callable[[bytes, MessageInfo], None]]] = {}
+        """Topic -> (its subscription, what writes one of its messages to the bag)."""
         for name, type_name in self.wanted.items():
             if type_name:
                 self._subscribe(name, type_name, latched=False)
@@ -119,13 +122,22 @@ class Recorder(Node):
         # sent before this subscription existed counts from its arrival instead.
         subscribed_ns = time.time_ns()
 
-        def write(data: bytes, info: MessageInfo, topic: str = topic) -> None:
+        def write(data: bytes, info: MessageInfo) -> None:
             sent, received = info.get("source_timestamp") or 0, info.get("received_timestamp") or 0
             stamp = received if latched and sent < subscribed_ns else sent
             self.bag.write_raw(topic, stamp or received or time.time_ns(), data)
 
+        def on_message(data: bytes, info: MessageInfo) -> None:
+            write(data, info)
+            # The executor's bookkeeping costs far more than taking a message (the
+            # SingleThreadedExecutor rebuilds its wait set per message), so each wake-up takes
+            # everything queued on every topic: a burst of thousands of messages a second is kept.
+            self._drain()
+
         qos = LATCHED_QOS if latched else STREAM_QOS
-        self.subscriptions_by_topic[topic] = self.create_subscription(msg_class, topic, write, qos, raw=True)
+        subscription = self.create_subscription(msg_class, topic, on_message, qos, raw=True)
+        self.subscriptions_by_topic[topic] = subscription
+        self.writers[topic] = (subscription, write)
         self.get_logger().info(f"recording {topic} [{type_name}]")
 
     def close(self) -> None:
@@ -138,15 +150,16 @@ class Recorder(Node):
         self.get_logger().info(f"closed {self.path}{files}: {counts}")
 
     def _drain(self) -> int:
-        """Write what the middleware received but no callback has taken yet (a stop while lagging)."""
+        """Write every message the middleware holds for us that no callback took yet (the rest of a
+        burst; at a stop, what was still queued); the number written."""
         drained = 0
-        for subscription in self.subscriptions_by_topic.values():
-            while subscription is not None:
+        for subscription, write in self.writers.values():
+            while True:
                 with subscription.handle:
                     taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
                 if taken is None:
                     break
-                subscription.callback(*taken)
+                write(*taken)
                 drained += 1
         return drained
 

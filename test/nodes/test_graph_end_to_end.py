@@ -12,6 +12,7 @@ import pytest
 import yaml
 
 from sas_ros.data.bag import bag_topics, read_messages
+from sas_ros.data.demos import Demonstrations
 from sas_ros.data.reader import load_demonstrations, read_task_states
 from sas_ros.data.run_summary import summarize_run
 from sas_ros.rl import SacDiscrete
@@ -22,7 +23,10 @@ REPO = Path(__file__).resolve().parents[2]
 CONFIG = REPO / "config"
 
 
-def small_graph(tmp_path: Path) -> Path:
+def small_graph(tmp_path: Path, *, batch: bool = False) -> Path:
+    """The demo's graph, small. ``batch``: lockstep batches and state batches, recorded as such, and
+    no learner (the policy picks skills at random)."""
+
     def node(executable: str, **parameters: object) -> dict[str, object]:
         return {"executable": executable, "params_file": str(CONFIG / f"{executable}.yaml"), "parameters": parameters}
 
@@ -35,8 +39,8 @@ def small_graph(tmp_path: Path) -> Path:
                     "recorder",
                     output=str(tmp_path / "bag"),
                     topics=[
-                        "/task/state:std_msgs/msg/Float64MultiArray",
-                        "/command:std_msgs/msg/Float64MultiArray",
+                        f"/task/{'state_batch' if batch else 'state'}:std_msgs/msg/Float64MultiArray",
+                        f"/{'command_batch' if batch else 'command'}:std_msgs/msg/Float64MultiArray",
                         "/joint_states:sensor_msgs/msg/JointState",
                         "/skill_id:std_msgs/msg/Int32",
                         "/skill_status:std_msgs/msg/Int32MultiArray",
@@ -60,16 +64,36 @@ def small_graph(tmp_path: Path) -> Path:
                     publish_period_s=0.5,
                     checkpoint=str(tmp_path / "learner.ckpt"),
                 ),
-                node("sim_bridge", max_episode_steps=100, wait_for_subscribers=3),
-                node("skill_executor"),
+                node("sim_bridge", max_episode_steps=100, wait_for_subscribers=3, state_batch=batch),
+                node("skill_executor", lockstep_batch=batch),
                 node("policy", progress_period_episodes=1, wait_for_subscribers=2,
                      updates_per_decision=2.0, pace_after_decisions=16),  # paced as config/bringup.yaml
             ],
         },
     }
+    if batch:
+        nodes = graph["bringup"]["nodes"]
+        nodes[:] = [n for n in nodes if n["executable"] != "learner"]
+        nodes[-1]["parameters"] = {"progress_period_episodes": 1, "wait_for_subscribers": 2}
     path = tmp_path / "graph.yaml"
     path.write_text(yaml.safe_dump(graph))
     return path
+
+
+def assert_paired_with_the_states_sent_in(bag: Path, demos: Demonstrations) -> None:
+    """Each action of ``demos`` is paired with the recorded state it was sent in, and is the one that
+    led to the next state (``/joint_states`` effort, published with each state, is that action)."""
+    efforts = [np.asarray(m.message.effort) for m in read_messages(bag, ["/joint_states"])]
+    recorded = {}
+    for (_, state), effort in zip(read_task_states(bag), efforts, strict=True):
+        recorded.setdefault((state.episode, state.step), (state.observation, effort))
+    starts = {obs.tobytes(): key[0] for key, (obs, _) in recorded.items() if key[1] == 0}
+    for episode in demos.episodes:
+        number = starts[episode.observations[0].tobytes()]
+        for step, (obs, action) in enumerate(zip(episode.observations, episode.actions, strict=True)):
+            np.testing.assert_array_equal(obs, recorded[(number, step)][0], err_msg=f"episode {number} step {step}")
+            if (number, step + 1) in recorded:
+                np.testing.assert_allclose(action, recorded[(number, step + 1)][1])
 
 
 @pytest.mark.slow
@@ -102,20 +126,7 @@ def test_graph_runs_learns_and_records(tmp_path: Path) -> None:
     assert (info["obs_dim"], info["action_dim"]) == (8, 2)
     assert counts["/command"] - 1 <= info["transitions"] <= counts["/command"]
     assert run.episodes <= info["episodes"] <= run.episodes + 1
-    # ... each paired with the state it was sent in; /joint_states' effort, published with the
-    # state the command led to, says which command that was.
-    bag = tmp_path / "bag"
-    efforts = [np.asarray(m.message.effort) for m in read_messages(bag, ["/joint_states"])]
-    recorded = {}
-    for (_, state), effort in zip(read_task_states(bag), efforts, strict=True):
-        recorded.setdefault((state.episode, state.step), (state.observation, effort))
-    starts = {obs.tobytes(): key[0] for key, (obs, _) in recorded.items() if key[1] == 0}
-    for episode in demos.episodes:
-        number = starts[episode.observations[0].tobytes()]
-        for step, (obs, action) in enumerate(zip(episode.observations, episode.actions, strict=True)):
-            np.testing.assert_array_equal(obs, recorded[(number, step)][0], err_msg=f"episode {number} step {step}")
-            if (number, step + 1) in recorded:
-                np.testing.assert_allclose(action, recorded[(number, step + 1)][1])
+    assert_paired_with_the_states_sent_in(tmp_path / "bag", demos)
     # Every chosen skill was executed (completed or cut by an episode end) and reported; only the
     # last one may be cut by the shutdown itself.
     assert 0 <= counts["/skill_id"] - counts["/skill_status"] <= 1
@@ -134,3 +145,28 @@ def test_graph_runs_learns_and_records(tmp_path: Path) -> None:
     decisions = counts["/skill_id"]
     assert decisions > 40, output[-3000:]
     assert agent.num_updates >= 2 * (decisions - 1 - 16)
+
+
+@pytest.mark.slow
+def test_a_batch_mode_run_reads_back_as_demonstrations(tmp_path: Path) -> None:
+    """lockstep_batch + state_batch, recorded as /command_batch and /task/state_batch: the bag reads
+    back by episode and step, every executed step once, each action with the state it was sent in."""
+    graph = small_graph(tmp_path, batch=True)
+    env = apply_network_defaults(dict(os.environ))
+    result = subprocess.run(
+        [sys.executable, "-m", "sas_ros.nodes.bringup", str(graph), "--duration", "15"],
+        capture_output=True, text=True, timeout=180, env=env, cwd=REPO, check=False,
+    )
+    output = result.stdout + result.stderr
+    assert result.returncode == 0, output[-5000:]
+    counts = {topic: n for topic, (_, n) in bag_topics(tmp_path / "bag").items()}
+    assert counts.get("/command_batch", 0) > 0 and counts.get("/task/state_batch", 0) > 0, counts
+    assert "/command" not in counts and "/task/state" not in counts
+    # Thousands of states a second, one /joint_states each: the recorder kept every one.
+    assert counts["/joint_states"] == sum(1 for _ in read_task_states(tmp_path / "bag"))
+    run = summarize_run(tmp_path / "bag")
+    assert run.episodes >= 3, output[-3000:]
+    demos = load_demonstrations(tmp_path / "bag", drop_invalid=True)
+    assert demos.provenance["mapping"]["action"].startswith("/command_batch")
+    assert run.env_steps - 1 <= demos.num_transitions <= run.env_steps  # a 1-step last episode is dropped
+    assert_paired_with_the_states_sent_in(tmp_path / "bag", demos)
