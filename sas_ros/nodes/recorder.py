@@ -60,6 +60,10 @@ class RecorderParams:
             raise ConfigError(msg)
 
 
+DRAIN_PER_WAKEUP = 2000
+"""Messages written per executor wake-up at most (two full 1000-deep topic queues)."""
+
+
 class Recorder(Node):
     required_executor = "single"
     """Its callbacks take a MessageInfo (the send time), which the EventsExecutor cannot pass."""
@@ -132,7 +136,8 @@ class Recorder(Node):
             # The executor's bookkeeping costs far more than taking a message (the
             # SingleThreadedExecutor rebuilds its wait set per message), so each wake-up takes
             # everything queued on every topic: a burst of thousands of messages a second is kept.
-            self._drain()
+            # (Bounded, so that a stream faster than the disk still lets timers and signals in.)
+            self._drain(limit=DRAIN_PER_WAKEUP)
 
         qos = LATCHED_QOS if latched else STREAM_QOS
         subscription = self.create_subscription(msg_class, topic, on_message, qos, raw=True)
@@ -149,12 +154,12 @@ class Recorder(Node):
         files = f" in {self.bag.parts} files" if self.bag.split else ""
         self.get_logger().info(f"closed {self.path}{files}: {counts}")
 
-    def _drain(self) -> int:
-        """Write every message the middleware holds for us that no callback took yet (the rest of a
-        burst; at a stop, what was still queued); the number written."""
+    def _drain(self, limit: int | None = None) -> int:
+        """Write the messages the middleware holds for us that no callback took yet (the rest of a
+        burst; at a stop, all that was still queued), at most ``limit``; the number written."""
         drained = 0
         for subscription, write in self.writers.values():
-            while True:
+            while limit is None or drained < limit:
                 with subscription.handle:
                     taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
                 if taken is None:
