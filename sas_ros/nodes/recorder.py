@@ -89,9 +89,10 @@ class Recorder(Node):
         for entry in self.params.topics:
             name, _, type_name = entry.partition(":")
             self.wanted[name] = type_name or None
-        self.subscriptions_by_topic: dict[str, object] = {}
         self.writers: dict[str, tuple[Subscription, Callable[[bytes, MessageInfo], None]]] = {}
         """Topic -> (its subscription, what writes one of its messages to the bag)."""
+        self.unrecordable: set[str] = set()
+        """Topics whose type could not be loaded (logged once)."""
         for name, type_name in self.wanted.items():
             if type_name:
                 self._subscribe(name, type_name, latched=False)
@@ -100,7 +101,8 @@ class Recorder(Node):
 
     def _discover(self) -> None:
         for name, types in self.get_topic_names_and_types():
-            if name in self.subscriptions_by_topic or name in ALWAYS_SKIPPED or name in self.params.exclude:
+            known = name in self.writers or name in self.unrecordable
+            if known or name in ALWAYS_SKIPPED or name in self.params.exclude:
                 continue
             if self.wanted and name not in self.wanted:
                 continue
@@ -116,7 +118,7 @@ class Recorder(Node):
             self.bag.add_topic(topic, type_name)
         except SasError as err:
             self.get_logger().error(f"not recording {topic}: {err}")
-            self.subscriptions_by_topic[topic] = None
+            self.unrecordable.add(topic)
             return
 
         # Bag time = when the publisher sent the message. Callback times follow the order the
@@ -141,7 +143,6 @@ class Recorder(Node):
 
         qos = LATCHED_QOS if latched else STREAM_QOS
         subscription = self.create_subscription(msg_class, topic, on_message, qos, raw=True)
-        self.subscriptions_by_topic[topic] = subscription
         self.writers[topic] = (subscription, write)
         self.get_logger().info(f"recording {topic} [{type_name}]")
 

@@ -80,6 +80,18 @@ def small_graph(tmp_path: Path, *, batch: bool = False) -> Path:
     return path
 
 
+def run_graph(graph: Path, duration_s: float) -> str:
+    """Run ``graph`` through bringup for ``duration_s``; its output, once it exited cleanly."""
+    env = apply_network_defaults(dict(os.environ))
+    result = subprocess.run(
+        [sys.executable, "-m", "sas_ros.nodes.bringup", str(graph), "--duration", str(duration_s)],
+        capture_output=True, text=True, timeout=180, env=env, cwd=REPO, check=False,
+    )
+    output = result.stdout + result.stderr
+    assert result.returncode == 0, output[-5000:]
+    return output
+
+
 def assert_paired_with_the_states_sent_in(bag: Path, demos: Demonstrations) -> None:
     """Each action of ``demos`` is paired with the recorded state it was sent in, and is the one that
     led to the next state (``/joint_states`` effort, published with each state, is that action)."""
@@ -98,14 +110,7 @@ def assert_paired_with_the_states_sent_in(bag: Path, demos: Demonstrations) -> N
 
 @pytest.mark.slow
 def test_graph_runs_learns_and_records(tmp_path: Path) -> None:
-    graph = small_graph(tmp_path)
-    env = apply_network_defaults(dict(os.environ))
-    result = subprocess.run(
-        [sys.executable, "-m", "sas_ros.nodes.bringup", str(graph), "--duration", "25"],
-        capture_output=True, text=True, timeout=180, env=env, cwd=REPO, check=False,
-    )
-    output = result.stdout + result.stderr
-    assert result.returncode == 0, output[-5000:]
+    output = run_graph(small_graph(tmp_path), duration_s=25)
     assert "all nodes up" in output
     assert "all nodes shut down cleanly" in output
 
@@ -151,14 +156,7 @@ def test_graph_runs_learns_and_records(tmp_path: Path) -> None:
 def test_a_batch_mode_run_reads_back_as_demonstrations(tmp_path: Path) -> None:
     """lockstep_batch + state_batch, recorded as /command_batch and /task/state_batch: the bag reads
     back by episode and step, every executed step once, each action with the state it was sent in."""
-    graph = small_graph(tmp_path, batch=True)
-    env = apply_network_defaults(dict(os.environ))
-    result = subprocess.run(
-        [sys.executable, "-m", "sas_ros.nodes.bringup", str(graph), "--duration", "15"],
-        capture_output=True, text=True, timeout=180, env=env, cwd=REPO, check=False,
-    )
-    output = result.stdout + result.stderr
-    assert result.returncode == 0, output[-5000:]
+    output = run_graph(small_graph(tmp_path, batch=True), duration_s=15)
     counts = {topic: n for topic, (_, n) in bag_topics(tmp_path / "bag").items()}
     assert counts.get("/command_batch", 0) > 0 and counts.get("/task/state_batch", 0) > 0, counts
     assert "/command" not in counts and "/task/state" not in counts
