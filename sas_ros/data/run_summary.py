@@ -44,8 +44,7 @@ def summarize_run(bag: Path | str) -> RunSummary:
     summary.skills_executed = summary.topic_counts.get("/skill_status", 0)
     summary.skills_chosen = summary.topic_counts.get("/skill_id", 0)
     summary.transitions = sum(n for t, n in summary.topic_counts.items() if t.rsplit("/", 1)[-1] == "transitions")
-    state_topics = [t for t in (TASK_STATE_TOPIC, TASK_STATE_BATCH_TOPIC) if t in topics]
-    if not state_topics:
+    if TASK_STATE_TOPIC not in topics and TASK_STATE_BATCH_TOPIC not in topics:
         return summary
     seen: set[tuple[int, int]] = set()
     current: list[FloatArray] = []
