@@ -129,12 +129,12 @@ def unpack_state_batch(data: FloatArray, fields: Fields) -> list[TaskState]:
         sizes = {name: len(part) for name, part in parts.items()}
         msg = f"{what}: every header field must hold the same number n >= 1 of values and observation n x D, got {sizes}"
         raise LayoutError(msg)
-    header = np.stack([parts[name] for name in TASK_STATE_HEADER], axis=1)
+    # Python scalars first: converting numpy scalars one by one costs more than the rest together.
+    header = np.stack([parts[name] for name in TASK_STATE_HEADER], axis=1).tolist()
     observations = parts["observation"].reshape(n, -1)
     return [
-        TaskState(episode=int(h[0]), step=int(h[1]), reward=float(h[2]), terminated=bool(h[3]), truncated=bool(h[4]),
-                  success=bool(h[5]), observation=obs)
-        for h, obs in zip(header, observations, strict=True)
+        TaskState(int(episode), int(step), reward, bool(terminated), bool(truncated), bool(success), observations[i])
+        for i, (episode, step, reward, terminated, truncated, success) in enumerate(header)
     ]
 
 
