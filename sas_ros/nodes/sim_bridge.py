@@ -138,6 +138,8 @@ class SimBridge(Node):
             for label, size in zip((*TASK_STATE_HEADER, "observation"), sizes, strict=True)
         ]
         self.held_action = np.zeros(self.sim.action_dim)
+        self.clock_listened = self.joints_listened = False
+        """Whether /clock and joint_states have subscribers, checked once per callback (not per batch step)."""
         self.episodes_done = 0
         self.steps_done = 0
         self.ignored_commands = 0
@@ -161,6 +163,7 @@ class SimBridge(Node):
 
     # --- callbacks --------------------------------------------------------------------------
     def _on_command(self, msg: Float64MultiArray) -> None:
+        self._check_listeners()
         action = action_from(msg)
         if action.shape != (self.sim.action_dim,) or not np.isfinite(action).all():
             self.ignored_commands += 1
@@ -196,6 +199,7 @@ class SimBridge(Node):
                 throttle_duration_sec=1.0,
             )
             return
+        self._check_listeners()
         self.batched_states = [] if self.params.state_batch else None
         for action in batch.actions:
             stepped = self._step(action)
@@ -247,12 +251,14 @@ class SimBridge(Node):
 
     def _on_physics_tick(self) -> None:
         if self.started:
+            self._check_listeners()
             self._step(self.held_action)
 
     def _on_republish_check(self) -> None:
         # Lost messages must never deadlock lockstep: repeat the state nobody acted on.
         idle_ns = time.monotonic_ns() - self.idle_since_ns
         if self.started and idle_ns >= self.params.republish_period_s * 1e9 and self._running():
+            self._check_listeners()
             self._publish()
 
     def _on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
@@ -294,18 +300,23 @@ class SimBridge(Node):
         return state
 
     def _reset(self) -> None:
+        self._check_listeners()
         params = self.params
         self.sim.reset(_cell(params.start_cell), _cell(params.goal_cell))
         self.held_action = np.zeros(self.sim.action_dim)
         self.goal_pub.publish(goal_msg(self.sim.sim_time_ns, self.sim.goal))
         self._publish()
 
+    def _check_listeners(self) -> None:
+        # Nobody listening: skip building the messages (the lockstep loop runs thousands of steps/s).
+        self.clock_listened = self.clock_pub is not None and self.clock_pub.get_subscription_count() > 0
+        self.joints_listened = self.joint_pub.get_subscription_count() > 0
+
     def _publish(self) -> None:
         stamp = self.sim.sim_time_ns
-        # Nobody listening: skip building the messages (the lockstep loop runs thousands of steps/s).
-        if self.clock_pub is not None and self.clock_pub.get_subscription_count() > 0:
-            self.clock_pub.publish(Clock(clock=time_msg(stamp)))
-        if self.joint_pub.get_subscription_count() > 0:
+        if self.clock_listened:
+            self.clock_pub.publish(Clock(clock=time_msg(stamp)))  # type: ignore[union-attr]
+        if self.joints_listened:
             joints = self.sim.joints()
             self.joint_pub.publish(
                 joint_state_msg(stamp, joints.names, joints.position, joints.velocity, joints.effort),

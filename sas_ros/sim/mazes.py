@@ -205,7 +205,8 @@ class MazeSim:
         if self.state is None or self.state.done:
             msg = "step() after the episode ended: reset() first"
             raise RuntimeError(msg)
-        clipped = np.clip(np.asarray(action, dtype=np.float64), self.action_low, self.action_high)
+        # minimum/maximum: np.clip's dispatch costs more than the step's own Python work in lockstep
+        clipped = np.minimum(np.maximum(np.asarray(action, dtype=np.float64), self.action_low), self.action_high)
         obs, reward, terminated, truncated, info = self.env.step(clipped)
         self.step_in_episode += 1
         self.total_steps += 1
