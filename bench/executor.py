@@ -52,6 +52,10 @@ def _args() -> argparse.Namespace:
     parser.add_argument("--rt-s", type=float, default=60.0, help="seconds of each real-time run")
     parser.add_argument("--rates", type=float, nargs="+", default=[100.0, 500.0], help="real-time rates (Hz)")
     parser.add_argument("--skip-rt", action="store_true", help="lockstep and headless only")
+    parser.add_argument("--variants", nargs="+", choices=list(LOCKSTEP_VARIANTS), default=list(LOCKSTEP_VARIANTS),
+                        help="lockstep variants to run")
+    parser.add_argument("--monitor-executor", choices=("events", "single"), default="events",
+                        help="executor of this process's skill_status monitor")
     parser.add_argument("--priority", type=int, default=50, help="SCHED_FIFO priority of the second runs (0: skip)")
     parser.add_argument("--control-s", type=float, default=15.0, help="seconds of each bare sleep-loop control")
     parser.add_argument("--quick", action="store_true",
@@ -105,7 +109,7 @@ LOCKSTEP_VARIANTS: dict[str, tuple[dict[str, bool], dict[str, bool]]] = {
 
 
 def lockstep(vocab_path: Path, log_dir: Path, window_s: float, warmup_s: float = 5.0, *,
-             variant: str = "lockstep") -> dict[str, float]:
+             variant: str = "lockstep", monitor_executor: str = "events") -> dict[str, float]:
     import psutil
     from std_msgs.msg import Int32MultiArray
 
@@ -114,7 +118,7 @@ def lockstep(vocab_path: Path, log_dir: Path, window_s: float, warmup_s: float =
 
     executor, bridge = LOCKSTEP_VARIANTS[variant]
     tag = variant.removeprefix("lockstep")
-    with test_node(f"bench_lockstep{tag}") as node:
+    with test_node(f"bench_lockstep{tag}", monitor_executor) as node:
         statuses: list[tuple[float, int]] = []
         node.create_subscription(
             Int32MultiArray, "skill_status", lambda m: statuses.append((time.monotonic(), int(m.data[1]))), STREAM_QOS,
@@ -258,16 +262,17 @@ def main() -> None:
         head = headless(vocab_path, args.headless_steps)
         print(f"headless: {head['steps_per_s']:.0f} primitive steps/s", flush=True)  # noqa: T201
         result["headless_steps_per_s"] = round(head["steps_per_s"])
-        for name in LOCKSTEP_VARIANTS:
+        result["monitor_executor"] = args.monitor_executor
+        for name in args.variants:
             if name != "lockstep":
                 result[f"cpu_pressure_{name}_pct"] = cpu_pressure()
-            lock = lockstep(vocab_path, tmp_path, args.lockstep_s, variant=name)
+            lock = lockstep(vocab_path, tmp_path, args.lockstep_s, variant=name, monitor_executor=args.monitor_executor)
             print(f"{name} over DDS: {lock['steps_per_s']:.0f} primitive steps/s, "  # noqa: T201
                   f"{lock['skills_per_s']:.0f} skills/s, CPU us per step {lock['cpu_us_per_step']}", flush=True)
             result[f"{name}_steps_per_s"] = round(lock["steps_per_s"])
             result[f"{name}_skills_per_s"] = round(lock["skills_per_s"], 1)
             result[f"headless_over_{name}"] = round(head["steps_per_s"] / lock["steps_per_s"], 2)
-            if name != "lockstep":
+            if name != "lockstep" and "lockstep_steps_per_s" in result:
                 result[f"{name}_over_lockstep"] = round(lock["steps_per_s"] / result["lockstep_steps_per_s"], 2)  # type: ignore[operator]
             result[f"{name}_cpu_us_per_step"] = lock["cpu_us_per_step"]
         if not args.skip_rt:

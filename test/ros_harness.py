@@ -90,16 +90,17 @@ def node_processes(*nodes: NodeProcess) -> Iterator[tuple[NodeProcess, ...]]:
 
 
 @contextmanager
-def test_node(name: str = "tester") -> Iterator[Any]:
-    """An rclpy node in the test process; the context is shut down afterwards."""
+def test_node(name: str = "tester", executor_kind: str = "single") -> Iterator[Any]:
+    """An rclpy node in the test process, spun by ``executor_kind`` ('single' or 'events', as
+    ``make_executor``); the context is shut down afterwards."""
     import rclpy
 
-    import sas_ros.nodes  # noqa: F401 - network defaults before rclpy.init
+    from sas_ros.nodes.common import make_executor  # also sets the network defaults before rclpy.init
 
     context = rclpy.Context()
     rclpy.init(context=context)
     node = rclpy.create_node(name, context=context)
-    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor = make_executor(executor_kind, context=context)
     executor.add_node(node)
     node.executor_for_tests = executor
     try:

@@ -151,7 +151,7 @@ def defaults_of(params_cls: type[Any]) -> dict[str, Any]:
 EXECUTOR_ENV = "SAS_ROS_EXECUTOR"
 
 
-def make_executor(required: str | None = None) -> rclpy.executors.Executor:
+def make_executor(required: str | None = None, context: rclpy.context.Context | None = None) -> rclpy.executors.Executor:
     """The executor a node spins in: ``required`` where the node needs one kind, else ``SAS_ROS_EXECUTOR``,
     ``events`` (the default) or ``single``.
 
@@ -165,9 +165,9 @@ def make_executor(required: str | None = None) -> rclpy.executors.Executor:
     if kind == "events":
         from rclpy.experimental import EventsExecutor
 
-        return EventsExecutor()
+        return EventsExecutor(context=context)
     if kind == "single":
-        return rclpy.executors.SingleThreadedExecutor()
+        return rclpy.executors.SingleThreadedExecutor(context=context)
     msg = f"{EXECUTOR_ENV}={kind!r}: expected 'events' or 'single'"
     raise ConfigError(msg)
 
