@@ -15,7 +15,9 @@ Efficiency (the update is matmul-bound; see bench/learning.py):
 - the actor loss reuses the detached Q(s, ·) of the critic pass instead of a
   second critic forward (the critic weights differ by one Adam step; the usual
   trade in fast SAC implementations);
-- Polyak averaging and Adam use fused / multi-tensor kernels;
+- each network's weights are one flat tensor, so Polyak averaging is one kernel, and one fused Adam
+  steps actor, critics and temperature together (one optimizer step call per update);
+- layer views of the flat tensors are sliced once and kept, not per pass;
 - inference for one observation runs in numpy without autograd (:class:`SkillPolicy`).
 """
 
@@ -41,7 +43,9 @@ from sas_ros.rl.replay import Batch, ReplayBuffer
 if TYPE_CHECKING:
     from typing_extensions import Self
 
-CHECKPOINT_FORMAT = "sas_ros.sac_discrete/v1"
+CHECKPOINT_FORMAT = "sas_ros.sac_discrete/v2"
+"""v2: one optimizer state for actor, critics and temperature (v1 had three; still read)."""
+CHECKPOINT_FORMATS_READ = ("sas_ros.sac_discrete/v1", CHECKPOINT_FORMAT)
 MATMUL_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
 WEIGHTS_FORMAT = 1
 """Version of the :meth:`SacDiscrete.policy_weights` blob, checked by :meth:`SkillPolicy.from_weights`."""
@@ -186,25 +190,47 @@ class StackedMLP(nn.Module):
         self._workspace: dict[tuple[str, int, int], torch.Tensor] = {}
         """Training-pass tensors; ``COMPUTE_FLAT`` is ``flat`` in ``compute_dtype`` as of the last
         :meth:`forward_train` (what :meth:`backward` differentiates). A plain dict: no module state."""
+        self._view_cache: dict[tuple[int, torch.dtype, torch.device], list[tuple[torch.Tensor, torch.Tensor]]] = {}
+        """Layer views of the flat tensors in use, by storage (see :meth:`_views`)."""
 
-    def _buffer(self, kind: str, layer: int, shape: tuple[int, ...], like: torch.Tensor) -> torch.Tensor:
-        """The workspace tensor for (kind, layer, batch size), reallocated only when the shape or device changes.
+    def _buffer(self, kind: str, layer: int, shape: tuple[int, ...], like: torch.Tensor,
+                dtype: torch.dtype | None = None) -> torch.Tensor:
+        """The workspace tensor for (kind, layer, batch size), of ``like``'s device and dtype (or ``dtype``),
+        reallocated only when one of them or the shape changes.
 
         ``shape`` is (n, batch, width) for activations, or ``flat``'s shape (batch size 0).
         """
+        dtype = like.dtype if dtype is None else dtype
         key = (kind, layer, shape[1] if len(shape) == 3 else 0)  # noqa: PLR2004 - (n, batch, width)
         buf = self._workspace.get(key)
-        if buf is None or buf.shape != shape or buf.device != like.device or buf.dtype != like.dtype:
-            buf = self._workspace[key] = torch.empty(shape, dtype=like.dtype, device=like.device)
+        if buf is None or buf.shape != shape or buf.device != like.device or buf.dtype != dtype:
+            buf = self._workspace[key] = torch.empty(shape, dtype=dtype, device=like.device)
         return buf
 
     def _views(self, t: torch.Tensor) -> list[tuple[torch.Tensor, torch.Tensor]]:
-        out = []
-        for w_off, w_shape, b_off, b_shape in self._spans:
-            w = t[w_off : w_off + math.prod(w_shape)].view(w_shape)
-            b = t[b_off : b_off + math.prod(b_shape)].view(b_shape)
-            out.append((w, b))
-        return out
+        """(weight, bias) views per layer of a tensor laid out as ``flat``.
+
+        Cached by storage: an update slices ~75 views (~0.2 ms), always of the same few tensors
+        (``flat``, its gradient, their compute-dtype copies). A cached view keeps its storage alive,
+        so an address is not reused while cached; the cache is small and bounded. A tensor that
+        requires grad (autograd references in tests) is sliced afresh: a cached view would carry
+        the autograd state of the call that made it.
+        """
+        if t.requires_grad:
+            return self._slice(t)
+        key = (t.data_ptr(), t.dtype, t.device)
+        views = self._view_cache.get(key)
+        if views is None:
+            if len(self._view_cache) >= 8:  # noqa: PLR2004 - flat, grad and copies, after a device move at most
+                self._view_cache.clear()
+            views = self._view_cache[key] = self._slice(t)
+        return views
+
+    def _slice(self, t: torch.Tensor) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        return [
+            (t[w_off : w_off + math.prod(w_shape)].view(w_shape), t[b_off : b_off + math.prod(b_shape)].view(b_shape))
+            for w_off, w_shape, b_off, b_shape in self._spans
+        ]
 
     def layers(self) -> list[tuple[torch.Tensor, torch.Tensor]]:
         """(weight (n, in, out), bias (n, 1, out)) views of ``flat`` per layer."""
@@ -224,7 +250,8 @@ class StackedMLP(nn.Module):
         with torch.no_grad():
             flat = self.flat
             if reuse and self.compute_dtype != flat.dtype:
-                flat = flat.to(self.compute_dtype)  # one cast for all layers
+                # one cast for all layers, into a kept buffer (so its layer views stay cached)
+                flat = self._buffer("compute_flat", 0, tuple(flat.shape), flat, self.compute_dtype).copy_(flat)
                 x = x.to(self.compute_dtype)
             if reuse:
                 self._workspace[_COMPUTE_FLAT] = flat
@@ -236,7 +263,7 @@ class StackedMLP(nn.Module):
             for i, (w, b) in enumerate(layers):
                 inputs.append(h)
                 out = self._buffer("forward", i, (self.n, rows, w.shape[2]), flat) if reuse else None
-                h = torch.baddbmm(b, h, w, out=out)
+                h = torch.bmm(h, w, out=out).add_(b)
                 if i < last:
                     h = torch.relu_(h)
             return h.float(), inputs
@@ -302,10 +329,10 @@ class SacDiscrete:
         self.critic_target.requires_grad_(False)
         self.log_alpha = torch.tensor(math.log(cfg.initial_alpha), device=self.device)
         self.target_entropy = cfg.target_entropy_scale * math.log(n_actions)
+        # One Adam for all three (they share lr): one step call and one fused kernel per update; the
+        # step's Python side costs as much as a 256-wide layer here.
         fused = self.device.type in ("cpu", "cuda")
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr, fused=fused)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr, fused=fused)
-        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.lr)
+        self.optimizer = torch.optim.Adam([self.actor.flat, self.critic.flat, self.log_alpha], lr=cfg.lr, fused=fused)
         self.sample_gen = torch.Generator(device=self.device).manual_seed(self.seed + 1)
         self.num_updates = 0
 
@@ -356,7 +383,6 @@ class SacDiscrete:
             qf_losses = td.square().mean(1)  # (2,); qf_loss = qf1_loss + qf2_loss
             grad_q = torch.zeros_like(q).scatter_(2, index, (td * (2.0 / n)).unsqueeze(-1))
             self.critic.backward(grad_q, q_inputs)
-            self.critic_opt.step()
 
             # actor step: L = E_s Σ_a π(a|s) (α log π(a|s) − min_i Q_i(s, a)) with c = α log π − Q,
             # dL/dlogits = π ⊙ (c − Σ_a π c) / B (the α-term's own gradient sums to zero).
@@ -366,14 +392,15 @@ class SacDiscrete:
             per_state = (probs * c).sum(-1, keepdim=True)
             actor_loss = per_state.mean()
             self.actor.backward((probs * (c - per_state) * (1.0 / n)).unsqueeze(0), a_inputs)
-            self.actor_opt.step()
 
             # temperature step: J(log α) = α (H(π) − H̄), so dJ/dlog α = α (H − H̄)
             entropy = -(probs * logp).sum(-1).mean()
             alpha_loss = alpha * (entropy - self.target_entropy)
             if self.config.autotune:
                 self.log_alpha.grad = alpha_loss.reshape(())
-                self.alpha_opt.step()
+            # The actor's gradient used Q(s, ·) and α from before this step, so stepping the critics,
+            # the actor and α together is the same as stepping them one after another.
+            self.optimizer.step()
 
             self.num_updates += 1
             if self.num_updates % self.config.target_update_interval == 0:
@@ -426,9 +453,7 @@ class SacDiscrete:
             "critic": self.critic.state_dict(),
             "critic_target": self.critic_target.state_dict(),
             "log_alpha": self.log_alpha.detach().cpu(),
-            "actor_opt": self.actor_opt.state_dict(),
-            "critic_opt": self.critic_opt.state_dict(),
-            "alpha_opt": self.alpha_opt.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
             "sample_gen": self.sample_gen.get_state(),
         }
 
@@ -478,8 +503,8 @@ class SacDiscrete:
             raise CheckpointError(msg) from err
         try:
             a = state["agent"]
-            if a["format"] != CHECKPOINT_FORMAT:
-                msg = f"{path}: checkpoint format {a['format']!r}, expected {CHECKPOINT_FORMAT!r}"
+            if a["format"] not in CHECKPOINT_FORMATS_READ:
+                msg = f"{path}: checkpoint format {a['format']!r}, expected one of {list(CHECKPOINT_FORMATS_READ)}"
                 raise CheckpointError(msg)
             cfg_values = dict(a["config"])
             if device is not None:
@@ -491,9 +516,7 @@ class SacDiscrete:
             agent.critic_target.load_state_dict(a["critic_target"])
             with torch.no_grad():
                 agent.log_alpha.copy_(a["log_alpha"])
-            agent.actor_opt.load_state_dict(a["actor_opt"])
-            agent.critic_opt.load_state_dict(a["critic_opt"])
-            agent.alpha_opt.load_state_dict(a["alpha_opt"])
+            agent.optimizer.load_state_dict(a["optimizer"] if "optimizer" in a else _merged_v1_optimizers(a))
             if agent.device.type == "cpu":
                 agent.sample_gen.set_state(a["sample_gen"])
             agent.num_updates = int(a["num_updates"])
@@ -510,6 +533,15 @@ class SacDiscrete:
             msg = f"{path}: malformed checkpoint: {err!r}"
             raise CheckpointError(msg) from err
         return agent, replay, extra
+
+
+def _merged_v1_optimizers(agent_state: dict[str, Any]) -> dict[str, Any]:
+    """A v1 checkpoint's three Adam states (actor, critic, temperature: one parameter each) as the
+    state of the one optimizer over (actor, critic, log α) that v2 keeps."""
+    parts = [agent_state["actor_opt"], agent_state["critic_opt"], agent_state["alpha_opt"]]
+    group = {**parts[0]["param_groups"][0], "params": [0, 1, 2]}
+    state = {i: part["state"][0] for i, part in enumerate(parts) if 0 in part["state"]}
+    return {"state": state, "param_groups": [group]}
 
 
 _METRIC_KEYS = (

@@ -217,6 +217,26 @@ def test_checkpoint_roundtrip_resumes_identically(tmp_path: Path) -> None:
     assert loaded.predict(np.zeros(4)) == agent.predict(np.zeros(4))
 
 
+V1_CHECKPOINT = Path(__file__).parent / "checkpoints" / "sac_discrete_v1.pt"
+"""Written by the v1 code (three Adam optimizers): 4 obs, 3 skills, hidden (16,), 5 updates."""
+
+
+def test_v1_checkpoint_loads_into_the_one_optimizer() -> None:
+    v1 = torch.load(V1_CHECKPOINT, weights_only=True)["agent"]
+    assert v1["format"] == "sas_ros.sac_discrete/v1"
+    agent, _ = SacDiscrete.load(V1_CHECKPOINT)
+    assert agent.num_updates == 5
+    state = agent.optimizer.state_dict()["state"]
+    for index, name in enumerate(("actor_opt", "critic_opt", "alpha_opt")):
+        old = v1[name]["state"][0]
+        for key in ("step", "exp_avg", "exp_avg_sq"):
+            torch.testing.assert_close(state[index][key], old[key], rtol=0, atol=0)
+    before = agent.actor.flat.clone()
+    agent.update(_filled_buffer(4, 3).sample(8))
+    assert not torch.equal(agent.actor.flat, before)
+    assert float(agent.optimizer.state_dict()["state"][2]["step"]) == 6  # noqa: PLR2004 - the temperature stepped too
+
+
 def test_checkpoint_without_replay(tmp_path: Path) -> None:
     SacDiscrete(4, 3, SMALL).save(tmp_path / "c.pt")
     agent, buf = SacDiscrete.load(tmp_path / "c.pt")
