@@ -265,7 +265,7 @@ class StackedMLP(nn.Module):
                 out = self._buffer("forward", i, (self.n, rows, w.shape[2]), flat) if reuse else None
                 h = torch.bmm(h, w, out=out).add_(b)
                 if i < last:
-                    h = torch.relu_(h)
+                    h = h.clamp_min_(0.0)  # relu_, without its extra dispatch
             return h.float(), inputs
 
     def backward(self, grad_out: torch.Tensor, inputs: list[torch.Tensor]) -> None:
@@ -372,9 +372,11 @@ class SacDiscrete:
             # critic step: y = r + d · Σ_a π(a|s') (min_i Q̄_i(s', a) − α log π(a|s'))
             # one actor pass over [obs; next_obs]: the obs half is reused by the actor step below
             logits, a_inputs = self.actor.forward_train(torch.cat([obs, next_obs]))
-            next_logp = torch.log_softmax(logits[0, n:], dim=-1)
+            logp_both = torch.log_softmax(logits[0], dim=-1)
+            probs_both = logp_both.exp()
+            next_logp, logp = logp_both[n:], logp_both[:n]
             q_next = self.critic_target.forward_train(next_obs)[0].amin(0)
-            v_next = (next_logp.exp() * (q_next - alpha * next_logp)).sum(-1)
+            v_next = (probs_both[n:] * (q_next - alpha * next_logp)).sum(-1)
             y = reward + discount * v_next
             q, q_inputs = self.critic.forward_train(obs)  # (2, B, A)
             index = action.view(1, -1, 1).expand(2, -1, 1)
@@ -386,8 +388,7 @@ class SacDiscrete:
 
             # actor step: L = E_s Σ_a π(a|s) (α log π(a|s) − min_i Q_i(s, a)) with c = α log π − Q,
             # dL/dlogits = π ⊙ (c − Σ_a π c) / B (the α-term's own gradient sums to zero).
-            logp = torch.log_softmax(logits[0, :n], dim=-1)
-            probs = logp.exp()
+            probs = probs_both[:n]
             c = alpha * logp - q.amin(0)
             per_state = (probs * c).sum(-1, keepdim=True)
             actor_loss = per_state.mean()
