@@ -1,6 +1,6 @@
 """Learning benchmark (issue 6, item 6): update rate, env-steps/s with learning, decision latency.
 
-Run: ``.venv/bin/python bench/learning.py`` (about 3 minutes on 2 cores). All figures come from one
+Run: ``.venv/bin/python bench/learning.py`` (about 1.5 minutes on 2 cores). All figures come from one
 run on one machine; rates are medians over interleaved rounds so that background load hits both
 sides of each comparison alike. The last line printed is one JSON object.
 
