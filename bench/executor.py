@@ -14,14 +14,20 @@ headless only, about 1.5 minutes). The last line printed is one JSON object. Eve
    same vocabulary, same seeded random policy: ``lockstep_batch_steps_per_s``. Then with the
    bridge's ``state_batch`` as well (a skill's states in one ``task/state_batch`` message):
    ``lockstep_state_batch_steps_per_s``. For each, the CPU time each node process used per
-   primitive step over the window (``*_cpu_us_per_step``).
+   primitive step over the window (``*_cpu_us_per_step``). The ``skill_status`` monitor in this
+   process spins in the EventsExecutor, as the nodes do (``--monitor-executor single`` for the
+   figures before 2026-12-13 06:00: a SingleThreadedExecutor monitor took ~10 % off the graph).
 2. Real time: ``sim_bridge`` in ``realtime`` mode (physics at 100 Hz holding the last command) and
    ``skill_executor`` in ``timer`` mode at 100 Hz, then at 500 Hz, for ``--rt-s`` seconds each,
    ``on_new_skill: queue`` kept fed with random skill ids so the stream never idles. This process
    stamps every ``command`` on arrival (steady clock, its own thread spinning): period error
    ``|Δt − 1/f|`` p50/p99 and missed ticks (a gap of n periods counts n − 1). Each rate runs once
    with normal scheduling and once with ``thread_priority`` (SCHED_FIFO, ``--priority``).
-3. Controls, because the 2 cores may be shared: a bare Python loop sleeping to absolute deadlines at
+3. The floor of lockstep through DDS: an Int32 passed around a ring of three processes (this one
+   and two relays) spinning the nodes' EventsExecutor and doing nothing else (``--ring-trips``
+   round trips). One headless skill plus one ring round trip bounds what any three-process
+   lockstep graph could reach here: ``lockstep_floor_steps_per_s``.
+4. Controls, because the 2 cores may be shared: a bare Python loop sleeping to absolute deadlines at
    each rate (``--control-s``), the floor any Python timer could reach at that moment, and the CPU
    pressure (``/proc/pressure/cpu`` "some" avg10, %) at the start of each phase.
 """
@@ -54,6 +60,8 @@ def _args() -> argparse.Namespace:
     parser.add_argument("--skip-rt", action="store_true", help="lockstep and headless only")
     parser.add_argument("--variants", nargs="+", choices=list(LOCKSTEP_VARIANTS), default=list(LOCKSTEP_VARIANTS),
                         help="lockstep variants to run")
+    parser.add_argument("--ring-trips", type=int, default=3000, help="round trips of the DDS ring (0: skip)")
+    parser.add_argument("--relay", type=int, help=argparse.SUPPRESS)  # internal: run one ring relay
     parser.add_argument("--monitor-executor", choices=("events", "single"), default="events",
                         help="executor of this process's skill_status monitor")
     parser.add_argument("--priority", type=int, default=50, help="SCHED_FIFO priority of the second runs (0: skip)")
@@ -90,14 +98,17 @@ def headless(vocab_path: Path, steps: int, seed: int = 0) -> dict[str, float]:
     episodes = 0
     start = time.perf_counter()
     env.reset(seed=seed, options=reset_options(task))
+    skills = 0
     while env.primitive_steps_total < steps:
         _, _, terminated, truncated, _ = env.step(int(rng.integers(len(vocab))))
+        skills += 1
         if terminated or truncated:
             episodes += 1
             env.reset(options=reset_options(task))
     seconds = time.perf_counter() - start
     env.close()
-    return {"steps_per_s": env.primitive_steps_total / seconds, "episodes": episodes}
+    return {"steps_per_s": env.primitive_steps_total / seconds, "episodes": episodes,
+            "mean_skill_length": env.primitive_steps_total / skills}
 
 
 LOCKSTEP_VARIANTS: dict[str, tuple[dict[str, bool], dict[str, bool]]] = {
@@ -144,6 +155,75 @@ def lockstep(vocab_path: Path, log_dir: Path, window_s: float, warmup_s: float =
         skills = sum(1 for t, _ in statuses if t0 <= t < t1)
     cpu = {proc.executable: round((b - a) / max(steps, 1) * 1e6, 1) for proc, a, b in zip(procs, cpu0, cpu1, strict=True)}
     return {"steps_per_s": steps / (t1 - t0), "skills_per_s": skills / (t1 - t0), "cpu_us_per_step": cpu}
+
+
+RING_SIZE = 3
+"""Processes in the DDS ring: as many as the lockstep graph has on its critical path."""
+
+
+def ring_relay(index: int) -> None:
+    """One relay of :func:`dds_ring`, in its own process: republish every Int32 from ring<i> on ring<i+1>."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from std_msgs.msg import Int32
+
+    from sas_ros.nodes.common import STREAM_QOS, make_executor
+
+    rclpy.init()
+    node = rclpy.create_node(f"bench_ring_relay{index}")
+    publisher = node.create_publisher(Int32, f"ring{(index + 1) % RING_SIZE}", STREAM_QOS)
+    node.create_subscription(Int32, f"ring{index}", publisher.publish, STREAM_QOS)
+    executor = make_executor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def dds_ring(round_trips: int, warmup: int = 200) -> dict[str, float]:
+    """The floor of the lockstep graph: an Int32 passed around three processes (this one and two
+    relays), each spinning the nodes' EventsExecutor and doing nothing else; µs per round trip."""
+    import signal
+    import subprocess
+
+    from std_msgs.msg import Int32
+
+    from ros_harness import spin_until, test_node
+    from sas_ros.nodes.common import STREAM_QOS
+    from sas_ros.ros_env import apply_network_defaults
+
+    env = apply_network_defaults(dict(os.environ))
+    relays = [subprocess.Popen([sys.executable, __file__, "--relay", str(i)], env=env)  # noqa: S603
+              for i in range(1, RING_SIZE)]
+    try:
+        with test_node("bench_ring0", "events") as node:
+            publisher = node.create_publisher(Int32, "ring1", STREAM_QOS)
+            arrivals: list[float] = []
+
+            def on_message(msg: Int32) -> None:
+                arrivals.append(time.perf_counter())
+                if len(arrivals) < warmup + round_trips:
+                    publisher.publish(msg)
+
+            node.create_subscription(Int32, "ring0", on_message, STREAM_QOS)
+            spin_until(node, lambda: node.count_subscribers("ring1") > 0 and node.count_publishers("ring0") > 0
+                       and node.count_subscribers("ring2") > 0, 60.0, "the ring relays")
+            time.sleep(1.0)  # let every reader and writer of the ring match, not only discovery
+            publisher.publish(Int32(data=0))
+            spin_until(node, lambda: len(arrivals) >= warmup + round_trips, 120.0, "the ring round trips")
+    finally:
+        for relay in relays:
+            relay.send_signal(signal.SIGINT)
+        for relay in relays:
+            relay.wait(timeout=20)
+    seconds = arrivals[-1] - arrivals[warmup - 1]
+    return {"round_trip_us": seconds / round_trips * 1e6}
 
 
 def cpu_pressure() -> float | None:
@@ -245,6 +325,9 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
 
 def main() -> None:
     args = _args()
+    if args.relay is not None:  # a ring relay process: its environment comes from the parent
+        ring_relay(args.relay)
+        return
     os.environ["ROS_DOMAIN_ID"] = str(args.domain)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     from sas_ros.ros_env import apply_network_defaults
@@ -262,6 +345,16 @@ def main() -> None:
         head = headless(vocab_path, args.headless_steps)
         print(f"headless: {head['steps_per_s']:.0f} primitive steps/s", flush=True)  # noqa: T201
         result["headless_steps_per_s"] = round(head["steps_per_s"])
+        if args.ring_trips:
+            result["cpu_pressure_ring_pct"] = cpu_pressure()
+            ring = dds_ring(args.ring_trips)
+            skill_ms = 1e3 * head["mean_skill_length"] / head["steps_per_s"]
+            floor = head["mean_skill_length"] / (skill_ms / 1e3 + ring["round_trip_us"] / 1e6)
+            print(f"DDS ring of {RING_SIZE} processes: {ring['round_trip_us']:.0f} us per round trip; "  # noqa: T201
+                  f"with a headless skill ({skill_ms:.2f} ms) that bounds lockstep at {floor:.0f} steps/s", flush=True)
+            result["ring_round_trip_us"] = round(ring["round_trip_us"], 1)
+            result["lockstep_floor_steps_per_s"] = round(floor)
+            result["headless_over_lockstep_floor"] = round(head["steps_per_s"] / floor, 2)
         result["monitor_executor"] = args.monitor_executor
         for name in args.variants:
             if name != "lockstep":
