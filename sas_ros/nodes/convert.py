@@ -33,13 +33,9 @@ def to_float64_array(data: FloatArray, fields: Fields) -> Float64MultiArray:
     msg = Float64MultiArray()
     msg.layout.dim = [MultiArrayDimension(label=label, size=size, stride=size) for label, size in fields]
     msg.layout.data_offset = 0
-    msg.data = float64_values(data)
+    # the array.array a float64[] field holds, from bytes: a list would be converted value by value
+    msg.data = array.array("d", np.ascontiguousarray(data, dtype=np.float64).tobytes())
     return msg
-
-
-def float64_values(data: FloatArray) -> array.array[float]:
-    """``data`` as the array.array a float64[] message field holds (a list would be copied value by value)."""
-    return array.array("d", np.ascontiguousarray(data, dtype=np.float64).tobytes())
 
 
 def fields_from(msg: Float64MultiArray) -> tuple[FloatArray, Fields]:

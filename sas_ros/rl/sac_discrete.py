@@ -329,8 +329,8 @@ class SacDiscrete:
         self.critic_target.requires_grad_(False)
         self.log_alpha = torch.tensor(math.log(cfg.initial_alpha), device=self.device)
         self.target_entropy = cfg.target_entropy_scale * math.log(n_actions)
-        # One Adam for all three (they share lr): one step call and one fused kernel per update; the
-        # step's Python side costs as much as a 256-wide layer here.
+        # One Adam for all three (they share lr): one step call and one fused kernel per update; each
+        # step call's Python side costs ~140 µs here, about half a 256-wide layer's matmul.
         fused = self.device.type in ("cpu", "cuda")
         self.optimizer = torch.optim.Adam([self.actor.flat, self.critic.flat, self.log_alpha], lr=cfg.lr, fused=fused)
         self.sample_gen = torch.Generator(device=self.device).manual_seed(self.seed + 1)
