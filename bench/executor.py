@@ -163,27 +163,18 @@ RING_SIZE = 3
 
 def ring_relay(index: int) -> None:
     """One relay of :func:`dds_ring`, in its own process: republish every Int32 from ring<i> on ring<i+1>."""
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.node import Node
     from std_msgs.msg import Int32
 
-    from sas_ros.nodes.common import STREAM_QOS, make_executor
+    from sas_ros.nodes.common import STREAM_QOS, run_node
 
-    rclpy.init()
-    node = rclpy.create_node(f"bench_ring_relay{index}")
-    publisher = node.create_publisher(Int32, f"ring{(index + 1) % RING_SIZE}", STREAM_QOS)
-    node.create_subscription(Int32, f"ring{index}", publisher.publish, STREAM_QOS)
-    executor = make_executor()
-    executor.add_node(node)
-    try:
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
+    def relay() -> Node:
+        node = Node(f"bench_ring_relay{index}")
+        publisher = node.create_publisher(Int32, f"ring{(index + 1) % RING_SIZE}", STREAM_QOS)
+        node.create_subscription(Int32, f"ring{index}", publisher.publish, STREAM_QOS)
+        return node
+
+    run_node(relay, [sys.argv[0]])  # the nodes' own lifecycle: their executor, SIGINT handling, shutdown
 
 
 def dds_ring(round_trips: int, warmup: int = 200) -> dict[str, float]:
@@ -348,10 +339,11 @@ def main() -> None:
         if args.ring_trips:
             result["cpu_pressure_ring_pct"] = cpu_pressure()
             ring = dds_ring(args.ring_trips)
-            skill_ms = 1e3 * head["mean_skill_length"] / head["steps_per_s"]
-            floor = head["mean_skill_length"] / (skill_ms / 1e3 + ring["round_trip_us"] / 1e6)
+            skill_s = head["mean_skill_length"] / head["steps_per_s"]
+            floor = head["mean_skill_length"] / (skill_s + ring["round_trip_us"] / 1e6)
             print(f"DDS ring of {RING_SIZE} processes: {ring['round_trip_us']:.0f} us per round trip; "  # noqa: T201
-                  f"with a headless skill ({skill_ms:.2f} ms) that bounds lockstep at {floor:.0f} steps/s", flush=True)
+                  f"with a headless skill ({skill_s * 1e3:.2f} ms) that bounds lockstep at {floor:.0f} steps/s",
+                  flush=True)
             result["ring_round_trip_us"] = round(ring["round_trip_us"], 1)
             result["lockstep_floor_steps_per_s"] = round(floor)
             result["headless_over_lockstep_floor"] = round(head["steps_per_s"] / floor, 2)
