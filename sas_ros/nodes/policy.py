@@ -114,6 +114,7 @@ class Policy(Node):
     def _on_state(self, state: TaskState) -> None:
         previous, self.last_state = self.last_state, state
         pending = self.pending
+        finished: SkillTransition | None = None
         if pending is not None:
             start = pending.state
             if (state.episode, state.step) == (start.episode, start.step):
@@ -126,24 +127,26 @@ class Policy(Node):
                 pending.rewards.append(state.reward)
                 self.env_steps += 1
                 if len(pending.rewards) >= pending.length or state.done:
-                    self._complete(pending, state)
+                    self.pending = None
+                    finished = self._transition(pending, state) if self.params.publish_transitions else None
         if state.done:
             self._end_episode(state)
         elif self.pending is None:
             self._decide(state)
+        if finished is not None:
+            # after the decision: in lockstep the whole graph waits for the skill id, the learner does not
+            self.transition_pub.publish(transition_msg(finished))
 
-    def _complete(self, pending: _Decision, state: TaskState) -> None:
-        self.pending = None
-        if self.params.publish_transitions:
-            transition = SkillTransition(
-                obs=pending.state.observation,
-                skill=pending.skill,
-                terminated=state.terminated,
-                truncated=state.truncated and not state.terminated,
-                next_obs=state.observation,
-                rewards=np.asarray(pending.rewards),
-            )
-            self.transition_pub.publish(transition_msg(transition))
+    @staticmethod
+    def _transition(pending: _Decision, state: TaskState) -> SkillTransition:
+        return SkillTransition(
+            obs=pending.state.observation,
+            skill=pending.skill,
+            terminated=state.terminated,
+            truncated=state.truncated and not state.terminated,
+            next_obs=state.observation,
+            rewards=np.asarray(pending.rewards),
+        )
 
     def _end_episode(self, state: TaskState) -> None:
         self.pending = None

@@ -295,7 +295,7 @@ class SimBridge(Node):
         """Re-judge the sparse reward and termination with ``success_radius`` instead of the env's 0.45."""
         obs = state.observation
         reached = bool(np.linalg.norm(obs[-4:-2] - obs[-2:]) <= self.params.success_radius)
-        state = dataclasses.replace(state, reward=float(reached), terminated=reached, success=reached)
+        state = state._replace(reward=float(reached), terminated=reached, success=reached)
         self.sim.state = state  # the sim refuses to step on only once *this* state is done
         return state
 

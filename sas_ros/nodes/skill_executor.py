@@ -101,6 +101,9 @@ class SkillExecutor(Node):
         super().__init__("skill_executor")
         self.params = declare_params(self, SkillExecutorParams)
         self.vocab: Vocabulary | None = None
+        self.batch_msgs: dict[int, tuple[Float64MultiArray, np.ndarray]] = {}
+        """lockstep_batch: each skill's command_batch message, clamped, and its last command (built once:
+        a skill id is on the lockstep critical path); emptied when the vocabulary or the clamps change."""
         self.skill_sub = None
         self.create_subscription(String, "/skill_vocabulary", self._on_vocabulary, LATCHED_QOS)
         self.command_pub = self.create_publisher(Float64MultiArray, "command", STREAM_QOS)
@@ -123,8 +126,10 @@ class SkillExecutor(Node):
         self.last_command_ns = self.get_clock().now().nanoseconds
         self.skills_executed = 0
         self.unknown_ids = 0
-        # One command message, its layout built once: only ``data`` changes from action to action.
+        # One command and one status message, their layouts built once: only ``data`` changes from action to action.
         self.command_msg = Float64MultiArray()
+        self.status_msg = Int32MultiArray()
+        self.status_msg.layout.dim = [MultiArrayDimension(label=label, size=1, stride=1) for label in STATUS_FIELDS]
         self.command_dim: int | None = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.use_sim_time = bool(self.get_parameter("use_sim_time").value)
@@ -161,6 +166,7 @@ class SkillExecutor(Node):
             self.params = dataclasses.replace(self.params, **values)
         except (ConfigError, TypeError, ValueError) as err:
             return SetParametersResult(successful=False, reason=str(err))
+        self.batch_msgs.clear()
         return SetParametersResult(successful=True)
 
     def _on_sim_time_check(self) -> None:
@@ -177,6 +183,7 @@ class SkillExecutor(Node):
 
     def _set_vocabulary(self, vocab: Vocabulary) -> None:
         self.vocab = vocab
+        self.batch_msgs.clear()
         if self.skill_sub is None:
             # Subscribed only now that ids mean something: a policy waiting for its subscribers
             # then makes no choice this executor would have to drop. Created after task/state,
@@ -358,9 +365,14 @@ class SkillExecutor(Node):
     def _publish_batch(self, running: _Running) -> None:
         """The whole skill, clamped, for the state it was issued in."""
         assert self.batch_pub is not None and running.issued_at is not None
-        commands = self._clamp(running.actions)
-        self.batch_pub.publish(command_batch_msg(CommandBatch(*running.issued_at, commands)))
-        self._sent(commands[-1])
+        cached = self.batch_msgs.get(running.skill)
+        if cached is None:
+            commands = self._clamp(running.actions)
+            cached = self.batch_msgs[running.skill] = (command_batch_msg(CommandBatch(0, 0, commands)), commands[-1])
+        msg, last_command = cached
+        msg.data[0], msg.data[1] = running.issued_at  # the CommandBatch record's episode and step
+        self.batch_pub.publish(msg)
+        self._sent(last_command)
 
     def _sent(self, command: np.ndarray) -> None:
         self.outstanding = self.params.mode == "lockstep"
@@ -372,8 +384,7 @@ class SkillExecutor(Node):
         assert running is not None
         self.running = None
         self.skills_executed += 1
-        status = Int32MultiArray()
-        status.layout.dim = [MultiArrayDimension(label=label, size=1, stride=1) for label in STATUS_FIELDS]
+        status = self.status_msg
         status.data = [running.skill, running.sent, len(running.actions), int(interrupted)]
         self.status_pub.publish(status)
 
