@@ -115,13 +115,18 @@ class TaskState(NamedTuple):
         return self.terminated or self.truncated
 
 
+HEADER_SIZE = len(TASK_STATE_HEADER)
+assert TaskState._fields[:HEADER_SIZE] == TASK_STATE_HEADER  # a state's first fields are its header, in order
+
+
 def pack_state_batch(states: list[TaskState]) -> tuple[FloatArray, Fields]:
     """Several states as one record, field by field: ``episode`` (n values), ``step`` (n), ...,
     ``observation`` (n x D, row-major). The same field names as one state, each n times longer."""
-    header = np.array([[s.episode, s.step, s.reward, s.terminated, s.truncated, s.success] for s in states],
-                      dtype=np.float64)
-    observations = np.stack([s.observation for s in states])
-    return fields_of({**{name: header[:, i] for i, name in enumerate(TASK_STATE_HEADER)}, "observation": observations})
+    # built directly, not through fields_of: the bridge packs one per skill on the lockstep critical path
+    header = np.array([state[:HEADER_SIZE] for state in states], dtype=np.float64)
+    observations = np.concatenate([state.observation for state in states])
+    fields = [*((name, len(states)) for name in TASK_STATE_HEADER), ("observation", observations.size)]
+    return np.concatenate([header.T.ravel(), observations]), fields
 
 
 def unpack_state_batch(data: FloatArray, fields: Fields) -> list[TaskState]:

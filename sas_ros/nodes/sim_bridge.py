@@ -313,13 +313,12 @@ class SimBridge(Node):
         self.joints_listened = self.joint_pub.get_subscription_count() > 0
 
     def _publish(self) -> None:
-        stamp = self.sim.sim_time_ns
         if self.clock_listened:
-            self.clock_pub.publish(Clock(clock=time_msg(stamp)))  # type: ignore[union-attr]
+            self.clock_pub.publish(Clock(clock=time_msg(self.sim.sim_time_ns)))  # type: ignore[union-attr]
         if self.joints_listened:
             joints = self.sim.joints()
             self.joint_pub.publish(
-                joint_state_msg(stamp, joints.names, joints.position, joints.velocity, joints.effort),
+                joint_state_msg(self.sim.sim_time_ns, joints.names, joints.position, joints.velocity, joints.effort),
             )
         state = self.sim.state
         self.idle_since_ns = time.monotonic_ns()
