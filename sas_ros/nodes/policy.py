@@ -75,6 +75,7 @@ class Policy(Node):
                 raise ConfigError(msg)
             self.policy = SkillPolicy.from_weights(path.read_bytes())
         self.skill_pub = self.create_publisher(Int32, "skill_id", STREAM_QOS)
+        self.skill_msg = Int32()
         # Relative: each rollout worker's transitions are on its own namespace's topic.
         self.transition_pub = self.create_publisher(Float64MultiArray, "transitions", STREAM_QOS)
         self.create_subscription(String, "/skill_vocabulary", self._on_vocabulary, LATCHED_QOS)
@@ -117,13 +118,14 @@ class Policy(Node):
         finished: SkillTransition | None = None
         if pending is not None:
             start = pending.state
-            if (state.episode, state.step) == (start.episode, start.step):
-                self.skill_pub.publish(Int32(data=pending.skill))  # repeated state: our choice was lost
+            # (field by field, not as tuples: this runs for every primitive step)
+            if state.step == start.step and state.episode == start.episode:
+                self._publish_skill(pending.skill)  # repeated state: our choice was lost
                 return
             if state.episode != start.episode:
                 self.get_logger().warning(f"episode {start.episode} ended unseen; its last skill is dropped")
                 self.pending = None
-            elif previous is None or (state.episode, state.step) != (previous.episode, previous.step):
+            elif previous is None or state.step != previous.step or state.episode != previous.episode:
                 pending.rewards.append(state.reward)
                 self.env_steps += 1
                 if len(pending.rewards) >= pending.length or state.done:
@@ -176,7 +178,11 @@ class Policy(Node):
             skill = int(self.rng.integers(len(self.vocab)))
         self.pending = _Decision(state, skill, len(self.vocab.skills[skill].actions))
         self.decisions += 1
-        self.skill_pub.publish(Int32(data=skill))
+        self._publish_skill(skill)
+
+    def _publish_skill(self, skill: int) -> None:
+        self.skill_msg.data = skill  # one message, reused: in lockstep the graph waits for it
+        self.skill_pub.publish(self.skill_msg)
 
     def _behind_learner(self) -> bool:
         """Pacing (updates_per_decision > 0): the next decision needs weights the learner has not sent yet.
