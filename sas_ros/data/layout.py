@@ -100,6 +100,9 @@ class TaskState(NamedTuple):
     @classmethod
     def unpack(cls, data: FloatArray, fields: Fields) -> TaskState:
         parts = split_fields(data, fields, (*TASK_STATE_HEADER, "observation"), TASK_STATE_TOPIC)
+        if not np.isfinite(np.asarray(data[:HEADER_SIZE], dtype=np.float64)).all():
+            msg = f"{TASK_STATE_TOPIC}: non-finite values in the header fields {list(TASK_STATE_HEADER)}"
+            raise LayoutError(msg)
         return cls(
             episode=int(parts["episode"][0]),
             step=int(parts["step"][0]),
@@ -138,13 +141,20 @@ def unpack_state_batch(data: FloatArray, fields: Fields) -> list[TaskState]:
         sizes = {name: len(part) for name, part in parts.items()}
         msg = f"{what}: every header field must hold the same number n >= 1 of values and observation n x D, got {sizes}"
         raise LayoutError(msg)
-    # Python scalars first: converting numpy scalars one by one costs more than the rest together.
-    header = np.stack([parts[name] for name in TASK_STATE_HEADER], axis=1).tolist()
-    observations = parts["observation"].reshape(n, -1)
-    return [
-        TaskState(int(episode), int(step), reward, bool(terminated), bool(truncated), bool(success), observations[i])
-        for i, (episode, step, reward, terminated, truncated, success) in enumerate(header)
-    ]
+    header = data[: HEADER_SIZE * n]
+    if not np.isfinite(header).all():
+        msg = f"{what}: non-finite values in the header fields {list(TASK_STATE_HEADER)}"
+        raise LayoutError(msg)
+    # Each field converted as a whole to Python scalars: value by value costs twice the rest together
+    # (policy and executor unpack one batch per skill on the lockstep critical path).
+    columns = (
+        parts["episode"].astype(np.int64).tolist(),
+        parts["step"].astype(np.int64).tolist(),
+        parts["reward"].tolist(),
+        *(parts[name].astype(bool).tolist() for name in ("terminated", "truncated", "success")),
+        parts["observation"].reshape(n, -1),
+    )
+    return list(map(TaskState._make, zip(*columns, strict=True)))
 
 
 COMMAND_BATCH_FIELDS = ("episode", "step", "length", "actions")

@@ -55,3 +55,23 @@ def test_inconsistent_batches_are_rejected_naming_the_topic(sizes: list[int], me
 def test_wrong_fields_are_rejected() -> None:
     with pytest.raises(LayoutError, match=r"task/state_batch: fields \['states'\]"):
         unpack_state_batch(np.zeros(3), [("states", 3)])
+
+
+def test_unpacked_fields_are_python_ints_floats_and_bools() -> None:
+    for state in unpack_state_batch(*pack_state_batch(_states())):
+        assert [type(value) for value in state[:6]] == [int, int, float, bool, bool, bool]
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_a_non_finite_header_is_rejected_not_cast(bad: float) -> None:
+    data, fields = pack_state_batch(_states())
+    data[4] = bad  # the second state's step
+    with pytest.raises(LayoutError, match="task/state_batch: non-finite values in the header"):
+        unpack_state_batch(data, fields)
+
+
+def test_a_single_state_with_a_non_finite_header_is_rejected() -> None:
+    data, fields = _states()[0].pack()
+    data[0] = np.nan  # the episode
+    with pytest.raises(LayoutError, match="non-finite values in the header"):
+        TaskState.unpack(data, fields)
