@@ -9,7 +9,9 @@ headless only, about 1.5 minutes). The last line printed is one JSON object. Eve
    (joint_states and /clock published). Primitive steps/s is counted from ``skill_status`` (steps
    executed per finished skill) over a window after a warm-up. The same rollout without ROS — the
    plain gymnasium env wrapped in ``SkillEnv``, the same random policy — runs in this process, in
-   the same run, for the headless figure. Then the same graph again with the executor's
+   the same run, for the headless figure: before each variant and after the last, each variant's
+   ``headless_over_*`` taken against the mean of the runs just before and after it (the figure
+   drifts by up to 20 % within minutes here); ``headless_steps_per_s`` is their median. Then the same graph again with the executor's
    ``lockstep_batch`` (one ``command_batch`` per skill; the bridge still publishes every state),
    same vocabulary, same seeded random policy: ``lockstep_batch_steps_per_s``. Then with the
    bridge's ``state_batch`` as well (a skill's states in one ``task/state_batch`` message):
@@ -333,9 +335,12 @@ def main() -> None:
         vocab_path = tmp_path / "vocabulary.json"
         result["n_skills"] = build_vocab(vocab_path)
         result["cpu_pressure_lockstep_pct"] = cpu_pressure()
-        head = headless(vocab_path, args.headless_steps)
+        # Headless runs before each lockstep variant and after the last: on this VM the headless
+        # figure itself drifts by 20 % within minutes, so each variant is compared with the mean of
+        # the runs just before and after it, not with one run minutes away.
+        heads = [headless(vocab_path, args.headless_steps)]
+        head = heads[0]
         print(f"headless: {head['steps_per_s']:.0f} primitive steps/s", flush=True)  # noqa: T201
-        result["headless_steps_per_s"] = round(head["steps_per_s"])
         if args.ring_trips:
             result["cpu_pressure_ring_pct"] = cpu_pressure()
             ring = dds_ring(args.ring_trips)
@@ -352,14 +357,21 @@ def main() -> None:
             if name != "lockstep":
                 result[f"cpu_pressure_{name}_pct"] = cpu_pressure()
             lock = lockstep(vocab_path, tmp_path, args.lockstep_s, variant=name, monitor_executor=args.monitor_executor)
+            heads.append(headless(vocab_path, args.headless_steps))
+            adjacent = (heads[-2]["steps_per_s"] + heads[-1]["steps_per_s"]) / 2
             print(f"{name} over DDS: {lock['steps_per_s']:.0f} primitive steps/s, "  # noqa: T201
-                  f"{lock['skills_per_s']:.0f} skills/s, CPU us per step {lock['cpu_us_per_step']}", flush=True)
+                  f"{lock['skills_per_s']:.0f} skills/s, CPU us per step {lock['cpu_us_per_step']}; "
+                  f"headless just before and after: {heads[-2]['steps_per_s']:.0f}, {heads[-1]['steps_per_s']:.0f}",
+                  flush=True)
             result[f"{name}_steps_per_s"] = round(lock["steps_per_s"])
             result[f"{name}_skills_per_s"] = round(lock["skills_per_s"], 1)
-            result[f"headless_over_{name}"] = round(head["steps_per_s"] / lock["steps_per_s"], 2)
+            result[f"headless_around_{name}_steps_per_s"] = round(adjacent)
+            result[f"headless_over_{name}"] = round(adjacent / lock["steps_per_s"], 2)
             if name != "lockstep" and "lockstep_steps_per_s" in result:
                 result[f"{name}_over_lockstep"] = round(lock["steps_per_s"] / result["lockstep_steps_per_s"], 2)  # type: ignore[operator]
             result[f"{name}_cpu_us_per_step"] = lock["cpu_us_per_step"]
+        result["headless_steps_per_s"] = round(float(np.median([h["steps_per_s"] for h in heads])))
+        result["headless_runs_steps_per_s"] = [round(h["steps_per_s"]) for h in heads]
         if not args.skip_rt:
             for rate in args.rates:
                 key = f"rt{int(rate)}"
