@@ -11,11 +11,13 @@ headless only, about 1.5 minutes). The last line printed is one JSON object. Eve
    plain gymnasium env wrapped in ``SkillEnv``, the same random policy — runs in this process, in
    the same run, for the headless figure: before each variant and after the last, each variant's
    ``headless_over_*`` taken against the mean of the runs just before and after it (the figure
-   drifts by up to 20 % within minutes here); ``headless_steps_per_s`` is their median. Then the same graph again with the executor's
-   ``lockstep_batch`` (one ``command_batch`` per skill; the bridge still publishes every state),
+   drifts by up to 20 % within minutes here); ``headless_steps_per_s`` is their median. Then the
+   same graph again with the executor's ``lockstep_batch`` (one ``command_batch`` per skill; the bridge still publishes every state),
    same vocabulary, same seeded random policy: ``lockstep_batch_steps_per_s``. Then with the
    bridge's ``state_batch`` as well (a skill's states in one ``task/state_batch`` message):
-   ``lockstep_state_batch_steps_per_s``. For each, the CPU time each node process used per
+   ``lockstep_state_batch_steps_per_s``. Then that graph with its processes pinned as bringup's
+   ``cpus`` would (``PINNED_CPUS``: bridge and policy on CPU 0, executor on CPU 1):
+   ``lockstep_state_batch_pinned_steps_per_s``. For each, the CPU time each node process used per
    primitive step over the window (``*_cpu_us_per_step``). The ``skill_status`` monitor in this
    process spins in the EventsExecutor, as the nodes do (``--monitor-executor single`` for the
    figures before 2026-12-13 06:00: a SingleThreadedExecutor monitor took ~10 % off the graph).
@@ -113,12 +115,19 @@ def headless(vocab_path: Path, steps: int, seed: int = 0) -> dict[str, float]:
             "mean_skill_length": env.primitive_steps_total / skills}
 
 
-LOCKSTEP_VARIANTS: dict[str, tuple[dict[str, bool], dict[str, bool]]] = {
-    "lockstep": ({}, {}),
-    "lockstep_batch": ({"lockstep_batch": True}, {}),
-    "lockstep_state_batch": ({"lockstep_batch": True}, {"state_batch": True}),
+PINNED_CPUS = {"sim_bridge": (0,), "policy": (0,), "skill_executor": (1,)}
+"""The pinned variant: the bridge and the policy share CPU 0, the executor has CPU 1 (bringup's ``cpus``).
+
+On 2 cores this wakes the policy on the core the bridge has just finished on, and keeps the
+executor, which takes the same state batch at the same moment, from competing with the policy."""
+
+LOCKSTEP_VARIANTS: dict[str, tuple[dict[str, bool], dict[str, bool], dict[str, tuple[int, ...]]]] = {
+    "lockstep": ({}, {}, {}),
+    "lockstep_batch": ({"lockstep_batch": True}, {}, {}),
+    "lockstep_state_batch": ({"lockstep_batch": True}, {"state_batch": True}, {}),
+    "lockstep_state_batch_pinned": ({"lockstep_batch": True}, {"state_batch": True}, PINNED_CPUS),
 }
-"""Result key prefix: (skill_executor parameters, sim_bridge parameters) on top of the defaults."""
+"""Result key prefix: (skill_executor parameters, sim_bridge parameters, CPUs per node) on top of the defaults."""
 
 
 def lockstep(vocab_path: Path, log_dir: Path, window_s: float, warmup_s: float = 5.0, *,
@@ -129,7 +138,7 @@ def lockstep(vocab_path: Path, log_dir: Path, window_s: float, warmup_s: float =
     from ros_harness import NodeProcess, node_processes, spin_for, spin_until, test_node
     from sas_ros.nodes.common import STREAM_QOS
 
-    executor, bridge = LOCKSTEP_VARIANTS[variant]
+    executor, bridge, cpus = LOCKSTEP_VARIANTS[variant]
     tag = variant.removeprefix("lockstep")
     with test_node(f"bench_lockstep{tag}", monitor_executor) as node:
         statuses: list[tuple[float, int]] = []
@@ -138,10 +147,12 @@ def lockstep(vocab_path: Path, log_dir: Path, window_s: float, warmup_s: float =
         )
         vocab = str(vocab_path)
         with node_processes(
-            NodeProcess("sim_bridge", log_dir, params={"wait_for_subscribers": 2, **bridge}, name=f"sim_bridge{tag}"),
+            NodeProcess("sim_bridge", log_dir, params={"wait_for_subscribers": 2, **bridge}, name=f"sim_bridge{tag}",
+                        cpus=cpus.get("sim_bridge", ())),
             NodeProcess("skill_executor", log_dir, params={"vocabulary_file": vocab, **executor},
-                        name=f"skill_executor{tag}"),
-            NodeProcess("policy", log_dir, params={"vocabulary_file": vocab, "seed": 0}, name=f"policy{tag}"),
+                        name=f"skill_executor{tag}", cpus=cpus.get("skill_executor", ())),
+            NodeProcess("policy", log_dir, params={"vocabulary_file": vocab, "seed": 0}, name=f"policy{tag}",
+                        cpus=cpus.get("policy", ())),
         ) as procs:
             spin_until(node, lambda: len(statuses) > 0, 60.0, "the first skill_status")
             spin_for(node, warmup_s)

@@ -1,9 +1,13 @@
-"""Child-process hygiene shared by ``bringup`` and the experiments runner (Linux, ROS-free)."""
+"""Child-process hygiene shared by ``bringup``, the test harness and the experiments runner (Linux, ROS-free)."""
 
 from __future__ import annotations
 
 import ctypes
+import os
 import signal
+from collections.abc import Callable, Iterable
+
+from sas_ros.errors import ConfigError
 
 _PR_SET_PDEATHSIG = 1
 
@@ -15,3 +19,40 @@ def die_with_parent() -> None:
     """
     libc = ctypes.CDLL("libc.so.6", use_errno=True)
     libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def allowed_cpus() -> set[int]:
+    """The CPUs this process may run on (``os.sched_getaffinity``)."""
+    return set(os.sched_getaffinity(0))
+
+
+def check_cpus(cpus: Iterable[int], what: str) -> tuple[int, ...]:
+    """``cpus`` as a sorted tuple, each one a CPU this process may run on.
+
+    Raises:
+        ConfigError: an entry is not an integer, or not among :func:`allowed_cpus`.
+    """
+    values = list(cpus)
+    if not all(isinstance(cpu, int) and not isinstance(cpu, bool) for cpu in values):
+        msg = f"{what}: cpus must be a list of CPU numbers, got {values!r}"
+        raise ConfigError(msg)
+    outside = sorted(set(values) - allowed_cpus())
+    if outside:
+        msg = f"{what}: cpus {outside} are not available here (this machine allows {sorted(allowed_cpus())})"
+        raise ConfigError(msg)
+    return tuple(sorted(set(values)))
+
+
+def child_setup(cpus: tuple[int, ...] = ()) -> Callable[[], None]:
+    """The ``preexec_fn`` of a node process: :func:`die_with_parent`, and with ``cpus`` pinned to them.
+
+    Pinned before ``exec``, so every thread the process starts later (DDS's included) inherits it,
+    as ``taskset`` in a launch prefix would.
+    """
+
+    def setup() -> None:
+        die_with_parent()
+        if cpus:
+            os.sched_setaffinity(0, cpus)
+
+    return setup

@@ -14,6 +14,7 @@ from typing import Any
 
 import yaml
 
+from sas_ros.process import check_cpus, child_setup
 from sas_ros.ros_env import apply_network_defaults
 
 REPO = Path(__file__).resolve().parents[1]
@@ -30,6 +31,7 @@ class NodeProcess:
         params: dict[str, Any] | None = None,
         ros_args: list[str] | None = None,
         name: str | None = None,
+        cpus: tuple[int, ...] = (),
     ) -> None:
         self.executable = executable
         self.name = name or executable
@@ -46,7 +48,10 @@ class NodeProcess:
         env["PYTHONUNBUFFERED"] = "1"
         env["RCUTILS_COLORIZED_OUTPUT"] = "0"
         self._log = self.log_path.open("wb")
-        self.process = subprocess.Popen(args, env=env, stdout=self._log, stderr=subprocess.STDOUT, cwd=REPO)  # noqa: S603
+        self.process = subprocess.Popen(  # noqa: S603 - our own interpreter and module
+            args, env=env, stdout=self._log, stderr=subprocess.STDOUT, cwd=REPO,
+            preexec_fn=child_setup(check_cpus(cpus, self.name)) if cpus else None,  # noqa: PLW1509 - bringup's pinning
+        )
 
     def log(self) -> str:
         if not self._log.closed:

@@ -38,3 +38,28 @@ def test_a_child_dies_with_its_killed_parent() -> None:
     os.kill(child_pid, signal.SIGKILL)
     msg = f"child {child_pid} outlived its killed parent"
     raise AssertionError(msg)
+
+
+def test_child_setup_pins_the_child_before_it_runs() -> None:
+    from sas_ros.process import child_setup
+
+    cpu = min(os.sched_getaffinity(0))
+    output = subprocess.run(
+        [sys.executable, "-c", "import os, threading; t = threading.Thread(target=lambda: None); t.start(); "
+                               "print(sorted(os.sched_getaffinity(0)))"],
+        preexec_fn=child_setup((cpu,)), capture_output=True, text=True, check=True,  # noqa: PLW1509
+    ).stdout
+    assert output.strip() == f"[{cpu}]"
+
+
+def test_check_cpus_names_what_is_wrong() -> None:
+    import pytest
+
+    from sas_ros.errors import ConfigError
+    from sas_ros.process import check_cpus
+
+    assert check_cpus([min(os.sched_getaffinity(0))] * 2, "x") == (min(os.sched_getaffinity(0)),)
+    with pytest.raises(ConfigError, match=r"node a: cpus \[4096\] are not available here"):
+        check_cpus([4096], "node a")
+    with pytest.raises(ConfigError, match="node a: cpus must be a list of CPU numbers"):
+        check_cpus([True], "node a")

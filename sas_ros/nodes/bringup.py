@@ -17,6 +17,7 @@ Graph file (``config/bringup.yaml``)::
           params_file: sim_bridge.yaml  # relative to the graph file's folder
           parameters: {seed: 1}         # overrides on top of params_file
           remaps: ["command:=/effort_controller/commands"]
+          cpus: [0]                     # pin the process to these CPUs (default: any)
 """
 
 from __future__ import annotations
@@ -35,12 +36,12 @@ from typing import Any
 import yaml
 
 from sas_ros.errors import ConfigError, SasError
-from sas_ros.process import die_with_parent
+from sas_ros.process import check_cpus, child_setup
 from sas_ros.ros_env import apply_network_defaults
 
 NODE_EXECUTABLES = ("vocab_builder", "policy", "skill_executor", "sim_bridge", "learner", "recorder", "player")
 GRAPH_KEYS = {"startup_timeout_s", "shutdown_timeout_s", "nodes"}
-NODE_KEYS = {"executable", "name", "namespace", "params_file", "parameters", "remaps"}
+NODE_KEYS = {"executable", "name", "namespace", "params_file", "parameters", "remaps", "cpus"}
 
 
 @dataclass(frozen=True)
@@ -51,6 +52,8 @@ class NodeSpec:
     params_files: tuple[Path, ...] = ()
     parameters: dict[str, Any] = field(default_factory=dict)
     remaps: tuple[str, ...] = ()
+    cpus: tuple[int, ...] = ()
+    """CPUs the process is pinned to (all its threads); empty: wherever the kernel schedules it."""
 
     @property
     def fqn(self) -> str:
@@ -113,6 +116,7 @@ def load_graph(path: Path | str, overrides: dict[str, dict[str, Any]] | None = N
                 params_files=tuple(params_files),
                 parameters=parameters,
                 remaps=tuple(entry.get("remaps") or ()),
+                cpus=check_cpus(entry.get("cpus") or (), f"{path}: node {name}"),
             ),
         )
     if overrides:
@@ -165,7 +169,7 @@ class Supervisor:
                 self.command(spec),
                 env=env,
                 start_new_session=True,  # signals come from us, in order, not from the terminal
-                preexec_fn=die_with_parent,  # noqa: PLW1509 - no threads started yet in the child
+                preexec_fn=child_setup(spec.cpus),  # noqa: PLW1509 - no threads started yet in the child
             )
 
     def dead(self) -> list[tuple[str, int]]:

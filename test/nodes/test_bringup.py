@@ -88,6 +88,23 @@ def test_unknown_executable_is_named(tmp_path: Path) -> None:
     assert "executable 'recordr' is not one of" in output
 
 
+def thread_cpus(pid: int, tid: int) -> str:
+    status = Path(f"/proc/{pid}/task/{tid}/status").read_text()
+    return next(line.split(":")[1].strip() for line in status.splitlines() if line.startswith("Cpus_allowed_list"))
+
+
+@pytest.mark.parametrize(("cpus", "message"), [
+    ([4096], "node sim_bridge: cpus [4096] are not available here"),
+    (["0"], "node sim_bridge: cpus must be a list of CPU numbers, got ['0']"),
+])
+def test_bad_cpus_are_named(tmp_path: Path, cpus: list[object], message: str) -> None:
+    graph = write_graph(tmp_path, [{"executable": "sim_bridge", "cpus": cpus}])
+    code, output = run_bringup(graph)
+    assert code == 2
+    assert message in output
+    assert not node_processes_of_this_test()
+
+
 def test_missing_graph_file(tmp_path: Path) -> None:
     code, output = run_bringup(tmp_path / "nope.yaml")
     assert code == 2
@@ -123,7 +140,7 @@ def test_sigint_shuts_everything_down_cleanly(tmp_path: Path) -> None:
         tmp_path,
         [
             {"executable": "recorder", "parameters": {"output": str(tmp_path / "bag")}},
-            {"executable": "sim_bridge", "parameters": {"max_episode_steps": 50}},
+            {"executable": "sim_bridge", "parameters": {"max_episode_steps": 50}, "cpus": [0]},
         ],
     )
     process = start_bringup(graph)
@@ -138,7 +155,11 @@ def test_sigint_shuts_everything_down_cleanly(tmp_path: Path) -> None:
                 break
         else:
             pytest.fail("graph did not come up:\n" + "".join(lines))
-        assert len(node_processes_of_this_test()) == 2
+        nodes = node_processes_of_this_test()
+        assert len(nodes) == 2
+        bridge = next(node for node in nodes if "sas_ros.nodes.sim_bridge" in " ".join(node.cmdline()))
+        # pinned before exec: every thread of the process, DDS's included, runs on CPU 0 only
+        assert {thread_cpus(bridge.pid, thread.id) for thread in bridge.threads()} == {"0"}
         process.send_signal(signal.SIGINT)
         output, _ = process.communicate(timeout=60)
     finally:
