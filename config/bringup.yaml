@@ -50,6 +50,8 @@ bringup:
       # message; record /task/state_batch instead of /task/state).
       # parameters:
       #   lockstep_batch: true
+      # With both on a 2-core machine: cpus: [1] here and cpus: [0] for sim_bridge and policy
+      # (10-20 % more steps/s in bench/executor.py: the bridge wakes the policy on its own core).
     - executable: policy
       params_file: policy.yaml
       parameters:
