@@ -5,7 +5,7 @@ from __future__ import annotations
 import ctypes
 import os
 import signal
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 
 from sas_ros.errors import ConfigError
 
@@ -26,15 +26,15 @@ def allowed_cpus() -> set[int]:
     return set(os.sched_getaffinity(0))
 
 
-def check_cpus(cpus: Iterable[int], what: str) -> tuple[int, ...]:
-    """``cpus`` as a sorted tuple, each one a CPU this process may run on.
+def check_cpus(cpus: object, what: str) -> tuple[int, ...]:
+    """``cpus`` (a list or tuple) as a sorted tuple, each one a CPU this process may run on.
 
     Raises:
-        ConfigError: an entry is not an integer, or not among :func:`allowed_cpus`.
+        ConfigError: not a list of integers, or one not among :func:`allowed_cpus`.
     """
-    values = list(cpus)
-    if not all(isinstance(cpu, int) and not isinstance(cpu, bool) for cpu in values):
-        msg = f"{what}: cpus must be a list of CPU numbers, got {values!r}"
+    values = list(cpus) if isinstance(cpus, list | tuple) else None
+    if values is None or not all(isinstance(cpu, int) and not isinstance(cpu, bool) for cpu in values):
+        msg = f"{what}: cpus must be a list of CPU numbers, got {cpus!r}"
         raise ConfigError(msg)
     outside = sorted(set(values) - allowed_cpus())
     if outside:

@@ -108,6 +108,7 @@ def load_graph(path: Path | str, overrides: dict[str, dict[str, Any]] | None = N
             params_files.append(params_file)
         parameters = dict(entry.get("parameters") or {})
         parameters.update(overrides.pop(name, {}))
+        cpus = entry.get("cpus")  # absent or null: any CPU; 0 or "0" is an error, not "any"
         nodes.append(
             NodeSpec(
                 executable=executable,
@@ -116,7 +117,7 @@ def load_graph(path: Path | str, overrides: dict[str, dict[str, Any]] | None = N
                 params_files=tuple(params_files),
                 parameters=parameters,
                 remaps=tuple(entry.get("remaps") or ()),
-                cpus=check_cpus(entry.get("cpus") or (), f"{path}: node {name}"),
+                cpus=check_cpus([] if cpus is None else cpus, f"{path}: node {name}"),
             ),
         )
     if overrides:

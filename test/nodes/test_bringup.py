@@ -96,6 +96,7 @@ def thread_cpus(pid: int, tid: int) -> str:
 @pytest.mark.parametrize(("cpus", "message"), [
     ([4096], "node sim_bridge: cpus [4096] are not available here"),
     (["0"], "node sim_bridge: cpus must be a list of CPU numbers, got ['0']"),
+    (0, "node sim_bridge: cpus must be a list of CPU numbers, got 0"),
 ])
 def test_bad_cpus_are_named(tmp_path: Path, cpus: list[object], message: str) -> None:
     graph = write_graph(tmp_path, [{"executable": "sim_bridge", "cpus": cpus}])
