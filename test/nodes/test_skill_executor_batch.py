@@ -76,6 +76,36 @@ def test_every_skill_goes_out_as_one_batch_and_the_states_are_the_plain_envs(log
     np.testing.assert_array_equal(np.asarray([seen[(0, i)] for i in range(step + 1)]), np.asarray(expected))
 
 
+def test_a_clamp_changed_at_run_time_reaches_every_later_batch(log_dir, small_vocabulary) -> None:  # noqa: ANN001
+    """Each skill's batch is built once; setting command_max must rebuild it, and every batch is
+    stamped with the state it applies to."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    vocab_path, vocab = small_vocabulary
+    skill = max(range(len(vocab)), key=lambda k: float(vocab.skills[k].actions.max()))
+    actions = vocab.skills[skill].actions
+    with test_node() as node, node_processes(*_graph(log_dir, vocab_path)):
+        policy = BatchPolicy(node)
+        policy.ready()
+        set_params = node.create_client(SetParameters, "skill_executor/set_parameters")
+        spin_until(node, set_params.service_is_ready, 10.0, "the executor's set_parameters")
+        value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=0.1)
+        limits = [1.0, 1.0, 0.1]
+        for run, limit in enumerate(limits):
+            if run == 2:
+                future = set_params.call_async(SetParameters.Request(parameters=[Parameter(name="command_max",
+                                                                                           value=value)]))
+                spin_until(node, future.done, 10.0, "the parameter change")
+                assert future.result().results[0].successful
+            assert policy.run(skill) == (skill, len(actions), len(actions), 0)
+            spin_until(node, lambda run=run: len(policy.batches) > run, 5.0, f"batch {run}")
+            batch = policy.batches[run]
+            assert (batch.episode, batch.step) == (0, run * len(actions))
+            np.testing.assert_array_equal(batch.actions, np.clip(actions, -1.0, limit))
+    assert actions.max() > 0.1  # the new limit did cut this skill
+
+
 @pytest.mark.parametrize(("bridge", "cut_at"), [
     ({"max_episode_steps": 5}, 5),  # truncation
     ({"success_radius": 50.0}, 1),  # termination: the goal is reached at the first step
