@@ -127,8 +127,9 @@ def test_a_batch_cut_by_the_episodes_end_reports_its_real_steps(log_dir, small_v
     assert [(x.episode, x.step) for x in policy.batches] == [(0, 0), (1, 0)]
     steps = _steps(policy.states)
     assert steps[: cut_at + 2] == [(0, i) for i in range(cut_at + 1)] + [(1, 0)]  # nothing of a after the cut
-    end = policy.states[cut_at]
-    assert end.step == cut_at and end.done
+    # by key, not by index: under load the bridge may repeat a state it got no command for in 1 s
+    end = next(s for s in policy.states if (s.episode, s.step) == (0, cut_at))
+    assert end.done
 
 
 @pytest.mark.parametrize("on_new_skill", ["preempt", "queue"])
