@@ -41,13 +41,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from host import cpu_pressure, machine  # bench/host.py, next to this file
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
@@ -230,15 +230,6 @@ def dds_ring(round_trips: int, warmup: int = 200) -> dict[str, float]:
     return {"round_trip_us": seconds / round_trips * 1e6}
 
 
-def cpu_pressure() -> float | None:
-    """Share of the last 10 s in which some runnable task waited for a CPU (%), or None."""
-    try:
-        line = Path("/proc/pressure/cpu").read_text().splitlines()[0]
-    except OSError:
-        return None
-    return float(line.split()[1].split("=")[1])
-
-
 def period_stats(stamps: np.ndarray, rate_hz: float) -> dict[str, float]:
     period_ns = 1e9 / rate_hz
     gaps = np.diff(stamps)
@@ -249,6 +240,30 @@ def period_stats(stamps: np.ndarray, rate_hz: float) -> dict[str, float]:
         "max_ms": float(error_ms.max()),
         "missed": int(np.maximum(np.rint(gaps / period_ns) - 1, 0).sum()),
     }
+
+
+class GcPauses:
+    """Durations (ms) of this process's garbage collections from now until ``stop()``: a pause of
+    the receiving process shows as late arrivals that the executor did not cause."""
+
+    def __init__(self) -> None:
+        import gc
+
+        self.pauses: list[float] = []
+        self.started = 0
+        gc.callbacks.append(self._on_gc)
+
+    def _on_gc(self, phase: str, _info: dict) -> None:
+        if phase == "start":
+            self.started = time.perf_counter_ns()
+        else:
+            self.pauses.append((time.perf_counter_ns() - self.started) / 1e6)
+
+    def stop(self) -> list[float]:
+        import gc
+
+        gc.callbacks.remove(self._on_gc)
+        return self.pauses
 
 
 def sleep_loop(rate_hz: float, seconds: float) -> dict[str, float]:
@@ -307,11 +322,13 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
                     node.executor_for_tests.spin_once(timeout_sec=0.05)
 
             start = len(arrivals)
+            gc_pauses = GcPauses()
             thread = threading.Thread(target=spin, daemon=True)
             thread.start()
             time.sleep(seconds)
             stop.set()
             thread.join()
+            gc_ms = gc_pauses.stop()
             stamps = np.asarray(arrivals[start:], dtype=np.int64)
             for proc in procs:
                 assert proc.alive(), proc.log()
@@ -324,7 +341,7 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
     sender = dict(zip(("sender_p50_ms", "sender_p99_ms", "sender_max_ms"), map(float, found.groups()[:3]), strict=True))
     sender["sender_missed"] = int(found.group(4))
     return {"commands": int(len(stamps)), "expected": round(seconds * rate_hz), **period_stats(stamps, rate_hz),
-            **sender}
+            **sender, "receiver_gc_collections": len(gc_ms), "receiver_gc_max_ms": max(gc_ms, default=0.0)}
 
 
 def main() -> None:
@@ -339,7 +356,7 @@ def main() -> None:
     apply_network_defaults()
     result: dict[str, object] = {
         "date": time.strftime("%Y-%m-%d"),
-        "machine": f"{platform.system()} {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
+        "machine": machine(),
     }
     with tempfile.TemporaryDirectory(prefix="bench_executor_") as tmp:
         tmp_path = Path(tmp)
@@ -403,6 +420,7 @@ def main() -> None:
                     result[f"{key}{suffix}_commands"] = rt["commands"]
                     result[f"{key}{suffix}_sender_p99_ms"] = rt["sender_p99_ms"]
                     result[f"{key}{suffix}_sender_missed"] = rt["sender_missed"]
+                    result[f"{key}{suffix}_receiver_gc_max_ms"] = round(rt["receiver_gc_max_ms"], 3)
     print(json.dumps(result))  # noqa: T201
 
 

@@ -32,6 +32,8 @@ import torch
 from torch import nn
 from torch.nn import functional as F  # noqa: N812
 
+from host import machine  # bench/host.py, next to this file
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from sas_ros.rl.replay import Batch  # noqa: E402
@@ -219,8 +221,8 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     q = args.quick
     result: dict[str, object] = {
-        "date": time.strftime("%Y-%m-%d", time.gmtime()), "machine": f"{platform.system()} {platform.machine()}",
-        "cpus": os.cpu_count(), "torch_threads": args.threads, "python": platform.python_version(),
+        "date": time.strftime("%Y-%m-%d", time.gmtime()), "machine": machine(),
+        "torch_threads": args.threads, "python": platform.python_version(),
         "torch": torch.__version__, "loadavg_1m_at_start": os.getloadavg()[0],
     }
     print("updates/s ...", file=sys.stderr)

@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import signal
 import subprocess
 import sys
@@ -180,13 +179,13 @@ def main() -> None:
         anchor(args)
         return
 
-    from executor import cpu_pressure  # bench/executor.py, next to this file
+    from host import cpu_pressure, machine  # bench/host.py, next to this file
     from ros_harness import NodeProcess
     from sas_ros.data.bag import read_messages
 
     result: dict[str, object] = {
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-        "machine": f"{platform.system()} {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
+        "machine": machine(),
         "rate_hz": args.rate,
         "duration_s": args.duration,
         "storage": args.storage,

@@ -1,0 +1,36 @@
+"""What a benchmark records about the machine it ran on: one description for every bench/ script.
+
+The CPU model is part of it because ratios move with it: the lockstep/headless ratio of
+bench/executor.py was 3.2-3.5x on the Intel Sapphire Rapids host of 2026-12-13 and about 2.1-2.2x on an AMD EPYC host of 2026-12-17
+(docs/benchmarks.md), with the same code.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+from pathlib import Path
+
+
+def cpu_model() -> str:
+    """The CPU's model name as /proc/cpuinfo reports it, or "unknown"."""
+    try:
+        lines = Path("/proc/cpuinfo").read_text().splitlines()
+    except OSError:
+        return "unknown"
+    return next((line.split(":", 1)[1].strip() for line in lines if line.startswith("model name")), "unknown")
+
+
+def machine() -> str:
+    """e.g. "Linux x86_64, AMD EPYC, 2 cores, Python 3.11.7"."""
+    return (f"{platform.system()} {platform.machine()}, {cpu_model()}, {os.cpu_count()} cores, "
+            f"Python {platform.python_version()}")
+
+
+def cpu_pressure() -> float | None:
+    """Share of the last 10 s in which some runnable task waited for a CPU (%), or None."""
+    try:
+        line = Path("/proc/pressure/cpu").read_text().splitlines()[0]
+    except OSError:
+        return None
+    return float(line.split()[1].split("=")[1])
