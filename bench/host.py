@@ -1,8 +1,8 @@
 """What a benchmark records about the machine it ran on: one description for every bench/ script.
 
-The CPU model is part of it because ratios move with it: the lockstep/headless ratio of
-bench/executor.py was 3.2-3.5x on the Intel Sapphire Rapids host of 2026-12-13 and about 2.1-2.2x on an AMD EPYC host of 2026-12-17
-(docs/benchmarks.md), with the same code.
+The CPU model is part of it because ratios move with it: with the same code, the headless/lockstep
+ratio of bench/executor.py was 3.2-3.5x on the Intel Sapphire Rapids host of 2026-12-13 and about
+2.1-2.2x on the AMD EPYC host of 2026-12-17 (docs/benchmarks.md).
 """
 
 from __future__ import annotations
