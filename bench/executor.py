@@ -26,7 +26,10 @@ headless only, about 1.5 minutes). The last line printed is one JSON object. Eve
    ``on_new_skill: queue`` kept fed with random skill ids so the stream never idles. This process
    stamps every ``command`` on arrival (steady clock, its own thread spinning): period error
    ``|Δt − 1/f|`` p50/p99 and missed ticks (a gap of n periods counts n − 1). Each rate runs once
-   with normal scheduling and once with ``thread_priority`` (SCHED_FIFO, ``--priority``).
+   with normal scheduling and once with ``thread_priority`` (SCHED_FIFO, ``--priority``). A late
+   arrival is attributed from each message's MessageInfo: the executor's own tick gaps
+   (``sender_*``), DDS's delivery (``delivery_*``: received − sent) and this process taking it
+   late (``receiver_wait_max_ms``: callback − received; ``receiver_gc_max_ms``: its GC pauses).
 3. The floor of lockstep through DDS: an Int32 passed around a ring of three processes (this one
    and two relays) spinning the nodes' EventsExecutor and doing nothing else (``--ring-trips``
    round trips). One headless skill plus one ring round trip bounds what any three-process
@@ -285,6 +288,7 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
     import threading
 
     import rclpy
+    from rclpy.subscription import MessageInfo
     from std_msgs.msg import Float64MultiArray, Int32, Int32MultiArray
 
     from ros_harness import NodeProcess, node_processes, spin_until, test_node
@@ -294,13 +298,20 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
     n_skills = len(Vocabulary.load(vocab_path))
     rng = np.random.default_rng(1)
     arrivals: list[int] = []
+    # (sent, received by DDS, taken by this process's callback), system clock ns: a late arrival is
+    # then the executor's (sent late), DDS's (delivered late) or this process's (taken late)
+    hops: list[tuple[int, int, int]] = []
     with test_node(f"bench_rt{int(rate_hz)}") as node:
         skill_pub = node.create_publisher(Int32, "skill_id", STREAM_QOS)
 
         def on_status(_msg: Int32MultiArray) -> None:
             skill_pub.publish(Int32(data=int(rng.integers(n_skills))))  # one out, one in: the queue never empties
 
-        node.create_subscription(Float64MultiArray, "command", lambda _m: arrivals.append(time.monotonic_ns()), STREAM_QOS)
+        def on_command(_msg: Float64MultiArray, info: MessageInfo) -> None:
+            arrivals.append(time.monotonic_ns())
+            hops.append((info["source_timestamp"], info["received_timestamp"], time.time_ns()))
+
+        node.create_subscription(Float64MultiArray, "command", on_command, STREAM_QOS)
         node.create_subscription(Int32MultiArray, "skill_status", on_status, STREAM_QOS)
         params = {"vocabulary_file": str(vocab_path), "mode": "timer", "control_rate_hz": rate_hz,
                   "on_new_skill": "queue", "thread_priority": priority}
@@ -330,6 +341,7 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
             thread.join()
             gc_ms = gc_pauses.stop()
             stamps = np.asarray(arrivals[start:], dtype=np.int64)
+            sent, received, taken = np.asarray(hops[start:], dtype=np.int64).T
             for proc in procs:
                 assert proc.alive(), proc.log()
         executor_log = procs[1].log_path
@@ -341,7 +353,10 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
     sender = dict(zip(("sender_p50_ms", "sender_p99_ms", "sender_max_ms"), map(float, found.groups()[:3]), strict=True))
     sender["sender_missed"] = int(found.group(4))
     return {"commands": int(len(stamps)), "expected": round(seconds * rate_hz), **period_stats(stamps, rate_hz),
-            **sender, "receiver_gc_collections": len(gc_ms), "receiver_gc_max_ms": max(gc_ms, default=0.0)}
+            **sender, "delivery_p99_ms": float(np.percentile(received - sent, 99)) / 1e6,
+            "delivery_max_ms": float((received - sent).max()) / 1e6,
+            "receiver_wait_max_ms": float((taken - received).max()) / 1e6,
+            "receiver_gc_collections": len(gc_ms), "receiver_gc_max_ms": max(gc_ms, default=0.0)}
 
 
 def main() -> None:
@@ -420,7 +435,8 @@ def main() -> None:
                     result[f"{key}{suffix}_commands"] = rt["commands"]
                     result[f"{key}{suffix}_sender_p99_ms"] = rt["sender_p99_ms"]
                     result[f"{key}{suffix}_sender_missed"] = rt["sender_missed"]
-                    result[f"{key}{suffix}_receiver_gc_max_ms"] = round(rt["receiver_gc_max_ms"], 3)
+                    for part in ("delivery_p99_ms", "delivery_max_ms", "receiver_wait_max_ms", "receiver_gc_max_ms"):
+                        result[f"{key}{suffix}_{part}"] = round(rt[part], 3)
     print(json.dumps(result))  # noqa: T201
 
 
