@@ -23,12 +23,14 @@ headless only, about 1.5 minutes). The last line printed is one JSON object. Eve
    figures before 2026-12-13 06:00: a SingleThreadedExecutor monitor took ~10 % off the graph).
 2. Real time: ``sim_bridge`` in ``realtime`` mode (physics at 100 Hz holding the last command) and
    ``skill_executor`` in ``timer`` mode at 100 Hz, then at 500 Hz, for ``--rt-s`` seconds each,
-   ``on_new_skill: queue`` kept fed with random skill ids so the stream never idles. This process
+   ``on_new_skill: queue`` kept ``SKILLS_AHEAD`` random skill ids ahead, and the watchdog holding the
+   last command on a tick that has none (half a period; an episode's end drops the queue). This process
    stamps every ``command`` on arrival (steady clock, its own thread spinning): period error
    ``|Δt − 1/f|`` p50/p99 and missed ticks (a gap of n periods counts n − 1). Each rate runs once
    with normal scheduling and once with ``thread_priority`` (SCHED_FIFO, ``--priority``). A late
    arrival is attributed from each message's MessageInfo: the executor's own tick gaps
-   (``sender_*``), DDS's delivery (``delivery_*``: received − sent) and this process taking it
+   (``sender_*``), the gaps between send times (``sent_missed``; more than ``sender_missed``: ticks
+   that sent nothing), DDS's delivery (``delivery_*``: received − sent) and this process taking it
    late (``receiver_wait_max_ms``: callback − received; ``receiver_gc_max_ms``: its GC pauses).
 3. The floor of lockstep through DDS: an Int32 passed around a ring of three processes (this one
    and two relays) spinning the nodes' EventsExecutor and doing nothing else (``--ring-trips``
@@ -284,6 +286,9 @@ def sleep_loop(rate_hz: float, seconds: float) -> dict[str, float]:
     return period_stats(np.asarray(stamps, dtype=np.int64), rate_hz)
 
 
+SKILLS_AHEAD = 3  # skill ids the real-time stream is kept ahead by: one running, two queued
+
+
 def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, priority: int = 0) -> dict[str, float]:
     import threading
 
@@ -304,8 +309,16 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
     with test_node(f"bench_rt{int(rate_hz)}") as node:
         skill_pub = node.create_publisher(Int32, "skill_id", STREAM_QOS)
 
-        def on_status(_msg: Int32MultiArray) -> None:
-            skill_pub.publish(Int32(data=int(rng.integers(n_skills))))  # one out, one in: the queue never empties
+        def send_skills(count: int) -> None:
+            for _ in range(count):
+                skill_pub.publish(Int32(data=int(rng.integers(n_skills))))
+
+        def on_status(msg: Int32MultiArray) -> None:
+            # One out, one in keeps SKILLS_AHEAD ids ahead of the stream; an interrupted skill means
+            # the episode ended and the executor dropped its queue (as it must): refill it whole.
+            # Otherwise the stream idles a tick whenever a refill takes longer than one period.
+            interrupted = bool(msg.data[3])
+            send_skills(SKILLS_AHEAD if interrupted else 1)
 
         def on_command(_msg: Float64MultiArray, info: MessageInfo) -> None:
             arrivals.append(time.monotonic_ns())
@@ -313,8 +326,12 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
 
         node.create_subscription(Float64MultiArray, "command", on_command, STREAM_QOS)
         node.create_subscription(Int32MultiArray, "skill_status", on_status, STREAM_QOS)
+        # At an episode's end the executor must drop its stream at once, and the next skill can only
+        # come after the new episode's first state: as a robot would be, it is configured to hold
+        # the last command on such an idle tick (watchdog after half a period), so every tick sends.
         params = {"vocabulary_file": str(vocab_path), "mode": "timer", "control_rate_hz": rate_hz,
-                  "on_new_skill": "queue", "thread_priority": priority}
+                  "on_new_skill": "queue", "thread_priority": priority,
+                  "watchdog_action": "hold", "watchdog_timeout_s": 0.5 / rate_hz}
         name = f"executor_{int(rate_hz)}_{priority}"
         with node_processes(
             NodeProcess("sim_bridge", log_dir, params={"mode": "realtime"}, name=f"bridge_{int(rate_hz)}_{priority}"),
@@ -322,8 +339,7 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
         ) as procs:
             spin_until(node, lambda: skill_pub.get_subscription_count() > 0 and node.count_publishers("command") > 0,
                        30.0, "the executor")
-            for _ in range(3):
-                skill_pub.publish(Int32(data=int(rng.integers(n_skills))))
+            send_skills(SKILLS_AHEAD)
             spin_until(node, lambda: len(arrivals) > rate_hz, 30.0, "the command stream")
             # Spin in a thread of its own, as a controller would: the main thread only waits.
             stop = threading.Event()
@@ -353,7 +369,7 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
     sender = dict(zip(("sender_p50_ms", "sender_p99_ms", "sender_max_ms"), map(float, found.groups()[:3]), strict=True))
     sender["sender_missed"] = int(found.group(4))
     return {"commands": int(len(stamps)), "expected": round(seconds * rate_hz), **period_stats(stamps, rate_hz),
-            **sender, "delivery_p99_ms": float(np.percentile(received - sent, 99)) / 1e6,
+            **sender, "sent_missed": period_stats(sent, rate_hz)["missed"], "delivery_p99_ms": float(np.percentile(received - sent, 99)) / 1e6,
             "delivery_max_ms": float((received - sent).max()) / 1e6,
             "receiver_wait_max_ms": float((taken - received).max()) / 1e6,
             "receiver_gc_collections": len(gc_ms), "receiver_gc_max_ms": max(gc_ms, default=0.0)}
@@ -435,6 +451,7 @@ def main() -> None:
                     result[f"{key}{suffix}_commands"] = rt["commands"]
                     result[f"{key}{suffix}_sender_p99_ms"] = rt["sender_p99_ms"]
                     result[f"{key}{suffix}_sender_missed"] = rt["sender_missed"]
+                    result[f"{key}{suffix}_sent_missed"] = rt["sent_missed"]
                     for part in ("delivery_p99_ms", "delivery_max_ms", "receiver_wait_max_ms", "receiver_gc_max_ms"):
                         result[f"{key}{suffix}_{part}"] = round(rt[part], 3)
     print(json.dumps(result))  # noqa: T201
