@@ -24,8 +24,8 @@ headless only, about 1.5 minutes). The last line printed is one JSON object. Eve
 2. Real time: ``sim_bridge`` in ``realtime`` mode (physics at 100 Hz holding the last command) and
    ``skill_executor`` in ``timer`` mode at 100 Hz, then at 500 Hz, for ``--rt-s`` seconds each,
    ``on_new_skill: queue`` kept ``SKILLS_AHEAD`` random skill ids ahead, and the watchdog holding the
-   last command on a tick that has none (half a period; an episode's end drops the queue). This process
-   stamps every ``command`` on arrival (steady clock, its own thread spinning): period error
+   last command on a tick that has none (half a period; an episode's end drops the queue). A fresh
+   process of this script (``realtime_in_own_process``) stamps every ``command`` on arrival (steady clock, its own thread spinning): period error
    ``|Δt − 1/f|`` p50/p99 and missed ticks (a gap of n periods counts n − 1). Each rate runs once
    with normal scheduling and once with ``thread_priority`` (SCHED_FIFO, ``--priority``). A late
    arrival is attributed from each message's MessageInfo: the executor's own tick gaps
@@ -71,6 +71,8 @@ def _args() -> argparse.Namespace:
                         help="lockstep variants to run")
     parser.add_argument("--ring-trips", type=int, default=3000, help="round trips of the DDS ring (0: skip)")
     parser.add_argument("--relay", type=int, help=argparse.SUPPRESS)  # internal: run one ring relay
+    # internal: one real-time run (rate, priority, vocabulary, log dir), its result as JSON on stdout
+    parser.add_argument("--rt-worker", nargs=4, help=argparse.SUPPRESS)
     parser.add_argument("--monitor-executor", choices=("events", "single"), default="events",
                         help="executor of this process's skill_status monitor")
     parser.add_argument("--priority", type=int, default=50, help="SCHED_FIFO priority of the second runs (0: skip)")
@@ -290,6 +292,7 @@ SKILLS_AHEAD = 3  # skill ids the real-time stream is kept ahead by: one running
 
 
 def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, priority: int = 0) -> dict[str, float]:
+    import array
     import threading
 
     import rclpy
@@ -302,10 +305,10 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
 
     n_skills = len(Vocabulary.load(vocab_path))
     rng = np.random.default_rng(1)
-    arrivals: list[int] = []
-    # (sent, received by DDS, taken by this process's callback), system clock ns: a late arrival is
-    # then the executor's (sent late), DDS's (delivered late) or this process's (taken late)
-    hops: list[tuple[int, int, int]] = []
+    # Flat int64 arrays, not lists of tuples: a garbage collector walking 30,000 tuples paused this
+    # process for up to 21 ms at 500 Hz. Sent, received by DDS and taken by the callback (system
+    # clock ns) tell whether a late arrival was sent late, delivered late or taken late.
+    arrivals, sent_ns, received_ns, taken_ns = (array.array("q") for _ in range(4))
     with test_node(f"bench_rt{int(rate_hz)}") as node:
         skill_pub = node.create_publisher(Int32, "skill_id", STREAM_QOS)
 
@@ -322,7 +325,9 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
 
         def on_command(_msg: Float64MultiArray, info: MessageInfo) -> None:
             arrivals.append(time.monotonic_ns())
-            hops.append((info["source_timestamp"], info["received_timestamp"], time.time_ns()))
+            sent_ns.append(info["source_timestamp"])
+            received_ns.append(info["received_timestamp"])
+            taken_ns.append(time.time_ns())
 
         node.create_subscription(Float64MultiArray, "command", on_command, STREAM_QOS)
         node.create_subscription(Int32MultiArray, "skill_status", on_status, STREAM_QOS)
@@ -356,8 +361,8 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
             stop.set()
             thread.join()
             gc_ms = gc_pauses.stop()
-            stamps = np.asarray(arrivals[start:], dtype=np.int64)
-            sent, received, taken = np.asarray(hops[start:], dtype=np.int64).T
+            stamps, sent, received, taken = (np.asarray(a[start:], dtype=np.int64)
+                                             for a in (arrivals, sent_ns, received_ns, taken_ns))
             for proc in procs:
                 assert proc.alive(), proc.log()
         executor_log = procs[1].log_path
@@ -375,10 +380,35 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
             "receiver_gc_collections": len(gc_ms), "receiver_gc_max_ms": max(gc_ms, default=0.0)}
 
 
+def realtime_in_own_process(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, priority: int) -> dict:
+    """:func:`realtime` with a fresh receiving process, as a robot's controller would be.
+
+    Measured 2026-12-17: a receiver in this process, after the lockstep phases' DDS participants
+    had come and gone in it, took one sample in a few minutes ~320 ms late (DDS delivery, sent on
+    time), which held the 31 behind it; fresh receivers showed none in 20 minutes.
+    """
+    import subprocess
+
+    command = [sys.executable, __file__, "--rt-worker", str(rate_hz), str(priority), str(vocab_path), str(log_dir),
+               "--rt-s", str(seconds)]
+    done = subprocess.run(command, capture_output=True, text=True, env=dict(os.environ), check=False)  # noqa: S603
+    if done.returncode != 0:
+        msg = f"real-time run at {rate_hz:g} Hz failed (exit {done.returncode}):\n{done.stderr[-4000:]}"
+        raise RuntimeError(msg)
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
 def main() -> None:
     args = _args()
     if args.relay is not None:  # a ring relay process: its environment comes from the parent
         ring_relay(args.relay)
+        return
+    if args.rt_worker is not None:  # one real-time run: its domain comes from the parent
+        from sas_ros.ros_env import apply_network_defaults
+
+        apply_network_defaults()
+        rate, priority, vocab, log_dir = args.rt_worker
+        print(json.dumps(realtime(Path(vocab), Path(log_dir), float(rate), args.rt_s, int(priority))))  # noqa: T201
         return
     os.environ["ROS_DOMAIN_ID"] = str(args.domain)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -442,7 +472,7 @@ def main() -> None:
                 for priority in (0, args.priority) if args.priority else (0,):
                     suffix = f"_fifo{priority}" if priority else ""
                     result[f"{key}{suffix}_cpu_pressure_pct"] = cpu_pressure()
-                    rt = realtime(vocab_path, tmp_path, rate, args.rt_s, priority)
+                    rt = realtime_in_own_process(vocab_path, tmp_path, rate, args.rt_s, priority)
                     print(f"real time {rate:.0f} Hz, priority {priority}, {args.rt_s:.0f} s: {rt}", flush=True)  # noqa: T201
                     result[f"{key}{suffix}_p50_ms"] = round(rt["p50_ms"], 3)
                     result[f"{key}{suffix}_p99_ms"] = round(rt["p99_ms"], 3)
