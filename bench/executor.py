@@ -25,12 +25,13 @@ headless only, about 1.5 minutes). The last line printed is one JSON object. Eve
    ``skill_executor`` in ``timer`` mode at 100 Hz, then at 500 Hz, for ``--rt-s`` seconds each,
    ``on_new_skill: queue`` kept ``SKILLS_AHEAD`` random skill ids ahead, and the watchdog holding the
    last command on a tick that has none (half a period; an episode's end drops the queue). A fresh
-   process of this script (``realtime_in_own_process``) stamps every ``command`` on arrival (steady clock, its own thread spinning): period error
-   ``|Δt − 1/f|`` p50/p99 and missed ticks (a gap of n periods counts n − 1). Each rate runs once
-   with normal scheduling and once with ``thread_priority`` (SCHED_FIFO, ``--priority``). A late
+   process of this script (``realtime_in_own_process``) stamps every ``command`` on arrival
+   (steady clock, its own thread spinning): period error ``|Δt − 1/f|`` p50/p99 and missed ticks
+   (a gap of n periods counts n − 1). Each rate runs once with normal scheduling and once with
+   ``thread_priority`` (SCHED_FIFO, ``--priority``). A late
    arrival is attributed from each message's MessageInfo: the executor's own tick gaps
    (``sender_*``), the gaps between send times (``sent_missed``; more than ``sender_missed``: ticks
-   that sent nothing), DDS's delivery (``delivery_*``: received − sent) and this process taking it
+   that sent nothing), DDS's delivery (``delivery_*``: received − sent) and the receiver taking it
    late (``receiver_wait_max_ms``: callback − received; ``receiver_gc_max_ms``: its GC pauses).
 3. The floor of lockstep through DDS: an Int32 passed around a ring of three processes (this one
    and two relays) spinning the nodes' EventsExecutor and doing nothing else (``--ring-trips``
@@ -374,7 +375,8 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
     sender = dict(zip(("sender_p50_ms", "sender_p99_ms", "sender_max_ms"), map(float, found.groups()[:3]), strict=True))
     sender["sender_missed"] = int(found.group(4))
     return {"commands": int(len(stamps)), "expected": round(seconds * rate_hz), **period_stats(stamps, rate_hz),
-            **sender, "sent_missed": period_stats(sent, rate_hz)["missed"], "delivery_p99_ms": float(np.percentile(received - sent, 99)) / 1e6,
+            **sender, "sent_missed": period_stats(sent, rate_hz)["missed"],
+            "delivery_p99_ms": float(np.percentile(received - sent, 99)) / 1e6,
             "delivery_max_ms": float((received - sent).max()) / 1e6,
             "receiver_wait_max_ms": float((taken - received).max()) / 1e6,
             "receiver_gc_collections": len(gc_ms), "receiver_gc_max_ms": max(gc_ms, default=0.0)}
