@@ -20,7 +20,6 @@ import argparse
 import dataclasses
 import json
 import os
-import platform
 import statistics
 import sys
 import time
@@ -222,7 +221,7 @@ def main() -> None:
     q = args.quick
     result: dict[str, object] = {
         "date": time.strftime("%Y-%m-%d", time.gmtime()), "machine": machine(),
-        "torch_threads": args.threads, "python": platform.python_version(),
+        "torch_threads": args.threads,
         "torch": torch.__version__, "loadavg_1m_at_start": os.getloadavg()[0],
     }
     print("updates/s ...", file=sys.stderr)
