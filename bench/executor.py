@@ -45,6 +45,7 @@ headless only, about 1.5 minutes). The last line printed is one JSON object. Eve
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import sys
@@ -255,8 +256,6 @@ class GcPauses:
     the receiving process shows as late arrivals that the executor did not cause."""
 
     def __init__(self) -> None:
-        import gc
-
         self.pauses: list[float] = []
         self.started = 0
         gc.callbacks.append(self._on_gc)
@@ -268,8 +267,6 @@ class GcPauses:
             self.pauses.append((time.perf_counter_ns() - self.started) / 1e6)
 
     def stop(self) -> list[float]:
-        import gc
-
         gc.callbacks.remove(self._on_gc)
         return self.pauses
 

@@ -32,15 +32,15 @@ def check_cpus(cpus: object, what: str) -> tuple[int, ...]:
     Raises:
         ConfigError: not a list of integers, or one not among :func:`allowed_cpus`.
     """
-    values = list(cpus) if isinstance(cpus, list | tuple) else None
-    if values is None or not all(isinstance(cpu, int) and not isinstance(cpu, bool) for cpu in values):
+    numbers = isinstance(cpus, list | tuple) and all(isinstance(c, int) and not isinstance(c, bool) for c in cpus)
+    if not numbers:
         msg = f"{what}: cpus must be a list of CPU numbers, got {cpus!r}"
         raise ConfigError(msg)
-    outside = sorted(set(values) - allowed_cpus())
+    outside = sorted(set(cpus) - allowed_cpus())
     if outside:
         msg = f"{what}: cpus {outside} are not available here (this machine allows {sorted(allowed_cpus())})"
         raise ConfigError(msg)
-    return tuple(sorted(set(values)))
+    return tuple(sorted(set(cpus)))
 
 
 def child_setup(cpus: tuple[int, ...] = ()) -> Callable[[], None]:

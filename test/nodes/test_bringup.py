@@ -98,7 +98,7 @@ def thread_cpus(pid: int, tid: int) -> str:
     (["0"], "node sim_bridge: cpus must be a list of CPU numbers, got ['0']"),
     (0, "node sim_bridge: cpus must be a list of CPU numbers, got 0"),
 ])
-def test_bad_cpus_are_named(tmp_path: Path, cpus: list[object], message: str) -> None:
+def test_bad_cpus_are_named(tmp_path: Path, cpus: object, message: str) -> None:
     graph = write_graph(tmp_path, [{"executable": "sim_bridge", "cpus": cpus}])
     code, output = run_bringup(graph)
     assert code == 2

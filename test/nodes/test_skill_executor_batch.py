@@ -85,6 +85,7 @@ def test_a_clamp_changed_at_run_time_reaches_every_later_batch(log_dir, small_vo
     vocab_path, vocab = small_vocabulary
     skill = max(range(len(vocab)), key=lambda k: float(vocab.skills[k].actions.max()))
     actions = vocab.skills[skill].actions
+    assert actions.max() > 0.1  # the new limit below does cut this skill
     with test_node() as node, node_processes(*_graph(log_dir, vocab_path)):
         policy = BatchPolicy(node)
         policy.ready()
@@ -103,7 +104,6 @@ def test_a_clamp_changed_at_run_time_reaches_every_later_batch(log_dir, small_vo
             batch = policy.batches[run]
             assert (batch.episode, batch.step) == (0, run * len(actions))
             np.testing.assert_array_equal(batch.actions, np.clip(actions, -1.0, limit))
-    assert actions.max() > 0.1  # the new limit did cut this skill
 
 
 @pytest.mark.parametrize(("bridge", "cut_at"), [
