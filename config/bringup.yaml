@@ -51,7 +51,8 @@ bringup:
       # parameters:
       #   lockstep_batch: true
       # With both on a 2-core machine: cpus: [1] here and cpus: [0] for sim_bridge and policy
-      # (10-20 % more steps/s in bench/executor.py: the bridge wakes the policy on its own core).
+      # (bench/executor.py: 10-20 % more steps/s on an Intel host, -1 to +15 % on an AMD EPYC one;
+      # the bridge wakes the policy on its own core).
     - executable: policy
       params_file: policy.yaml
       parameters:
