@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -280,7 +282,7 @@ def test_lockstep_batch_needs_lockstep_mode(log_dir) -> None:  # noqa: ANN001
 
 def test_malformed_state_batches_are_logged_and_the_nodes_serve_on(log_dir, small_vocabulary) -> None:  # noqa: ANN001
     """A task/state_batch whose fields disagree is logged and ignored by the executor and the policy;
-    a good one right after it is acted on."""
+    a good one after it is acted on."""
     from std_msgs.msg import Float64MultiArray, Int32
 
     from sas_ros.data.layout import TaskState
@@ -289,7 +291,9 @@ def test_malformed_state_batches_are_logged_and_the_nodes_serve_on(log_dir, smal
 
     vocab_path, _ = small_vocabulary
     executor = NodeProcess("skill_executor", log_dir, params={"vocabulary_file": str(vocab_path), **BATCH})
-    policy = NodeProcess("policy", log_dir, params={"vocabulary_file": str(vocab_path), "seed": 3})
+    # two subscribers (this test and the executor): a choice only this test hears would never start a batch
+    policy = NodeProcess("policy", log_dir, params={"vocabulary_file": str(vocab_path), "seed": 3,
+                                                    "wait_for_subscribers": 2})
     with test_node() as node, node_processes(executor, policy):
         skills: list[int] = []
         batches: list[Float64MultiArray] = []
@@ -302,8 +306,14 @@ def test_malformed_state_batches_are_logged_and_the_nodes_serve_on(log_dir, smal
         fields = [("episode", 2), ("step", 2), ("reward", 2), ("terminated", 2), ("truncated", 2), ("success", 1),
                   ("observation", 16)]
         pub.publish(to_float64_array(np.zeros(27), fields))  # success holds 1 value for 2 states
-        pub.publish(task_state_batch_msg([TaskState(0, 0, 0.0, False, False, False, np.zeros(8))]))
-        spin_until(node, lambda: skills and batches, 10.0, "a choice and its batch on the good state")
+        good = task_state_batch_msg([TaskState(0, 0, 0.0, False, False, False, np.zeros(8))])
+        deadline = time.monotonic() + 10.0
+        while not (skills and batches):
+            # repeated while unanswered, as the bridge repeats an idle state: the policy may not yet
+            # count the executor among skill_id's subscribers, and then waits for the repeat
+            assert time.monotonic() < deadline, "timed out waiting for a choice and its batch on the good state"
+            pub.publish(good)
+            spin_for(node, 0.5)
         assert executor.alive() and policy.alive()
     for proc in (executor, policy):
         assert "ignored task/state_batch: task/state_batch: every header field must hold the same number" in proc.log()
