@@ -1,9 +1,12 @@
-"""Child-process hygiene shared by ``bringup``, the test harness and the experiments runner (Linux, ROS-free)."""
+"""Process hygiene shared by ``bringup``, the nodes, the test harness, the benchmarks and the experiments
+runner (Linux, ROS-free)."""
 
 from __future__ import annotations
 
 import ctypes
+import gc
 import os
+import time
 import signal
 from collections.abc import Callable
 
@@ -56,3 +59,26 @@ def child_setup(cpus: tuple[int, ...] = ()) -> Callable[[], None]:
             os.sched_setaffinity(0, cpus)
 
     return setup
+
+
+class GcPauses:
+    """This process's garbage-collection pauses from construction until ``stop()``: their count and
+    the longest (ms). A pause in a real-time stream's sender or receiver shows as late messages that
+    no timer caused. Constant memory, so a node can keep one for its whole life."""
+
+    def __init__(self) -> None:
+        self.count = 0
+        self.max_ms = 0.0
+        self._started = 0
+        gc.callbacks.append(self._on_gc)
+
+    def _on_gc(self, phase: str, _info: dict) -> None:
+        if phase == "start":
+            self._started = time.perf_counter_ns()
+        else:
+            self.count += 1
+            self.max_ms = max(self.max_ms, (time.perf_counter_ns() - self._started) / 1e6)
+
+    def stop(self) -> None:
+        if self._on_gc in gc.callbacks:
+            gc.callbacks.remove(self._on_gc)

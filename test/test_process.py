@@ -1,7 +1,8 @@
-"""die_with_parent: a child whose parent is killed gets SIGTERM instead of living on."""
+"""die_with_parent: a child whose parent is killed gets SIGTERM instead of living on; GcPauses counts collections."""
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import subprocess
@@ -63,3 +64,18 @@ def test_check_cpus_names_what_is_wrong() -> None:
         check_cpus([4096], "node a")
     with pytest.raises(ConfigError, match="node a: cpus must be a list of CPU numbers"):
         check_cpus([True], "node a")
+
+
+def test_gc_pauses_counts_collections_until_stopped() -> None:
+    from sas_ros.process import GcPauses
+
+    pauses = GcPauses()
+    garbage = [[i] for i in range(200_000)]  # a full collection walks these: a measurable pause
+    gc.collect()
+    gc.collect()
+    assert pauses.count >= 2 and pauses.max_ms > 0.0
+    del garbage
+    pauses.stop()
+    counted = pauses.count
+    gc.collect()
+    assert pauses.count == counted

@@ -28,6 +28,7 @@ from sas_ros.data.layout import CommandBatch, TaskState
 from sas_ros.errors import ConfigError, SasError
 from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, run_node, subscribe_task_states
 from sas_ros.nodes.convert import command_batch_msg
+from sas_ros.process import GcPauses
 from sas_ros.skills import Vocabulary
 
 STATUS_FIELDS = ("skill", "steps_executed", "length", "interrupted")
@@ -141,6 +142,7 @@ class SkillExecutor(Node):
             self.ticks = 0
             self.missed_ticks = 0
             self.last_tick_ns: int | None = None
+            self.gc_pauses = GcPauses()  # a collection stalls the timer thread like any other work
             if self.params.thread_priority:
                 self._raise_priority(self.params.thread_priority)
             if self.use_sim_time and self.params.sim_time_check_s > 0:
@@ -396,8 +398,10 @@ class SkillExecutor(Node):
             p50, p99 = np.percentile(error_ms, [50, 99])
             self.get_logger().info(
                 f"timer {self.params.control_rate_hz:g} Hz: {self.ticks} ticks, period error p50 {p50:.3f} ms "
-                f"p99 {p99:.3f} ms max {error_ms.max():.3f} ms, {self.missed_ticks} missed",
+                f"p99 {p99:.3f} ms max {error_ms.max():.3f} ms, {self.missed_ticks} missed; "
+                f"{self.gc_pauses.count} GC pauses, longest {self.gc_pauses.max_ms:.3f} ms",
             )
+            self.gc_pauses.stop()
         self.command_pub.wait_for_all_acked(Duration(seconds=1.0))
         if self.batch_pub is not None:
             self.batch_pub.wait_for_all_acked(Duration(seconds=1.0))

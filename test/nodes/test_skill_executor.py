@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -205,6 +207,10 @@ def test_timer_mode_reset_stops_the_stream_then_the_watchdog_zeroes(log_dir, voc
     np.testing.assert_array_equal(np.asarray(policy.commands[:sent]), skills[a][:sent])
     after = np.asarray(policy.commands[sent:])
     assert len(after) >= 1 and not after.any()  # only watchdog zeros once the episode was reset
+    # the shutdown summary of its timer: what a late tick could have come from
+    summary = re.search(r"timer 20 Hz: (\d+) ticks, period error p50 [\d.]+ ms p99 [\d.]+ ms max [\d.]+ ms, "
+                        r"\d+ missed; \d+ GC pauses, longest [\d.]+ ms", graph[1].log())
+    assert summary is not None and int(summary.group(1)) > 10, graph[1].log()
 
 
 def test_timer_mode_on_sim_time_ticks_with_clock(log_dir, vocab_file) -> None:  # noqa: ANN001
