@@ -28,7 +28,10 @@ headless only, about 1.5 minutes). The last line printed is one JSON object. Eve
    process of this script (``realtime_in_own_process``) stamps every ``command`` on arrival
    (steady clock, its own thread spinning): period error ``|Δt − 1/f|`` p50/p99 and missed ticks
    (a gap of n periods counts n − 1). Each rate runs once with normal scheduling and once with
-   ``thread_priority`` (SCHED_FIFO, ``--priority``). A late
+   the executor's ``thread_priority`` and the receiving process both under SCHED_FIFO
+   (``--priority``), as a robot's controller would run. ``bridge_phase_ms``: how long after the
+   bridge's physics tick (its ``task/state`` send) the executor's tick sends, a phase fixed for
+   the run; near 0 the two collide on the 2 cores. A late
    arrival is attributed from each message's MessageInfo: the executor's own tick gaps
    (``sender_*``), the gaps between send times (``sent_missed``; more than ``sender_missed``: ticks
    that sent nothing), DDS's delivery (``delivery_*``: received − sent) and the receiver taking it
@@ -45,7 +48,6 @@ headless only, about 1.5 minutes). The last line printed is one JSON object. Eve
 from __future__ import annotations
 
 import argparse
-import gc
 import json
 import os
 import sys
@@ -54,7 +56,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from host import cpu_pressure, machine  # bench/host.py, next to this file
+from host import cpu_pressure, cpu_steal_ms, machine  # bench/host.py, next to this file
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
@@ -251,26 +253,6 @@ def period_stats(stamps: np.ndarray, rate_hz: float) -> dict[str, float]:
     }
 
 
-class GcPauses:
-    """Durations (ms) of this process's garbage collections from now until ``stop()``: a pause of
-    the receiving process shows as late arrivals that the executor did not cause."""
-
-    def __init__(self) -> None:
-        self.pauses: list[float] = []
-        self.started = 0
-        gc.callbacks.append(self._on_gc)
-
-    def _on_gc(self, phase: str, _info: dict) -> None:
-        if phase == "start":
-            self.started = time.perf_counter_ns()
-        else:
-            self.pauses.append((time.perf_counter_ns() - self.started) / 1e6)
-
-    def stop(self) -> list[float]:
-        gc.callbacks.remove(self._on_gc)
-        return self.pauses
-
-
 def sleep_loop(rate_hz: float, seconds: float) -> dict[str, float]:
     """The control: a bare loop sleeping to absolute deadlines (no ROS, no work)."""
     period = round(1e9 / rate_hz)
@@ -299,6 +281,7 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
 
     from ros_harness import NodeProcess, node_processes, spin_until, test_node
     from sas_ros.nodes.common import STREAM_QOS
+    from sas_ros.process import GcPauses
     from sas_ros.skills import Vocabulary
 
     n_skills = len(Vocabulary.load(vocab_path))
@@ -306,7 +289,12 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
     # Flat int64 arrays, not lists of tuples: a garbage collector walking 30,000 tuples paused this
     # process for up to 21 ms at 500 Hz. Sent, received by DDS and taken by the callback (system
     # clock ns) tell whether a late arrival was sent late, delivered late or taken late.
-    arrivals, sent_ns, received_ns, taken_ns = (array.array("q") for _ in range(4))
+    arrivals, sent_ns, received_ns, taken_ns, state_sent_ns = (array.array("q") for _ in range(5))
+    if priority:
+        # The receiving controller under SCHED_FIFO as well, from before its DDS participant exists
+        # so that DDS's threads inherit it: with only the executor raised, delivery p99 was 0.5-1.0 ms
+        # against 0.14-0.35 ms with both (2026-12-17, six 30 s runs each).
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
     with test_node(f"bench_rt{int(rate_hz)}") as node:
         skill_pub = node.create_publisher(Int32, "skill_id", STREAM_QOS)
 
@@ -328,6 +316,10 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
             taken_ns.append(time.time_ns())
 
         node.create_subscription(Float64MultiArray, "command", on_command, STREAM_QOS)
+        # The bridge's physics tick (its task/state send times): its phase against the executor's tick
+        node.create_subscription(Float64MultiArray, "task/state",
+                                 lambda _m, info: state_sent_ns.append(info["source_timestamp"]), STREAM_QOS,
+                                 raw=True)  # its send time only: no deserialization
         node.create_subscription(Int32MultiArray, "skill_status", on_status, STREAM_QOS)
         # At an episode's end the executor must drop its stream at once, and the next skill can only
         # come after the new episode's first state: as a robot would be, it is configured to hold
@@ -353,30 +345,48 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
 
             start = len(arrivals)
             gc_pauses = GcPauses()
+            steal_before = cpu_steal_ms()
             thread = threading.Thread(target=spin, daemon=True)
             thread.start()
             time.sleep(seconds)
             stop.set()
             thread.join()
-            gc_ms = gc_pauses.stop()
+            gc_pauses.stop()
+            steal_after = cpu_steal_ms()
             stamps, sent, received, taken = (np.asarray(a[start:], dtype=np.int64)
                                              for a in (arrivals, sent_ns, received_ns, taken_ns))
+            states = np.asarray(state_sent_ns, dtype=np.int64)
             for proc in procs:
                 assert proc.alive(), proc.log()
         executor_log = procs[1].log_path
     # The executor's own view of its timer (steady clock, whole run), logged at close.
     import re
 
-    found = re.search(r"period error p50 ([\d.]+) ms p99 ([\d.]+) ms max ([\d.]+) ms, (\d+) missed",
-                      executor_log.read_text())
+    found = re.search(r"period error p50 ([\d.]+) ms p99 ([\d.]+) ms max ([\d.]+) ms, (\d+) missed; "
+                      r"(\d+) GC pauses, longest ([\d.]+) ms", executor_log.read_text())
     sender = dict(zip(("sender_p50_ms", "sender_p99_ms", "sender_max_ms"), map(float, found.groups()[:3]), strict=True))
     sender["sender_missed"] = int(found.group(4))
+    sender["sender_gc_collections"] = int(found.group(5))
+    sender["sender_gc_max_ms"] = float(found.group(6))
     return {"commands": int(len(stamps)), "expected": round(seconds * rate_hz), **period_stats(stamps, rate_hz),
             **sender, "sent_missed": period_stats(sent, rate_hz)["missed"],
             "delivery_p99_ms": float(np.percentile(received - sent, 99)) / 1e6,
             "delivery_max_ms": float((received - sent).max()) / 1e6,
             "receiver_wait_max_ms": float((taken - received).max()) / 1e6,
-            "receiver_gc_collections": len(gc_ms), "receiver_gc_max_ms": max(gc_ms, default=0.0)}
+            "receiver_gc_collections": gc_pauses.count, "receiver_gc_max_ms": gc_pauses.max_ms,
+            "bridge_phase_ms": tick_phase_ms(sent, states),
+            "steal_ms": None if steal_before is None or steal_after is None else steal_after - steal_before}
+
+
+def tick_phase_ms(sent: np.ndarray, bridge_sent: np.ndarray) -> float:
+    """Median time (ms) from the bridge's latest physics-tick publish to each command's send: two
+    timers of one period on one clock keep a fixed phase for a whole run, near 0 they collide."""
+    if len(bridge_sent) == 0 or len(sent) == 0:
+        return float("nan")
+    bridge_sent = np.sort(bridge_sent)
+    latest = np.searchsorted(bridge_sent, sent, side="right") - 1
+    valid = latest >= 0
+    return float(np.median(sent[valid] - bridge_sent[latest[valid]])) / 1e6
 
 
 def realtime_in_own_process(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, priority: int) -> dict:
@@ -481,8 +491,10 @@ def main() -> None:
                     result[f"{key}{suffix}_sender_p99_ms"] = rt["sender_p99_ms"]
                     result[f"{key}{suffix}_sender_missed"] = rt["sender_missed"]
                     result[f"{key}{suffix}_sent_missed"] = rt["sent_missed"]
-                    for part in ("delivery_p99_ms", "delivery_max_ms", "receiver_wait_max_ms", "receiver_gc_max_ms"):
+                    for part in ("delivery_p99_ms", "delivery_max_ms", "receiver_wait_max_ms", "receiver_gc_max_ms",
+                                 "sender_gc_max_ms", "bridge_phase_ms"):
                         result[f"{key}{suffix}_{part}"] = round(rt[part], 3)
+                    result[f"{key}{suffix}_steal_ms"] = rt["steal_ms"]
     print(json.dumps(result))  # noqa: T201
 
 

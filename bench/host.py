@@ -34,3 +34,14 @@ def cpu_pressure() -> float | None:
     except OSError:
         return None
     return float(line.split()[1].split("=")[1])
+
+
+def cpu_steal_ms() -> float | None:
+    """CPU time the hypervisor gave to others while this VM's vCPUs wanted it, summed over the vCPUs
+    since boot (ms, in 1/CLK_TCK steps), or None: a difference over a window shows whether a stall
+    there was the host's."""
+    try:
+        fields = Path("/proc/stat").read_text().splitlines()[0].split()
+    except OSError:
+        return None
+    return int(fields[8]) * 1000 / os.sysconf("SC_CLK_TCK")  # cpu user nice system idle iowait irq softirq steal
