@@ -29,7 +29,7 @@
     authors_release_returns: false
     # torch device ('cpu', 'cuda')
     device: "cpu"
-    # training matmul precision: 'float32' or 'bfloat16' (AMX CPUs, GPUs)
+    # training matmul precision: 'float32' or 'bfloat16' (CPUs with AMX or AVX512-BF16, GPUs; elsewhere emulated, far slower)
     matmul_dtype: "float32"
     # torch intra-op threads (the sim and executor need the other cores)
     torch_threads: 1

@@ -25,7 +25,7 @@ from sas_ros.data.layout import TRANSITION_TOPIC, LayoutError, SkillTransition
 from sas_ros.errors import ConfigError, SasError
 from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, run_node
 from sas_ros.nodes.convert import fields_from
-from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete
+from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete, bfloat16_emulated
 from sas_ros.skills import Vocabulary
 
 UNTHROTTLED_REJECTIONS = 20
@@ -47,7 +47,11 @@ class LearnerParams:
     updates_per_transition: int = param(SacConfig.updates_per_transition, "gradient updates per received transition", read_only=True)
     authors_release_returns: bool = param(SacConfig.authors_release_returns, "undiscounted skill reward sum + fixed gamma (authors' release)", read_only=True)
     device: str = param(SacConfig.device, "torch device ('cpu', 'cuda')", read_only=True)
-    matmul_dtype: str = param(SacConfig.matmul_dtype, "training matmul precision: 'float32' or 'bfloat16' (AMX CPUs, GPUs)", read_only=True)
+    matmul_dtype: str = param(
+        SacConfig.matmul_dtype,
+        "training matmul precision: 'float32' or 'bfloat16' (CPUs with AMX or AVX512-BF16, GPUs; elsewhere emulated, far slower)",
+        read_only=True,
+    )
     torch_threads: int = param(1, "torch intra-op threads (the sim and executor need the other cores)", read_only=True)
     seed: int = param(0, "seed of networks and replay sampling", read_only=True)
     publish_period_s: float = param(2.0, "publish new weights at most this often", read_only=True)
@@ -93,6 +97,11 @@ class Learner(Node):
         super().__init__("learner")
         self.params = declare_params(self, LearnerParams)
         self.config = self.params.sac_config()
+        if self.config.matmul_dtype == "bfloat16" and bfloat16_emulated(self.config.device):
+            self.get_logger().warning(
+                "matmul_dtype 'bfloat16' on a CPU without AMX or AVX512-BF16: torch emulates its matmuls, "
+                "tens of times slower than 'float32' (docs/benchmarks.md)",
+            )
         torch.set_num_threads(self.params.torch_threads)
         self.lock = threading.Lock()
         """Guards the replay buffer (filled by callbacks, sampled by the training thread)."""

@@ -47,6 +47,22 @@ CHECKPOINT_FORMAT = "sas_ros.sac_discrete/v2"
 """v2: one optimizer state for actor, critics and temperature (v1 had three; still read)."""
 CHECKPOINT_FORMATS_READ = ("sas_ros.sac_discrete/v1", CHECKPOINT_FORMAT)
 MATMUL_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
+NATIVE_BF16_CPU_FLAGS = ("amx_bf16", "avx512_bf16")  # /proc/cpuinfo: CPUs with bfloat16 matmul instructions
+
+
+def bfloat16_emulated(device: str, cpuinfo: str | None = None) -> bool:
+    """True when bfloat16 matmuls on ``device`` would be emulated: a CPU without AMX or AVX512-BF16
+    (``cpuinfo``: the text of /proc/cpuinfo, read when None). Measured 2026-12-17 on an AMD EPYC
+    with AVX2 only: 1.9 bfloat16 updates/s against 73 in float32 (docs/benchmarks.md)."""
+    if torch.device(device).type != "cpu":
+        return False
+    if cpuinfo is None:
+        try:
+            cpuinfo = Path("/proc/cpuinfo").read_text()
+        except OSError:
+            return False  # not Linux: nothing to tell
+    flags = next((line.split(":", 1)[1].split() for line in cpuinfo.splitlines() if line.startswith("flags")), [])
+    return not any(flag in flags for flag in NATIVE_BF16_CPU_FLAGS)
 WEIGHTS_FORMAT = 1
 """Version of the :meth:`SacDiscrete.policy_weights` blob, checked by :meth:`SkillPolicy.from_weights`."""
 

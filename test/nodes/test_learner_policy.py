@@ -178,3 +178,18 @@ def test_learner_fills_its_replay_buffer_from_a_recorded_bag(
         assert learner.stop() == 0, learner.log()
     _, replay = SacDiscrete.load(checkpoint)
     assert replay is not None and len(replay) == 25
+
+
+def test_learner_warns_of_emulated_bfloat16_on_this_cpu(log_dir: Path, small_vocabulary: tuple[Path, Vocabulary]) -> None:
+    """matmul_dtype bfloat16 on a CPU without AMX or AVX512-BF16 (this host or not): a warning at start."""
+    from sas_ros.rl import bfloat16_emulated
+
+    vocab_path, _ = small_vocabulary
+    learner = NodeProcess("learner", log_dir, params={"vocabulary_file": str(vocab_path), "matmul_dtype": "bfloat16",
+                                                      "hidden": [16, 16]})
+    with node_processes(learner), test_node() as node:
+        spin_until(node, lambda: node.count_subscribers("/transitions") > 0, 30, "the learner to subscribe")
+        assert learner.stop() == 0, learner.log()
+    warned = "matmul_dtype 'bfloat16' on a CPU without AMX or AVX512-BF16" in learner.log()
+    assert warned == bfloat16_emulated("cpu"), learner.log()
+    assert "Traceback" not in learner.log()

@@ -293,3 +293,14 @@ def test_config_from_dict() -> None:
     assert SacConfig.from_dict(SacConfig().to_dict()) == SacConfig()
     with pytest.raises(ConfigError, match="unknown"):
         SacConfig.from_dict({"lr_actor": 1.0})
+
+
+def test_bfloat16_is_emulated_on_cpus_without_amx_or_avx512_bf16() -> None:
+    from sas_ros.rl import bfloat16_emulated
+
+    amd_avx2 = "processor\t: 0\nmodel name\t: AMD EPYC\nflags\t\t: fpu sse2 avx fma avx2\n"
+    sapphire_rapids = "processor\t: 0\nflags\t\t: avx2 avx512f avx512_bf16 amx_bf16 amx_tile\n"
+    assert bfloat16_emulated("cpu", amd_avx2)
+    assert not bfloat16_emulated("cpu", sapphire_rapids)
+    assert not bfloat16_emulated("cpu", "flags\t\t: avx512_bf16\n")
+    assert not bfloat16_emulated("cuda", amd_avx2)  # a GPU's own bfloat16 units, whatever the CPU
