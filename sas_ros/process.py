@@ -6,8 +6,8 @@ from __future__ import annotations
 import ctypes
 import gc
 import os
-import time
 import signal
+import time
 from collections.abc import Callable
 
 from sas_ros.errors import ConfigError

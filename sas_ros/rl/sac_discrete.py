@@ -48,6 +48,8 @@ CHECKPOINT_FORMAT = "sas_ros.sac_discrete/v2"
 CHECKPOINT_FORMATS_READ = ("sas_ros.sac_discrete/v1", CHECKPOINT_FORMAT)
 MATMUL_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
 NATIVE_BF16_CPU_FLAGS = ("amx_bf16", "avx512_bf16")  # /proc/cpuinfo: CPUs with bfloat16 matmul instructions
+WEIGHTS_FORMAT = 1
+"""Version of the :meth:`SacDiscrete.policy_weights` blob, checked by :meth:`SkillPolicy.from_weights`."""
 
 
 def bfloat16_emulated(device: str, cpuinfo: str | None = None) -> bool:
@@ -63,8 +65,6 @@ def bfloat16_emulated(device: str, cpuinfo: str | None = None) -> bool:
             return False  # not Linux: nothing to tell
     flags = next((line.split(":", 1)[1].split() for line in cpuinfo.splitlines() if line.startswith("flags")), [])
     return not any(flag in flags for flag in NATIVE_BF16_CPU_FLAGS)
-WEIGHTS_FORMAT = 1
-"""Version of the :meth:`SacDiscrete.policy_weights` blob, checked by :meth:`SkillPolicy.from_weights`."""
 
 
 # ---------------------------------------------------------------------------------------------
