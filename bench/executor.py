@@ -35,7 +35,9 @@ headless only, about 1.5 minutes). The last line printed is one JSON object. Eve
    arrival is attributed from each message's MessageInfo: the executor's own tick gaps
    (``sender_*``), the gaps between send times (``sent_missed``; more than ``sender_missed``: ticks
    that sent nothing), DDS's delivery (``delivery_*``: received − sent) and the receiver taking it
-   late (``receiver_wait_max_ms``: callback − received; ``receiver_gc_max_ms``: its GC pauses).
+   late (``receiver_wait_max_ms``: callback − received; ``receiver_gc_max_ms``: its GC pauses);
+   ``sender_gc_max_ms``: the executor's GC pauses (its timer summary); ``steal_ms``: CPU time the
+   hypervisor took from this VM during the window (/proc/stat, 10 ms steps).
 3. The floor of lockstep through DDS: an Int32 passed around a ring of three processes (this one
    and two relays) spinning the nodes' EventsExecutor and doing nothing else (``--ring-trips``
    round trips). One headless skill plus one ring round trip bounds what any three-process
