@@ -53,6 +53,8 @@ bringup:
       # With both on a 2-core machine: cpus: [1] here and cpus: [0] for sim_bridge and policy
       # (bench/executor.py: 10-20 % more steps/s on an Intel host, -1 to +15 % on an AMD EPYC one;
       # the bridge wakes the policy on its own core).
+      # Any node can also take fifo_priority: 1-99 (the whole process under SCHED_FIFO; needs
+      # CAP_SYS_NICE): for a timer-mode stream's consumer, not for the busy nodes of a lockstep graph.
     - executable: policy
       params_file: policy.yaml
       parameters:

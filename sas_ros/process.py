@@ -46,17 +46,34 @@ def check_cpus(cpus: object, what: str) -> tuple[int, ...]:
     return tuple(sorted(set(cpus)))
 
 
-def child_setup(cpus: tuple[int, ...] = ()) -> Callable[[], None]:
-    """The ``preexec_fn`` of a node process: :func:`die_with_parent`, and with ``cpus`` pinned to them.
+def check_fifo_priority(priority: object, what: str) -> int:
+    """``priority`` (absent: None) as a SCHED_FIFO priority 1-99, or 0 for normal scheduling."""
+    if priority is None:
+        return 0
+    if isinstance(priority, bool) or not isinstance(priority, int) or not 0 <= priority <= 99:  # noqa: PLR2004
+        msg = f"{what}: fifo_priority must be an integer 1-99 (0: normal scheduling), got {priority!r}"
+        raise ConfigError(msg)
+    return priority
 
-    Pinned before ``exec``, so every thread the process starts later (DDS's included) inherits it,
-    as ``taskset`` in a launch prefix would.
+
+def child_setup(cpus: tuple[int, ...] = (), fifo_priority: int = 0, name: str = "") -> Callable[[], None]:
+    """The ``preexec_fn`` of a node process: :func:`die_with_parent`, with ``cpus`` pinned to them,
+    and with ``fifo_priority`` under SCHED_FIFO at that priority.
+
+    Both are set before ``exec``, so every thread the process starts later (DDS's included) inherits
+    them, as ``taskset`` or ``chrt`` in a launch prefix would. Without the right to SCHED_FIFO
+    (CAP_SYS_NICE) the process says so on stderr and runs with normal scheduling.
     """
 
     def setup() -> None:
         die_with_parent()
         if cpus:
             os.sched_setaffinity(0, cpus)
+        if fifo_priority:
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(fifo_priority))
+            except OSError as err:
+                os.write(2, f"[{name}] fifo_priority {fifo_priority} not applied ({err}): normal scheduling\n".encode())
 
     return setup
 

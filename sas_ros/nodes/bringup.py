@@ -18,6 +18,7 @@ Graph file (``config/bringup.yaml``)::
           parameters: {seed: 1}         # overrides on top of params_file
           remaps: ["command:=/effort_controller/commands"]
           cpus: [0]                     # pin the process to these CPUs (default: any)
+          fifo_priority: 50             # the whole process under SCHED_FIFO 1-99 (default: normal)
 """
 
 from __future__ import annotations
@@ -36,12 +37,12 @@ from typing import Any
 import yaml
 
 from sas_ros.errors import ConfigError, SasError
-from sas_ros.process import check_cpus, child_setup
+from sas_ros.process import check_cpus, check_fifo_priority, child_setup
 from sas_ros.ros_env import apply_network_defaults
 
 NODE_EXECUTABLES = ("vocab_builder", "policy", "skill_executor", "sim_bridge", "learner", "recorder", "player")
 GRAPH_KEYS = {"startup_timeout_s", "shutdown_timeout_s", "nodes"}
-NODE_KEYS = {"executable", "name", "namespace", "params_file", "parameters", "remaps", "cpus"}
+NODE_KEYS = {"executable", "name", "namespace", "params_file", "parameters", "remaps", "cpus", "fifo_priority"}
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,8 @@ class NodeSpec:
     remaps: tuple[str, ...] = ()
     cpus: tuple[int, ...] = ()
     """CPUs the process is pinned to (all its threads); empty: wherever the kernel schedules it."""
+    fifo_priority: int = 0
+    """SCHED_FIFO priority of the process (all its threads); 0: normal scheduling."""
 
     @property
     def fqn(self) -> str:
@@ -118,6 +121,7 @@ def load_graph(path: Path | str, overrides: dict[str, dict[str, Any]] | None = N
                 parameters=parameters,
                 remaps=tuple(entry.get("remaps") or ()),
                 cpus=check_cpus([] if cpus is None else cpus, f"{path}: node {name}"),
+                fifo_priority=check_fifo_priority(entry.get("fifo_priority"), f"{path}: node {name}"),
             ),
         )
     if overrides:
@@ -170,7 +174,7 @@ class Supervisor:
                 self.command(spec),
                 env=env,
                 start_new_session=True,  # signals come from us, in order, not from the terminal
-                preexec_fn=child_setup(spec.cpus),  # noqa: PLW1509 - no threads started yet in the child
+                preexec_fn=child_setup(spec.cpus, spec.fifo_priority, spec.fqn),  # noqa: PLW1509 - no threads started yet in the child
             )
 
     def dead(self) -> list[tuple[str, int]]:

@@ -106,6 +106,21 @@ def test_bad_cpus_are_named(tmp_path: Path, cpus: object, message: str) -> None:
     assert not node_processes_of_this_test()
 
 
+@pytest.mark.parametrize("priority", [120, "50", True, -1])
+def test_bad_fifo_priorities_are_named(tmp_path: Path, priority: object) -> None:
+    graph = write_graph(tmp_path, [{"executable": "sim_bridge", "fifo_priority": priority}])
+    code, output = run_bringup(graph)
+    assert code == 2
+    assert f"node sim_bridge: fifo_priority must be an integer 1-99 (0: normal scheduling), got {priority!r}" in output
+    assert not node_processes_of_this_test()
+
+
+def may_use_sched_fifo() -> bool:
+    """Whether a process started here may take SCHED_FIFO (root or CAP_SYS_NICE)."""
+    probe = "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))"
+    return subprocess.run([sys.executable, "-c", probe], capture_output=True, check=False).returncode == 0  # noqa: S603
+
+
 def test_missing_graph_file(tmp_path: Path) -> None:
     code, output = run_bringup(tmp_path / "nope.yaml")
     assert code == 2
@@ -141,7 +156,7 @@ def test_sigint_shuts_everything_down_cleanly(tmp_path: Path) -> None:
         tmp_path,
         [
             {"executable": "recorder", "parameters": {"output": str(tmp_path / "bag")}},
-            {"executable": "sim_bridge", "parameters": {"max_episode_steps": 50}, "cpus": [0]},
+            {"executable": "sim_bridge", "parameters": {"max_episode_steps": 50}, "cpus": [0], "fifo_priority": 10},
         ],
     )
     process = start_bringup(graph)
@@ -161,6 +176,12 @@ def test_sigint_shuts_everything_down_cleanly(tmp_path: Path) -> None:
         bridge = next(node for node in nodes if "sas_ros.nodes.sim_bridge" in " ".join(node.cmdline()))
         # pinned before exec: every thread of the process, DDS's included, runs on CPU 0 only
         assert {thread_cpus(bridge.pid, thread.id) for thread in bridge.threads()} == {"0"}
+        # and under SCHED_FIFO 10 from before exec, where this machine allows it
+        fifo = may_use_sched_fifo()
+        policies = {os.sched_getscheduler(thread.id) for thread in bridge.threads()}
+        assert policies == ({os.SCHED_FIFO} if fifo else {os.SCHED_OTHER}), policies
+        if fifo:
+            assert {os.sched_getparam(thread.id).sched_priority for thread in bridge.threads()} == {10}
         process.send_signal(signal.SIGINT)
         output, _ = process.communicate(timeout=60)
     finally:
@@ -168,6 +189,7 @@ def test_sigint_shuts_everything_down_cleanly(tmp_path: Path) -> None:
     output = "".join(lines) + output
     assert process.returncode == 0, output
     assert "received SIGINT, shutting down" in output
+    assert ("fifo_priority 10 not applied" in output) != fifo, output
     assert "all nodes shut down cleanly" in output
     assert (tmp_path / "bag" / "metadata.yaml").is_file()  # the recorder closed its bag
     assert not node_processes_of_this_test()
