@@ -59,6 +59,9 @@ bringup:
       params_file: policy.yaml
       parameters:
         wait_for_subscribers: 2   # skill_executor and recorder
+        # learner and recorder: a learner slow to start (torch) would miss the first transitions,
+        # and the pacing below would then wait for updates it can never make
+        wait_for_transition_subscribers: 2
         # Paced to the learner (8 updates per decision after its learning_starts): on 2 shared cores
         # the simulator would otherwise fill the replay far faster than it is learned from. 64
         # decisions more than learning_starts: the slack that keeps both busy between weight messages.

@@ -17,6 +17,8 @@
     progress_period_episodes: 10
     # choose no skill until skill_id has this many subscribers (executor, recorder)
     wait_for_subscribers: 1
+    # choose no skill until transitions has this many subscribers (learner, recorder): a learner that joins late loses none, which pacing would wait for forever
+    wait_for_transition_subscribers: 0
     # pace rollouts to the learner: after n decisions the next one waits for weights of version (updates) >= this x (n - pace_after_decisions); 0: never wait (N workers: the learner's updates_per_transition / N)
     updates_per_decision: 0.0
     # decisions made without waiting (the learner's learning_starts)

@@ -34,6 +34,10 @@ class PolicyParams:
     publish_transitions: bool = param(True, "publish finished SMDP transitions on transitions")
     progress_period_episodes: int = param(10, "log a progress line every N episodes (0: never)")
     wait_for_subscribers: int = param(1, "choose no skill until skill_id has this many subscribers (executor, recorder)")
+    wait_for_transition_subscribers: int = param(
+        0, "choose no skill until transitions has this many subscribers (learner, recorder): a learner that "
+        "joins late loses none, which pacing would wait for forever",
+    )
     updates_per_decision: float = param(
         0.0, "pace rollouts to the learner: after n decisions the next one waits for weights of version "
         "(updates) >= this x (n - pace_after_decisions); 0: never wait (N workers: the learner's "
@@ -42,7 +46,8 @@ class PolicyParams:
     pace_after_decisions: int = param(0, "decisions made without waiting (the learner's learning_starts)")
 
     def __post_init__(self) -> None:
-        for name in ("progress_period_episodes", "pace_after_decisions"):
+        for name in ("progress_period_episodes", "pace_after_decisions", "wait_for_subscribers",
+                     "wait_for_transition_subscribers"):
             if getattr(self, name) < 0:
                 msg = f"{name} must be >= 0, got {getattr(self, name)}"
                 raise ConfigError(msg)
@@ -169,6 +174,10 @@ class Policy(Node):
             # A choice nobody hears is repeated when the bridge repeats the state, and a
             # recording would then hold it twice. The repeated state brings us back here.
             self.get_logger().info("waiting for subscribers on skill_id", once=True)
+            return
+        if self.transition_pub.get_subscription_count() < self.params.wait_for_transition_subscribers:
+            # Transitions are volatile: those sent before the learner matched never reach it.
+            self.get_logger().info("waiting for subscribers on transitions", once=True)
             return
         if self._behind_learner():
             return  # new weights, or the bridge repeating this state, bring us back here

@@ -66,7 +66,7 @@ def small_graph(tmp_path: Path, *, batch: bool = False) -> Path:
                 ),
                 node("sim_bridge", max_episode_steps=100, wait_for_subscribers=3, state_batch=batch),
                 node("skill_executor", lockstep_batch=batch),
-                node("policy", progress_period_episodes=1, wait_for_subscribers=2,
+                node("policy", progress_period_episodes=1, wait_for_subscribers=2, wait_for_transition_subscribers=2,
                      updates_per_decision=2.0, pace_after_decisions=16),  # paced as config/bringup.yaml
             ],
         },

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -193,3 +194,30 @@ def test_learner_warns_of_emulated_bfloat16_on_this_cpu(log_dir: Path, small_voc
     warned = "matmul_dtype 'bfloat16' on a CPU without AMX or AVX512-BF16" in learner.log()
     assert warned == bfloat16_emulated("cpu"), learner.log()
     assert "Traceback" not in learner.log()
+
+
+def test_policy_waits_for_its_transitions_subscribers(log_dir: Path, small_vocabulary: tuple[Path, Vocabulary]) -> None:
+    """wait_for_transition_subscribers: no skill while transitions has too few subscribers (a learner still
+    starting would lose those transitions); the repeated state brings the choice once one has come."""
+    vocab_path, _ = small_vocabulary
+    policy = NodeProcess("policy", log_dir, params={"vocabulary_file": str(vocab_path), "seed": 3,
+                                                    "wait_for_transition_subscribers": 1})
+    skills: list[int] = []
+    start = task_state_msg(TaskState(0, 0, 0.0, False, False, False, np.zeros(8)))
+    with node_processes(policy), test_node() as node:
+        node.create_subscription(Int32, "skill_id", lambda m: skills.append(m.data), STREAM_QOS)
+        state_pub = node.create_publisher(Float64MultiArray, "task/state", STREAM_QOS)
+        spin_until(node, lambda: state_pub.get_subscription_count() > 0 and node.count_publishers("skill_id") > 0,
+                   30, "the policy")
+        spin_for(node, 0.5)  # the policy's side of the skill_id match
+        for _ in range(4):  # the bridge repeats an idle state: here, 4 times in 2 s
+            state_pub.publish(start)
+            spin_for(node, 0.5)
+        assert skills == []
+        node.create_subscription(Float64MultiArray, "transitions", lambda _m: None, STREAM_QOS)
+        deadline = time.monotonic() + 20
+        while not skills:
+            assert time.monotonic() < deadline, "no skill after transitions got a subscriber"
+            state_pub.publish(start)
+            spin_for(node, 0.5)
+    assert "waiting for subscribers on transitions" in policy.log()
