@@ -64,6 +64,9 @@ class Policy:
             30.0,
             "the executor and the first state",
         )
+        # Those are our readers' side of each match; a message sent before the executor's writer
+        # matched us would reach the bridge but not this test (a CI run missed a first command_batch so).
+        spin_for(self.node, 1.0)
 
     def settle(self, skill: int) -> None:
         """Run ``skill`` to its end: then the executor holds a state (ready() sees one only at the test's

@@ -33,7 +33,7 @@ class BatchPolicy(Policy):
 
     def ready(self, with_bridge: bool = True) -> None:
         spin_until(self.node, lambda: self.batch_sub.get_publisher_count() > 0, 30.0, "the executor's command_batch")
-        super().ready(with_bridge)
+        super().ready(with_bridge)  # which also gives the executor's writer time to match our reader
 
 
 def _graph(log_dir, vocab_path, executor: dict | None = None, bridge: dict | None = None):  # noqa: ANN001, ANN202
