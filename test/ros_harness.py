@@ -132,6 +132,19 @@ def spin_for(node: Any, seconds: float) -> None:  # noqa: ANN401
         node.executor_for_tests.spin_once(timeout_sec=0.05)
 
 
+def publish_until(node: Any, publisher: Any, msg: Any, predicate: Callable[[], bool], timeout: float,  # noqa: ANN401
+                  what: str = "condition", period: float = 0.5) -> None:
+    """Publish ``msg`` every ``period`` s until ``predicate()`` holds, as the bridge repeats an idle
+    state; fail naming ``what`` after ``timeout`` seconds."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            text = f"timed out after {timeout} s waiting for {what}"
+            raise AssertionError(text)
+        publisher.publish(msg)
+        spin_for(node, period)
+
+
 test_node.__test__ = False  # type: ignore[attr-defined]  # a helper, not a test, when imported into test modules
 
 

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
-from ros_harness import NodeProcess, node_processes, spin_for, spin_until, test_node
+from ros_harness import NodeProcess, node_processes, publish_until, spin_for, spin_until, test_node
 from std_msgs.msg import Float64MultiArray, Int32, UInt8MultiArray
 
 from sas_ros.data.layout import SkillTransition, TaskState
@@ -215,9 +214,5 @@ def test_policy_waits_for_its_transitions_subscribers(log_dir: Path, small_vocab
             spin_for(node, 0.5)
         assert skills == []
         node.create_subscription(Float64MultiArray, "transitions", lambda _m: None, STREAM_QOS)
-        deadline = time.monotonic() + 20
-        while not skills:
-            assert time.monotonic() < deadline, "no skill after transitions got a subscriber"
-            state_pub.publish(start)
-            spin_for(node, 0.5)
+        publish_until(node, state_pub, start, lambda: bool(skills), 20, "a skill after transitions got a subscriber")
     assert "waiting for subscribers on transitions" in policy.log()

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
-from ros_harness import NodeProcess, node_processes, spin_for, spin_until, test_node
+from ros_harness import NodeProcess, node_processes, publish_until, spin_for, spin_until, test_node
 from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options
 from test_skill_executor import Policy, _steps
 
@@ -307,13 +305,9 @@ def test_malformed_state_batches_are_logged_and_the_nodes_serve_on(log_dir, smal
                   ("observation", 16)]
         pub.publish(to_float64_array(np.zeros(27), fields))  # success holds 1 value for 2 states
         good = task_state_batch_msg([TaskState(0, 0, 0.0, False, False, False, np.zeros(8))])
-        deadline = time.monotonic() + 10.0
-        while not (skills and batches):
-            # repeated while unanswered, as the bridge repeats an idle state: the policy may not yet
-            # count the executor among skill_id's subscribers, and then waits for the repeat
-            assert time.monotonic() < deadline, "timed out waiting for a choice and its batch on the good state"
-            pub.publish(good)
-            spin_for(node, 0.5)
+        # repeated while unanswered: the policy may not yet count the executor among skill_id's
+        # subscribers, and then waits for the repeat
+        publish_until(node, pub, good, lambda: bool(skills and batches), 10.0, "a choice and its batch on the good state")
         assert executor.alive() and policy.alive()
     for proc in (executor, policy):
         assert "ignored task/state_batch: task/state_batch: every header field must hold the same number" in proc.log()
