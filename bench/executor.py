@@ -81,6 +81,8 @@ def _args() -> argparse.Namespace:
     parser.add_argument("--rt-worker", nargs=4, help=argparse.SUPPRESS)
     parser.add_argument("--monitor-executor", choices=("events", "single"), default="events",
                         help="executor of this process's skill_status monitor")
+    parser.add_argument("--tick-phase", type=float,
+                        help="the executor's tick_phase_after_state in the real-time runs (default: its default; -1: off)")
     parser.add_argument("--priority", type=int, default=50, help="SCHED_FIFO priority of the second runs (0: skip)")
     parser.add_argument("--control-s", type=float, default=15.0, help="seconds of each bare sleep-loop control")
     parser.add_argument("--quick", action="store_true",
@@ -273,7 +275,8 @@ def sleep_loop(rate_hz: float, seconds: float) -> dict[str, float]:
 SKILLS_AHEAD = 3  # skill ids the real-time stream is kept ahead by: one running, two queued
 
 
-def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, priority: int = 0) -> dict[str, float]:
+def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, priority: int = 0,
+             tick_phase: float | None = None) -> dict[str, float]:
     import array
     import threading
 
@@ -329,6 +332,8 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
         params = {"vocabulary_file": str(vocab_path), "mode": "timer", "control_rate_hz": rate_hz,
                   "on_new_skill": "queue", "thread_priority": priority,
                   "watchdog_action": "hold", "watchdog_timeout_s": 0.5 / rate_hz}
+        if tick_phase is not None:
+            params["tick_phase_after_state"] = tick_phase
         name = f"executor_{int(rate_hz)}_{priority}"
         with node_processes(
             NodeProcess("sim_bridge", log_dir, params={"mode": "realtime"}, name=f"bridge_{int(rate_hz)}_{priority}"),
@@ -391,7 +396,8 @@ def tick_phase_ms(sent: np.ndarray, bridge_sent: np.ndarray) -> float:
     return float(np.median(sent[valid] - bridge_sent[latest[valid]])) / 1e6
 
 
-def realtime_in_own_process(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, priority: int) -> dict:
+def realtime_in_own_process(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, priority: int,
+                            tick_phase: float | None = None) -> dict:
     """:func:`realtime` with a fresh receiving process, as a robot's controller would be.
 
     Measured 2026-12-17: a receiver in this process, after the lockstep phases' DDS participants
@@ -402,6 +408,8 @@ def realtime_in_own_process(vocab_path: Path, log_dir: Path, rate_hz: float, sec
 
     command = [sys.executable, __file__, "--rt-worker", str(rate_hz), str(priority), str(vocab_path), str(log_dir),
                "--rt-s", str(seconds)]
+    if tick_phase is not None:
+        command += ["--tick-phase", str(tick_phase)]
     done = subprocess.run(command, capture_output=True, text=True, env=dict(os.environ), check=False)  # noqa: S603
     if done.returncode != 0:
         msg = f"real-time run at {rate_hz:g} Hz failed (exit {done.returncode}):\n{done.stderr[-4000:]}"
@@ -419,7 +427,8 @@ def main() -> None:
 
         apply_network_defaults()
         rate, priority, vocab, log_dir = args.rt_worker
-        print(json.dumps(realtime(Path(vocab), Path(log_dir), float(rate), args.rt_s, int(priority))))  # noqa: T201
+        print(json.dumps(realtime(Path(vocab), Path(log_dir), float(rate), args.rt_s, int(priority),  # noqa: T201
+                                  args.tick_phase)))
         return
     os.environ["ROS_DOMAIN_ID"] = str(args.domain)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -483,7 +492,7 @@ def main() -> None:
                 for priority in (0, args.priority) if args.priority else (0,):
                     suffix = f"_fifo{priority}" if priority else ""
                     result[f"{key}{suffix}_cpu_pressure_pct"] = cpu_pressure()
-                    rt = realtime_in_own_process(vocab_path, tmp_path, rate, args.rt_s, priority)
+                    rt = realtime_in_own_process(vocab_path, tmp_path, rate, args.rt_s, priority, args.tick_phase)
                     print(f"real time {rate:.0f} Hz, priority {priority}, {args.rt_s:.0f} s: {rt}", flush=True)  # noqa: T201
                     result[f"{key}{suffix}_p50_ms"] = round(rt["p50_ms"], 3)
                     result[f"{key}{suffix}_p99_ms"] = round(rt["p99_ms"], 3)

@@ -23,5 +23,7 @@
     sim_time_check_s: 2.0
     # watchdog command: 'zero' or 'hold' (repeat the last command)
     watchdog_action: "zero"
+    # timer mode on the wall clock: tick this fraction of a period after task/state arrives (a realtime sim's physics tick), so the two never wake together; < 0: off
+    tick_phase_after_state: 0.5
     # lockstep: send each skill as one command_batch (simulators; a batch is never preempted)
     lockstep_batch: false

@@ -30,10 +30,20 @@ from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param,
 from sas_ros.nodes.convert import command_batch_msg
 from sas_ros.process import GcPauses
 from sas_ros.skills import Vocabulary
+from sas_ros.tick_phase import tick_phase
 
 STATUS_FIELDS = ("skill", "steps_executed", "length", "interrupted")
 TICK_HISTORY = 1 << 16
 """Timer mode: periods kept for the timing summary logged at close."""
+PHASE_ARRIVALS = 16
+"""tick_phase_after_state: the phase of the sim's ticks is taken over this many latest states ..."""
+PHASE_CHECK_TICKS = 50
+"""... every this many ticks (0.5 s at 100 Hz)."""
+PHASE_TOLERANCE = 0.25
+"""Periods the tick may be off its place before it is moved: jitter and slow drift move nothing."""
+PHASE_SETTLE_TOLERANCE = 0.1
+PHASE_SETTLE_CHECKS = 3
+"""After a move, this many checks finish it to within PHASE_SETTLE_TOLERANCE."""
 
 
 @dataclass(frozen=True)
@@ -55,6 +65,10 @@ class SkillExecutorParams:
         2.0, "timer mode on sim time: warn when work waits and sim time stood still this long (0: off)", read_only=True,
     )
     watchdog_action: str = param("zero", "watchdog command: 'zero' or 'hold' (repeat the last command)")
+    tick_phase_after_state: float = param(
+        0.5, "timer mode on the wall clock: tick this fraction of a period after task/state arrives (a realtime "
+        "sim's physics tick), so the two never wake together; < 0: off", read_only=True,
+    )
     lockstep_batch: bool = param(
         False, "lockstep: send each skill as one command_batch (simulators; a batch is never preempted)",
         read_only=True,
@@ -74,6 +88,9 @@ class SkillExecutorParams:
             raise ConfigError(msg)
         if not 0 <= self.thread_priority <= 99:  # noqa: PLR2004 - the SCHED_FIFO range
             msg = f"thread_priority must be in 0..99, got {self.thread_priority}"
+            raise ConfigError(msg)
+        if self.tick_phase_after_state >= 1.0:
+            msg = f"tick_phase_after_state must be < 1 period (< 0: off), got {self.tick_phase_after_state}"
             raise ConfigError(msg)
         if self.lockstep_batch and self.mode != "lockstep":
             msg = f"lockstep_batch needs mode 'lockstep', got mode {self.mode!r}"
@@ -134,9 +151,16 @@ class SkillExecutor(Node):
         self.command_dim: int | None = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.use_sim_time = bool(self.get_parameter("use_sim_time").value)
+        self.state_arrivals: collections.deque[int] | None = None
+        """Timer mode: steady-clock arrival times of the latest task states, for tick_phase_after_state."""
         if self.params.mode == "timer":
             # The node clock: wall time, or /clock with use_sim_time (then the sim must run in real time).
-            self.create_timer(1.0 / self.params.control_rate_hz, self._on_tick)
+            self.tick_timer = self.create_timer(1.0 / self.params.control_rate_hz, self._on_tick)
+            self.period_ns = round(1e9 / self.params.control_rate_hz)
+            if self.params.tick_phase_after_state >= 0 and not self.use_sim_time:
+                self.state_arrivals = collections.deque(maxlen=PHASE_ARRIVALS)
+            self.shift_timer = None
+            self.phase_settling = 0
             # Tick timing on the steady clock (last TICK_HISTORY periods), reported by close().
             self.tick_gaps = np.zeros(TICK_HISTORY, dtype=np.int64)
             self.ticks = 0
@@ -236,6 +260,8 @@ class SkillExecutor(Node):
 
     def _on_state(self, state: TaskState) -> None:
         self.latest = state
+        if self.state_arrivals is not None:
+            self.state_arrivals.append(time.monotonic_ns())
         running = self.running
         if running is not None and running.batch and running.issued_at is not None and self._batch_out(running, state):
             return  # ids that come meanwhile wait for the state that completes the batch
@@ -315,6 +341,8 @@ class SkillExecutor(Node):
             self.ticks += 1
             self.missed_ticks += max(round(gap * self.params.control_rate_hz / 1e9) - 1, 0)
         self.last_tick_ns = now_steady
+        if self.state_arrivals is not None and self.ticks % PHASE_CHECK_TICKS == 0 and self.shift_timer is None:
+            self._keep_phase(now_steady)
         running = self.running
         now = self.get_clock().now().nanoseconds
         if running is not None:
@@ -328,6 +356,33 @@ class SkillExecutor(Node):
         if timeout > 0 and now - self.last_command_ns >= timeout * 1e9 and self.vocab is not None:
             hold = self.params.watchdog_action == "hold" and self.last_command is not None
             self._publish(self.last_command if hold else np.zeros(self.vocab.action_dim))
+
+    def _keep_phase(self, tick_ns: int) -> None:
+        """tick_phase_after_state: move the tick schedule when the sim's ticks fall near ours.
+
+        A state that arrives while the tick runs is taken late, so the first move may fall short:
+        the next checks, on undisturbed arrivals, finish it to a tenth of a period. The moved tick
+        comes at most half a period early or late: one period error, never a missed tick."""
+        assert self.state_arrivals is not None
+        tolerance = PHASE_SETTLE_TOLERANCE if self.phase_settling else PHASE_TOLERANCE
+        phase = tick_phase(self.state_arrivals, tick_ns, self.period_ns, self.params.tick_phase_after_state,
+                           tolerance=tolerance)
+        self.phase_settling = max(self.phase_settling - 1, 0)
+        if not phase.shift_ns:
+            return
+        self.phase_settling = PHASE_SETTLE_CHECKS
+        self.tick_timer.cancel()
+        self.shift_timer = self.create_timer((self.period_ns + phase.shift_ns) / 1e9, self._on_shifted_tick)
+        self.get_logger().info(
+            f"tick moved {phase.shift_ns / 1e6:+.2f} ms, to {phase.lag * self.period_ns / 1e6:.2f} ms after "
+            f"task/state's (tick_phase_after_state {self.params.tick_phase_after_state:g})",
+        )
+
+    def _on_shifted_tick(self) -> None:
+        self.destroy_timer(self.shift_timer)
+        self.shift_timer = None
+        self.tick_timer.reset()  # its next tick one period from now: the schedule moved
+        self._on_tick()
 
     # --- streaming --------------------------------------------------------------------------
     def _start(self, skill: int) -> None:

@@ -257,6 +257,82 @@ def test_timer_mode_on_sim_time_ticks_with_clock(log_dir, vocab_file) -> None:  
     assert "sim time stood still" in executor.log()
 
 
+def _phase_ms(stamps_ns: list[int], period_ns: int) -> float:
+    """Where in the period (ms) the stamps fall, on the steady clock: their circular mean."""
+    angles = 2 * np.pi * (np.asarray(stamps_ns) % period_ns) / period_ns
+    return float(np.angle(np.exp(1j * angles).mean()) % (2 * np.pi) / (2 * np.pi) * period_ns / 1e6)
+
+
+def _circular_ms(delta_ms: float, period_ms: float) -> float:
+    return (delta_ms + period_ms / 2) % period_ms - period_ms / 2
+
+
+def test_timer_mode_moves_its_tick_off_the_state_stream(log_dir, vocab_file) -> None:  # noqa: ANN001
+    """States arriving with the tick (a realtime sim's physics tick on the same cores) move the tick
+    about half a period away (tick_phase_after_state 0.5, the default); with -1 it stays put."""
+    import threading
+    import time
+
+    from std_msgs.msg import Float64MultiArray
+
+    from sas_ros.data.layout import TaskState
+    from sas_ros.nodes.common import STREAM_QOS
+    from sas_ros.nodes.convert import task_state_msg
+
+    period_ns = 10_000_000
+    base = {"vocabulary_file": str(vocab_file), "mode": "timer", "control_rate_hz": 100.0,
+            "watchdog_timeout_s": 0.005}  # idle: a zero command every tick
+    locked = NodeProcess("skill_executor", log_dir, params=base, name="executor_locked",
+                         ros_args=["-r", "command:=command_locked"])
+    free = NodeProcess("skill_executor", log_dir, params={**base, "tick_phase_after_state": -1.0},
+                       name="executor_free", ros_args=["-r", "command:=command_free"])
+    # When each command was sent (its source timestamp) and each state published, on the system clock
+    sent: dict[str, list[int]] = {"locked": [], "free": []}
+    published: list[int] = []
+    with test_node() as node, node_processes(locked, free):
+        subs = [node.create_subscription(Float64MultiArray, f"command_{k}",
+                                         lambda _m, info, k=k: sent[k].append(info["source_timestamp"]), STREAM_QOS)
+                for k in sent]
+        state_pub = node.create_publisher(Float64MultiArray, "task/state", STREAM_QOS)
+        spin_until(node, lambda: all(s.get_publisher_count() for s in subs) and state_pub.get_subscription_count() == 2,
+                   30.0, "both executors")
+        spin_for(node, 1.5)
+        before = {k: _phase_ms(v[-100:], period_ns) for k, v in sent.items()}
+        # A 100 Hz state stream published 0.5 ms before each tick of the locked executor, as a
+        # simulator's physics tick would be when the two timers started in phase.
+        first = time.time_ns() + 20_000_000
+        first += round((before["locked"] * 1e6 - 500_000 - first) % period_ns)
+        stop = threading.Event()
+
+        def stream() -> None:
+            observation = np.zeros(4)
+            for step in range(100_000):
+                time.sleep(max(first + step * period_ns - time.time_ns(), 0) / 1e9)
+                if stop.is_set():
+                    return
+                published.append(time.time_ns())
+                state_pub.publish(task_state_msg(TaskState(0, step, 0.0, False, False, False, observation)))
+
+        thread = threading.Thread(target=stream, daemon=True)
+        thread.start()
+        try:
+            spin_for(node, 2.5)  # the executor looks at the phase every 0.5 s
+            after_from = {k: len(v) for k, v in sent.items()}
+            spin_for(node, 2.0)
+        finally:
+            stop.set()
+            thread.join()
+    state_phase = _phase_ms(published, period_ns)
+    after = {k: _phase_ms(v[after_from[k]:], period_ns) for k, v in sent.items()}
+    lag_before = _circular_ms(before["locked"] - state_phase, 10.0) % 10.0
+    lag_after = _circular_ms(after["locked"] - state_phase, 10.0) % 10.0
+    assert lag_before == pytest.approx(0.5, abs=0.5)
+    # 5 ms after the state's arrival at the executor, which came 1.5-2 ms after it was published here
+    assert 3.5 <= lag_after <= 9.0, (lag_before, lag_after)
+    assert "tick moved" in locked.log() and "tick moved" not in free.log()
+    assert abs(_circular_ms(after["free"] - before["free"], 10.0)) < 1.0, (before, after)
+
+
 @pytest.mark.parametrize(("params", "message"), [
     ({"thread_priority": 120}, "thread_priority must be in 0..99, got 120"),
     ({"command_min": 1.0, "command_max": -1.0}, "command_min 1.0 > command_max -1.0"),

@@ -1,0 +1,67 @@
+"""Where a periodic tick falls against a periodic input, and how far to move it (ROS-free).
+
+A timer-mode executor and a real-time simulator (or a robot's state stream) on one clock keep their
+relative phase for as long as they run. When the executor's tick falls just after the simulator's
+physics tick, both wake at once and compete for the same cores: on a 2-core machine the 100 Hz
+command stream's p99 then rose from ~0.4 to ~1.4 ms (docs/benchmarks.md). Placing the tick a fixed
+fraction of a period after the input keeps them apart whatever phase the two processes started with.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import NamedTuple
+
+MIN_ARRIVALS = 8
+"""Fewer recent arrivals than this tell nothing about the input's phase."""
+
+
+class TickPhase(NamedTuple):
+    shift_ns: int
+    """Move the tick schedule by this much (ns, in [-period/2, period/2)); 0: leave it."""
+    lag: float
+    """How long after the input the tick now falls, in periods (0..1); NaN when unknown."""
+    concentration: float
+    """How steady the input's phase is against the tick (mean resultant length, 0..1); below
+    ``min_concentration`` the input is not periodic at a multiple of the tick's period."""
+
+
+def tick_phase(
+    arrivals_ns: Sequence[int],
+    tick_ns: int,
+    period_ns: int,
+    lag: float,
+    *,
+    tolerance: float = 0.25,
+    min_concentration: float = 0.9,
+) -> TickPhase:
+    """The shift that puts ticks ``lag`` periods after each input arrival.
+
+    ``arrivals_ns``: recent arrival times of the input; ``tick_ns``: the time of a tick of the
+    current schedule (ticks at ``tick_ns + k * period_ns``). An input at a multiple of the tick's
+    period (a 100 Hz simulator under a 500 Hz tick) has one phase too. No shift while the tick is
+    within ``tolerance`` periods of where it should be, so jitter and slow drift between two clocks
+    do not move it back and forth; none either when the input's phase is not steady.
+    """
+    if not 0.0 <= lag < 1.0:
+        msg = f"lag must be in [0, 1) periods, got {lag}"
+        raise ValueError(msg)
+    if len(arrivals_ns) < MIN_ARRIVALS:
+        return TickPhase(0, math.nan, 0.0)
+    # Each arrival as an angle on the tick's period: their mean direction is the input's phase,
+    # and their mean resultant length how steady it is (1: always at the same point of the period).
+    cos_sum = sin_sum = 0.0
+    for arrival in arrivals_ns:
+        angle = 2.0 * math.pi * ((arrival - tick_ns) % period_ns) / period_ns
+        cos_sum += math.cos(angle)
+        sin_sum += math.sin(angle)
+    concentration = math.hypot(cos_sum, sin_sum) / len(arrivals_ns)
+    if concentration < min_concentration:
+        return TickPhase(0, math.nan, concentration)
+    input_phase = (math.atan2(sin_sum, cos_sum) / (2.0 * math.pi)) % 1.0  # after a tick, in periods
+    current_lag = (1.0 - input_phase) % 1.0  # the next tick comes this long after the input
+    error = (current_lag - lag + 0.5) % 1.0 - 0.5  # in [-0.5, 0.5): the tick is this much late
+    if abs(error) <= tolerance:
+        return TickPhase(0, current_lag, concentration)
+    return TickPhase(round(-error * period_ns), lag, concentration)

@@ -1,0 +1,90 @@
+"""tick_phase: where a tick falls against a periodic input, and the shift that moves it (ROS-free)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sas_ros.tick_phase import MIN_ARRIVALS, tick_phase
+
+PERIOD = 10_000_000  # 100 Hz, ns
+TICK = 5_000_000_000  # a tick of the current schedule
+
+
+def arrivals(before_tick_ns: int, count: int = 16, period: int = PERIOD, jitter_ns: float = 0.0,
+             seed: int = 0) -> list[int]:
+    """Input arrivals ``before_tick_ns`` before each of the ``count`` ticks up to ``TICK``, with jitter."""
+    noise = np.random.default_rng(seed).normal(0.0, jitter_ns, count) if jitter_ns else np.zeros(count)
+    return [int(TICK - k * period - before_tick_ns + n) for k, n in zip(range(count, 0, -1), noise, strict=True)]
+
+
+def test_an_input_just_before_the_tick_moves_the_tick_half_a_period() -> None:
+    # the input arrives 0.3 ms before each tick: the tick is 0.3 ms after it, far from 5 ms
+    phase = tick_phase(arrivals(300_000), TICK, PERIOD, 0.5)
+    assert phase.shift_ns == pytest.approx(4_700_000, abs=1_000)  # later: 0.3 + 4.7 = 5 ms after the input
+    assert phase.lag == 0.5 and phase.concentration == pytest.approx(1.0)
+    again = tick_phase(arrivals(300_000), TICK + phase.shift_ns, PERIOD, 0.5)
+    assert again.shift_ns == 0 and again.lag == pytest.approx(0.5, abs=1e-4)
+
+
+def test_an_input_just_after_the_tick_moves_it_earlier() -> None:
+    # arriving 0.5 ms after a tick (9.5 ms before the next): the tick should come 4.5 ms earlier
+    phase = tick_phase(arrivals(9_500_000), TICK, PERIOD, 0.5)
+    assert phase.shift_ns == pytest.approx(-4_500_000, abs=1_000)
+
+
+def test_a_tick_within_tolerance_stays_where_it_is() -> None:
+    # 3 ms after the input (0.3 periods) against 0.5 wanted: 0.2 periods off, within 0.25
+    phase = tick_phase(arrivals(3_000_000), TICK, PERIOD, 0.5)
+    assert phase.shift_ns == 0 and phase.lag == pytest.approx(0.3, abs=1e-4)
+    assert tick_phase(arrivals(3_000_000), TICK, PERIOD, 0.5, tolerance=0.1).shift_ns == pytest.approx(2_000_000, abs=1_000)
+
+
+def test_arrivals_on_both_sides_of_the_tick_average_across_the_wrap() -> None:
+    # half 0.2 ms before the tick, half 0.2 ms after: the input is at the tick (a plain mean of the
+    # offsets would put it mid-period, where the tick already is not)
+    both = [a for i, a in enumerate(arrivals(200_000)) if i % 2] + [a for i, a in enumerate(arrivals(-200_000)) if i % 2 == 0]
+    phase = tick_phase(both, TICK, PERIOD, 0.5)
+    assert phase.concentration > 0.99
+    assert abs(phase.shift_ns) == pytest.approx(PERIOD // 2, abs=1_000)
+
+
+def test_jittered_arrivals_still_give_their_phase() -> None:
+    phase = tick_phase(arrivals(500_000, jitter_ns=300_000, seed=3), TICK, PERIOD, 0.5)
+    assert phase.concentration > 0.95
+    assert phase.shift_ns == pytest.approx(4_500_000, abs=400_000)
+
+
+def test_an_input_at_a_multiple_of_the_period_has_a_phase_too() -> None:
+    # a 100 Hz simulator under a 500 Hz tick: every input 0.1 ms before some tick
+    tick_period = PERIOD // 5
+    phase = tick_phase(arrivals(100_000), TICK, tick_period, 0.5)
+    assert phase.concentration == pytest.approx(1.0)
+    assert phase.shift_ns == pytest.approx(900_000, abs=1_000)
+
+
+def test_an_input_at_another_rate_or_too_few_arrivals_moves_nothing() -> None:
+    # every 7 ms against a 10 ms tick: the arrivals spread over the whole period
+    other_rate = tick_phase(arrivals(0, count=16, period=7_000_000), TICK, PERIOD, 0.5)
+    assert other_rate.shift_ns == 0 and other_rate.concentration < 0.5 and math.isnan(other_rate.lag)
+    few = tick_phase(arrivals(300_000, count=MIN_ARRIVALS - 1), TICK, PERIOD, 0.5)
+    assert few == (0, few.lag, 0.0) and math.isnan(few.lag)
+
+
+@pytest.mark.parametrize("lag", [-0.1, 1.0, 1.5])
+def test_a_lag_outside_one_period_is_an_error(lag: float) -> None:
+    with pytest.raises(ValueError, match=rf"lag must be in \[0, 1\) periods, got {lag}"):
+        tick_phase(arrivals(0), TICK, PERIOD, lag)
+
+
+@pytest.mark.parametrize("before_ns", range(0, PERIOD, 700_000))
+@pytest.mark.parametrize("lag", [0.0, 0.3, 0.5, 0.9])
+def test_after_its_shift_the_tick_is_within_tolerance_of_its_lag(before_ns: int, lag: float) -> None:
+    first = tick_phase(arrivals(before_ns), TICK, PERIOD, lag)
+    assert abs(first.shift_ns) <= PERIOD // 2
+    second = tick_phase(arrivals(before_ns), TICK + first.shift_ns, PERIOD, lag)
+    assert second.shift_ns == 0
+    off = (second.lag - lag + 0.5) % 1.0 - 0.5
+    assert abs(off) <= 0.25 + 1e-9
