@@ -27,7 +27,9 @@ headless only, about 1.5 minutes). The last line printed is one JSON object. Eve
    last command on a tick that has none (half a period; an episode's end drops the queue). A fresh
    process of this script (``realtime_in_own_process``) stamps every ``command`` on arrival
    (steady clock, its own thread spinning): period error ``|Δt − 1/f|`` p50/p99 and missed ticks
-   (a gap of n periods counts n − 1). Each rate runs once with normal scheduling and once with
+   (a gap of n periods counts n − 1). The executor keeps its default ``tick_phase_after_state``
+   (0.5: its tick half a period after the bridge's states arrive; ``--tick-phase`` sets another,
+   -1: off, the phase then drawn at each start). Each rate runs once with normal scheduling and once with
    the executor's ``thread_priority`` and the receiving process both under SCHED_FIFO
    (``--priority``), as a robot's controller would run. ``bridge_phase_ms``: how long after the
    bridge's physics tick (its ``task/state`` send) the executor's tick sends, a phase fixed for
