@@ -364,6 +364,8 @@ class SkillExecutor(Node):
         the next checks, on undisturbed arrivals, finish it to a tenth of a period. The moved tick
         comes at most half a period early or late: one period error, never a missed tick."""
         assert self.state_arrivals is not None
+        if not self.state_arrivals or tick_ns - self.state_arrivals[-1] > PHASE_CHECK_TICKS * self.period_ns:
+            return  # no states lately: an old phase says nothing of a sim that may have restarted
         tolerance = PHASE_SETTLE_TOLERANCE if self.phase_settling else PHASE_TOLERANCE
         phase = tick_phase(self.state_arrivals, tick_ns, self.period_ns, self.params.tick_phase_after_state,
                            tolerance=tolerance)
