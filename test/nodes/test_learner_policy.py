@@ -27,6 +27,14 @@ def random_transition(rng: np.random.Generator, n_skills: int, obs_dim: int = 8)
     )
 
 
+def _policy_ready(node: object, state_pub: object, *subs: object) -> None:
+    """The policy reads our states and our readers hear its writers; then a second for its writers'
+    side of those matches: a skill id sent before it would never reach this test."""
+    spin_until(node, lambda: state_pub.get_subscription_count() > 0  # type: ignore[attr-defined]
+               and all(sub.get_publisher_count() > 0 for sub in subs), 30, "the policy")  # type: ignore[attr-defined]
+    spin_for(node, 1.0)
+
+
 def _play_first_skill(node: object, state_pub: object, skills: list[int], vocab: Vocabulary, obs: np.ndarray, *,
                       final_reward: float) -> int:
     """Play the simulator for the policy's first skill: the start state, then one state per step; its length."""
@@ -92,15 +100,15 @@ def test_policy_picks_skills_and_reports_smdp_transitions(
     skills: list[int] = []
     transitions: list[SkillTransition] = []
     with node_processes(policy), test_node() as node:
-        node.create_subscription(Int32, "skill_id", lambda m: skills.append(m.data), STREAM_QOS)
-        node.create_subscription(
+        skill_sub = node.create_subscription(Int32, "skill_id", lambda m: skills.append(m.data), STREAM_QOS)
+        transition_sub = node.create_subscription(
             Float64MultiArray,
             "transitions",
             lambda m: transitions.append(SkillTransition.unpack(np.asarray(m.data), [(d.label, d.size) for d in m.layout.dim])),
             STREAM_QOS,
         )
         state_pub = node.create_publisher(Float64MultiArray, "task/state", STREAM_QOS)
-        spin_until(node, lambda: state_pub.get_subscription_count() > 0, 30, "the policy to subscribe")
+        _policy_ready(node, state_pub, skill_sub, transition_sub)
         obs = np.zeros(8)
         first_length = _play_first_skill(node, state_pub, skills, vocab, obs, final_reward=1.0)
         spin_until(node, lambda: len(skills) == 2 and len(transitions) == 1, 20, "the second decision")
@@ -128,12 +136,11 @@ def test_policy_paced_to_the_learner_waits_for_weights_of_enough_updates(
     agent = SacDiscrete(8, len(vocab), seed=0)
     transitions: list[Float64MultiArray] = []
     with node_processes(policy), test_node() as node:
-        node.create_subscription(Int32, "skill_id", lambda m: skills.append(m.data), STREAM_QOS)
+        skill_sub = node.create_subscription(Int32, "skill_id", lambda m: skills.append(m.data), STREAM_QOS)
         transition_sub = node.create_subscription(Float64MultiArray, "transitions", transitions.append, STREAM_QOS)
         state_pub = node.create_publisher(Float64MultiArray, "task/state", STREAM_QOS)
         weights_pub = node.create_publisher(UInt8MultiArray, "/policy_weights", LATCHED_QOS)
-        spin_until(node, lambda: state_pub.get_subscription_count() > 0 and transition_sub.get_publisher_count() > 0,
-                   30, "the policy to subscribe and publish")
+        _policy_ready(node, state_pub, skill_sub, transition_sub)
         _play_first_skill(node, state_pub, skills, vocab, np.zeros(8), final_reward=0.0)  # needs v0
         # The first skill's transition goes out just before the policy tries its second decision:
         # weights sent after it cannot overtake the skill's last state.
