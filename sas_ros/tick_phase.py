@@ -19,9 +19,9 @@ MIN_ARRIVALS = 8
 
 class TickPhase(NamedTuple):
     shift_ns: int
-    """Move the tick schedule by this much (ns, in [-period/2, period/2)); 0: leave it."""
+    """Move the tick schedule by this much (ns, at most ``max_shift`` periods either way); 0: leave it."""
     lag: float
-    """How long after the input the tick now falls, in periods (0..1); NaN when unknown."""
+    """How long after the input the tick falls once shifted, in periods (0..1); NaN when unknown."""
     concentration: float
     """How steady the input's phase is against the tick (mean resultant length, 0..1); below
     ``min_concentration`` the input is not periodic at a multiple of the tick's period."""
@@ -34,6 +34,7 @@ def tick_phase(
     lag: float,
     *,
     tolerance: float = 0.25,
+    max_shift: float = 0.5,
     min_concentration: float = 0.9,
 ) -> TickPhase:
     """The shift that puts ticks ``lag`` periods after each input arrival.
@@ -42,7 +43,9 @@ def tick_phase(
     current schedule (ticks at ``tick_ns + k * period_ns``). An input at a multiple of the tick's
     period (a 100 Hz simulator under a 500 Hz tick) has one phase too. No shift while the tick is
     within ``tolerance`` periods of where it should be, so jitter and slow drift between two clocks
-    do not move it back and forth; none either when the input's phase is not steady.
+    do not move it back and forth; none either when the input's phase is not steady. A shift is at
+    most ``max_shift`` periods either way (the rest left to a later call), so that the period it
+    changes stays far from two periods, which a receiver would count as a missed tick.
     """
     if not 0.0 <= lag < 1.0:
         msg = f"lag must be in [0, 1) periods, got {lag}"
@@ -64,4 +67,5 @@ def tick_phase(
     error = (current_lag - lag + 0.5) % 1.0 - 0.5  # in [-0.5, 0.5): the tick is this much late
     if abs(error) <= tolerance:
         return TickPhase(0, current_lag, concentration)
-    return TickPhase(round(-error * period_ns), lag, concentration)
+    shift = min(max(-error, -max_shift), max_shift)
+    return TickPhase(round(shift * period_ns), (current_lag + shift) % 1.0, concentration)

@@ -35,6 +35,18 @@ def test_an_input_just_after_the_tick_moves_it_earlier() -> None:
     assert phase.shift_ns == pytest.approx(-4_500_000, abs=1_000)
 
 
+def test_a_bounded_shift_leaves_the_rest_to_the_next_call() -> None:
+    # 0.3 ms after the input, 4.7 ms to go: 3 ms now (0.3 periods at most), then the remaining 1.7
+    first = tick_phase(arrivals(300_000), TICK, PERIOD, 0.5, max_shift=0.3)
+    assert first.shift_ns == 3_000_000 and first.lag == pytest.approx(0.33, abs=1e-4)
+    second = tick_phase(arrivals(300_000), TICK + first.shift_ns, PERIOD, 0.5, tolerance=0.1, max_shift=0.3)
+    assert second.shift_ns == pytest.approx(1_700_000, abs=1_000) and second.lag == pytest.approx(0.5, abs=1e-4)
+    assert tick_phase(arrivals(300_000), TICK + first.shift_ns + second.shift_ns, PERIOD, 0.5,
+                      tolerance=0.1, max_shift=0.3).shift_ns == 0
+    # the other way: 9.5 ms after the input, 4.5 ms late: 3 ms earlier now
+    assert tick_phase(arrivals(9_500_000), TICK, PERIOD, 0.5, max_shift=0.3).shift_ns == -3_000_000
+
+
 def test_a_tick_within_tolerance_stays_where_it_is() -> None:
     # 3 ms after the input (0.3 periods) against 0.5 wanted: 0.2 periods off, within 0.25
     phase = tick_phase(arrivals(3_000_000), TICK, PERIOD, 0.5)

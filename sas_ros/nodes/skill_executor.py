@@ -39,11 +39,12 @@ PHASE_ARRIVALS = 16
 """tick_phase_after_state: the phase of the sim's ticks is taken over this many latest states ..."""
 PHASE_CHECK_TICKS = 50
 """... every this many ticks (0.5 s at 100 Hz)."""
-PHASE_TOLERANCE = 0.25
-"""Periods the tick may be off its place before it is moved: jitter and slow drift move nothing."""
-PHASE_SETTLE_TOLERANCE = 0.1
-PHASE_SETTLE_CHECKS = 3
-"""After a move, this many checks finish it to within PHASE_SETTLE_TOLERANCE."""
+PHASE_TOLERANCE = 0.2
+"""Periods the tick may be off its place before it is moved: jitter, slow drift and the latency of
+the move itself (its timer fires late too) move nothing, so the tick never hunts."""
+PHASE_MAX_SHIFT = 0.3
+"""Periods one move may shift the tick: the period it changes stays within 0.7-1.3 periods, far from
+the 1.5 that a receiver counts as a missed tick; a collision (half a period off) takes two moves."""
 
 
 @dataclass(frozen=True)
@@ -160,7 +161,6 @@ class SkillExecutor(Node):
             if self.params.tick_phase_after_state >= 0 and not self.use_sim_time:
                 self.state_arrivals = collections.deque(maxlen=PHASE_ARRIVALS)
             self.shift_timer = None
-            self.phase_settling = 0
             # Tick timing on the steady clock (last TICK_HISTORY periods), reported by close().
             self.tick_gaps = np.zeros(TICK_HISTORY, dtype=np.int64)
             self.ticks = 0
@@ -360,19 +360,17 @@ class SkillExecutor(Node):
     def _keep_phase(self, tick_ns: int) -> None:
         """tick_phase_after_state: move the tick schedule when the sim's ticks fall near ours.
 
-        A state that arrives while the tick runs is taken late, so the first move may fall short:
-        the next checks, on undisturbed arrivals, finish it to a tenth of a period. The moved tick
-        comes at most half a period early or late: one period error, never a missed tick."""
+        A move shifts the tick at most PHASE_MAX_SHIFT periods, and a state that arrives while the
+        tick runs is taken late, so one move may fall short: the next check, on undisturbed
+        arrivals, finishes it. Each move changes one period by at most 0.3 of one: a period error,
+        never a missed tick."""
         assert self.state_arrivals is not None
         if not self.state_arrivals or tick_ns - self.state_arrivals[-1] > PHASE_CHECK_TICKS * self.period_ns:
             return  # no states lately: an old phase says nothing of a sim that may have restarted
-        tolerance = PHASE_SETTLE_TOLERANCE if self.phase_settling else PHASE_TOLERANCE
         phase = tick_phase(self.state_arrivals, tick_ns, self.period_ns, self.params.tick_phase_after_state,
-                           tolerance=tolerance)
-        self.phase_settling = max(self.phase_settling - 1, 0)
+                           tolerance=PHASE_TOLERANCE, max_shift=PHASE_MAX_SHIFT)
         if not phase.shift_ns:
             return
-        self.phase_settling = PHASE_SETTLE_CHECKS
         self.tick_timer.cancel()
         self.shift_timer = self.create_timer((self.period_ns + phase.shift_ns) / 1e9, self._on_shifted_tick)
         self.get_logger().info(
