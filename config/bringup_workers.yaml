@@ -26,15 +26,19 @@ bringup:
         updates_per_transition: 8
         hidden: [128, 128]
         publish_period_s: 0.25
+    # Each policy chooses once its transitions have 2 subscribers, the learner and the recorder
+    # (which records every topic it discovers): a learner slow to start (torch) misses none.
     # To pace the workers to the learner as bringup.yaml does, give each policy
     # updates_per_decision: 4.0 (8 / 2 workers) and pace_after_decisions: 128.
     # worker 1
     - {executable: sim_bridge, namespace: /worker1, params_file: sim_bridge.yaml,
        parameters: {seed: 1, wait_for_subscribers: 2}}
     - {executable: skill_executor, namespace: /worker1, params_file: skill_executor.yaml}
-    - {executable: policy, namespace: /worker1, params_file: policy.yaml, parameters: {seed: 1, wait_for_subscribers: 2}}
+    - {executable: policy, namespace: /worker1, params_file: policy.yaml,
+       parameters: {seed: 1, wait_for_subscribers: 2, wait_for_transition_subscribers: 2}}
     # worker 2
     - {executable: sim_bridge, namespace: /worker2, params_file: sim_bridge.yaml,
        parameters: {seed: 2, wait_for_subscribers: 2}}
     - {executable: skill_executor, namespace: /worker2, params_file: skill_executor.yaml}
-    - {executable: policy, namespace: /worker2, params_file: policy.yaml, parameters: {seed: 2, wait_for_subscribers: 2}}
+    - {executable: policy, namespace: /worker2, params_file: policy.yaml,
+       parameters: {seed: 2, wait_for_subscribers: 2, wait_for_transition_subscribers: 2}}

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from sas_ros.data.bag import bag_topics
 from sas_ros.nodes.bringup import load_graph
 from sas_ros.rl import SacDiscrete
 from sas_ros.ros_env import apply_network_defaults
@@ -58,3 +59,6 @@ def test_two_workers_feed_one_learner(tmp_path: Path) -> None:
         assert versions and max(versions) > 0, f"{worker} got no trained weights:\n{output[-4000:]}"
     _, replay = SacDiscrete.load(tmp_path / "learner.ckpt")
     assert replay is not None and len(replay) == sum(counts.values())
+    # No policy chose before the learner and the recorder both listened: each holds every transition.
+    recorded = bag_topics(tmp_path / "bag")
+    assert {worker: recorded[f"{worker}/transitions"][1] for worker in counts} == counts, (recorded, counts)
