@@ -38,7 +38,8 @@ headless only, about 1.5 minutes). The last line printed is one JSON object. Eve
    (``sender_*``), the gaps between send times (``sent_missed``; more than ``sender_missed``: ticks
    that sent nothing), DDS's delivery (``delivery_*``: received − sent) and the receiver taking it
    late (``receiver_wait_max_ms``: callback − received; ``receiver_gc_max_ms``: its GC pauses);
-   ``sender_gc_max_ms``: the executor's GC pauses (its timer summary); ``steal_ms``: CPU time the
+   ``sender_gc_max_ms``: the executor's GC pauses and ``sender_tick_moves`` how often it moved its
+   tick (its timer summary); ``steal_ms``: CPU time the
    hypervisor took from this VM during the window (/proc/stat, 10 ms steps).
 3. The floor of lockstep through DDS: an Int32 passed around a ring of three processes (this one
    and two relays) spinning the nodes' EventsExecutor and doing nothing else (``--ring-trips``
@@ -372,11 +373,12 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
     import re
 
     found = re.search(r"period error p50 ([\d.]+) ms p99 ([\d.]+) ms max ([\d.]+) ms, (\d+) missed; "
-                      r"(\d+) GC pauses, longest ([\d.]+) ms", executor_log.read_text())
+                      r"(\d+) GC pauses, longest ([\d.]+) ms; (\d+) tick moves", executor_log.read_text())
     sender = dict(zip(("sender_p50_ms", "sender_p99_ms", "sender_max_ms"), map(float, found.groups()[:3]), strict=True))
     sender["sender_missed"] = int(found.group(4))
     sender["sender_gc_collections"] = int(found.group(5))
     sender["sender_gc_max_ms"] = float(found.group(6))
+    sender["sender_tick_moves"] = int(found.group(7))
     return {"commands": int(len(stamps)), "expected": round(seconds * rate_hz), **period_stats(stamps, rate_hz),
             **sender, "sent_missed": period_stats(sent, rate_hz)["missed"],
             "delivery_p99_ms": float(np.percentile(received - sent, 99)) / 1e6,
@@ -505,7 +507,7 @@ def main() -> None:
                     result[f"{key}{suffix}_sender_missed"] = rt["sender_missed"]
                     result[f"{key}{suffix}_sent_missed"] = rt["sent_missed"]
                     for part in ("delivery_p99_ms", "delivery_max_ms", "receiver_wait_max_ms", "receiver_gc_max_ms",
-                                 "sender_gc_max_ms", "bridge_phase_ms"):
+                                 "sender_gc_max_ms", "bridge_phase_ms", "sender_tick_moves"):
                         result[f"{key}{suffix}_{part}"] = round(rt[part], 3)
                     result[f"{key}{suffix}_steal_ms"] = rt["steal_ms"]
     print(json.dumps(result))  # noqa: T201

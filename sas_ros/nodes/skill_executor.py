@@ -161,6 +161,7 @@ class SkillExecutor(Node):
             if self.params.tick_phase_after_state >= 0 and not self.use_sim_time:
                 self.state_arrivals = collections.deque(maxlen=PHASE_ARRIVALS)
             self.shift_timer = None
+            self.tick_moves = 0
             # Tick timing on the steady clock (last TICK_HISTORY periods), reported by close().
             self.tick_gaps = np.zeros(TICK_HISTORY, dtype=np.int64)
             self.ticks = 0
@@ -371,6 +372,7 @@ class SkillExecutor(Node):
                            tolerance=PHASE_TOLERANCE, max_shift=PHASE_MAX_SHIFT)
         if not phase.shift_ns:
             return
+        self.tick_moves += 1
         self.tick_timer.cancel()
         self.shift_timer = self.create_timer((self.period_ns + phase.shift_ns) / 1e9, self._on_shifted_tick)
         self.get_logger().info(
@@ -454,7 +456,7 @@ class SkillExecutor(Node):
             self.get_logger().info(
                 f"timer {self.params.control_rate_hz:g} Hz: {self.ticks} ticks, period error p50 {p50:.3f} ms "
                 f"p99 {p99:.3f} ms max {error_ms.max():.3f} ms, {self.missed_ticks} missed; "
-                f"{self.gc_pauses.count} GC pauses, longest {self.gc_pauses.max_ms:.3f} ms",
+                f"{self.gc_pauses.count} GC pauses, longest {self.gc_pauses.max_ms:.3f} ms; {self.tick_moves} tick moves",
             )
             self.gc_pauses.stop()
         self.command_pub.wait_for_all_acked(Duration(seconds=1.0))

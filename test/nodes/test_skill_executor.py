@@ -212,7 +212,7 @@ def test_timer_mode_reset_stops_the_stream_then_the_watchdog_zeroes(log_dir, voc
     assert len(after) >= 1 and not after.any()  # only watchdog zeros once the episode was reset
     # the shutdown summary of its timer: what a late tick could have come from
     summary = re.search(r"timer 20 Hz: (\d+) ticks, period error p50 [\d.]+ ms p99 [\d.]+ ms max [\d.]+ ms, "
-                        r"\d+ missed; \d+ GC pauses, longest [\d.]+ ms", graph[1].log())
+                        r"\d+ missed; \d+ GC pauses, longest [\d.]+ ms; 0 tick moves", graph[1].log())
     assert summary is not None and int(summary.group(1)) > 10, graph[1].log()
 
 
@@ -329,7 +329,10 @@ def test_timer_mode_moves_its_tick_off_the_state_stream(log_dir, vocab_file) -> 
     assert lag_before == pytest.approx(0.5, abs=0.5)
     # 5 ms after the state's arrival at the executor, which came 1.5-2 ms after it was published here
     assert 3.5 <= lag_after <= 9.0, (lag_before, lag_after)
-    assert "tick moved" in locked.log() and "tick moved" not in free.log()
+    # a collision (half a period off) takes one or two moves of at most 0.3 periods, then none: no hunting
+    moves = {name: re.search(r"(\d+) tick moves", proc.log()) for name, proc in (("locked", locked), ("free", free))}
+    assert all(moves.values()), (locked.log(), free.log())
+    assert 1 <= int(moves["locked"].group(1)) <= 3 and int(moves["free"].group(1)) == 0, locked.log()
     assert abs(_circular_ms(after["free"] - before["free"], 10.0)) < 1.0, (before, after)
 
 
