@@ -45,7 +45,7 @@ def tick_phase(
     within ``tolerance`` periods of where it should be, so jitter and slow drift between two clocks
     do not move it back and forth; none either when the input's phase is not steady. A shift is at
     most ``max_shift`` periods either way (the rest left to a later call), so that the period it
-    changes stays far from two periods, which a receiver would count as a missed tick.
+    changes can stay far from the 1.5 periods that a receiver counts as a missed tick.
     """
     if not 0.0 <= lag < 1.0:
         msg = f"lag must be in [0, 1) periods, got {lag}"

@@ -376,8 +376,8 @@ class SkillExecutor(Node):
         self.tick_timer.cancel()
         self.shift_timer = self.create_timer((self.period_ns + phase.shift_ns) / 1e9, self._on_shifted_tick)
         self.get_logger().info(
-            f"tick moved {phase.shift_ns / 1e6:+.2f} ms, to {phase.lag * self.period_ns / 1e6:.2f} ms after "
-            f"task/state's (tick_phase_after_state {self.params.tick_phase_after_state:g})",
+            f"tick moved {phase.shift_ns / 1e6:+.2f} ms, to {phase.lag * self.period_ns / 1e6:.2f} ms after each "
+            f"task/state (tick_phase_after_state {self.params.tick_phase_after_state:g})",
         )
 
     def _on_shifted_tick(self) -> None:
