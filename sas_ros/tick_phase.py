@@ -35,7 +35,7 @@ def tick_phase(
     *,
     tolerance: float = 0.25,
     max_shift: float = 0.5,
-    min_concentration: float = 0.9,
+    min_concentration: float = 0.7,
 ) -> TickPhase:
     """The shift that puts ticks ``lag`` periods after each input arrival.
 
@@ -43,7 +43,9 @@ def tick_phase(
     current schedule (ticks at ``tick_ns + k * period_ns``). An input at a multiple of the tick's
     period (a 100 Hz simulator under a 500 Hz tick) has one phase too. No shift while the tick is
     within ``tolerance`` periods of where it should be, so jitter and slow drift between two clocks
-    do not move it back and forth; none either when the input's phase is not steady. A shift is at
+    do not move it back and forth; none either when the input's phase is not steady (a concentration
+    of 0.7 is a jitter of ~0.13 periods: 1.3 ms at 100 Hz on a loaded host; inputs at an unrelated
+    rate reach it by chance with probability ~exp(-0.49 n) for n arrivals). A shift is at
     most ``max_shift`` periods either way (the rest left to a later call), so that the period it
     changes can stay far from the 1.5 periods that a receiver counts as a missed tick.
     """

@@ -35,8 +35,9 @@ from sas_ros.tick_phase import tick_phase
 STATUS_FIELDS = ("skill", "steps_executed", "length", "interrupted")
 TICK_HISTORY = 1 << 16
 """Timer mode: periods kept for the timing summary logged at close."""
-PHASE_ARRIVALS = 16
-"""tick_phase_after_state: the phase of the sim's ticks is taken over this many latest states ..."""
+PHASE_ARRIVALS = 32
+"""tick_phase_after_state: the phase of the sim's ticks is taken over this many latest states (an
+unrelated rate looks steady by chance once in ~10^7 checks) ..."""
 PHASE_CHECK_TICKS = 50
 """... every this many ticks (0.5 s at 100 Hz)."""
 PHASE_TOLERANCE = 0.2
@@ -45,6 +46,9 @@ the move itself (its timer fires late too) move nothing, so the tick never hunts
 PHASE_MAX_SHIFT = 0.3
 """Periods one move may shift the tick: the period it changes stays within 0.7-1.3 periods, far from
 the 1.5 that a receiver counts as a missed tick; a collision (half a period off) takes two moves."""
+PHASE_MAX_MOVES = 2
+"""Moves per state stream (one that pauses for PHASE_CHECK_TICKS periods and comes back is a new
+one): on a loaded host a state's delay can follow the tick, and the tick would chase it for ever."""
 
 
 @dataclass(frozen=True)
@@ -162,6 +166,8 @@ class SkillExecutor(Node):
                 self.state_arrivals = collections.deque(maxlen=PHASE_ARRIVALS)
             self.shift_timer = None
             self.tick_moves = 0
+            self.moves_left = PHASE_MAX_MOVES
+            self.missed_at_check = 0
             # Tick timing on the steady clock (last TICK_HISTORY periods), reported by close().
             self.tick_gaps = np.zeros(TICK_HISTORY, dtype=np.int64)
             self.ticks = 0
@@ -343,7 +349,11 @@ class SkillExecutor(Node):
             self.missed_ticks += max(round(gap * self.params.control_rate_hz / 1e9) - 1, 0)
         self.last_tick_ns = now_steady
         if self.state_arrivals is not None and self.ticks % PHASE_CHECK_TICKS == 0 and self.shift_timer is None:
-            self._keep_phase(now_steady)
+            # A tick missed since the last check: this timer, and the arrivals it saw, ran late on an
+            # overloaded host; their phase says nothing then, and moving on it would hunt.
+            if self.missed_ticks == self.missed_at_check:
+                self._keep_phase(now_steady)
+            self.missed_at_check = self.missed_ticks
         running = self.running
         now = self.get_clock().now().nanoseconds
         if running is not None:
@@ -367,12 +377,18 @@ class SkillExecutor(Node):
         never a missed tick."""
         assert self.state_arrivals is not None
         if not self.state_arrivals or tick_ns - self.state_arrivals[-1] > PHASE_CHECK_TICKS * self.period_ns:
-            return  # no states lately: an old phase says nothing of a sim that may have restarted
+            # No states lately: an old phase says nothing of a sim that may have restarted.
+            self.state_arrivals.clear()
+            self.moves_left = PHASE_MAX_MOVES
+            return
+        if not self.moves_left:
+            return
         phase = tick_phase(self.state_arrivals, tick_ns, self.period_ns, self.params.tick_phase_after_state,
                            tolerance=PHASE_TOLERANCE, max_shift=PHASE_MAX_SHIFT)
         if not phase.shift_ns:
             return
         self.tick_moves += 1
+        self.moves_left -= 1
         self.tick_timer.cancel()
         self.shift_timer = self.create_timer((self.period_ns + phase.shift_ns) / 1e9, self._on_shifted_tick)
         self.get_logger().info(
