@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 
 import numpy as np
@@ -270,14 +271,16 @@ def _circular_ms(delta_ms: float, period_ms: float) -> float:
 def test_timer_mode_moves_its_tick_off_the_state_stream(log_dir, vocab_file) -> None:  # noqa: ANN001
     """States arriving with the tick (a realtime sim's physics tick on the same cores) move the tick
     about half a period away (tick_phase_after_state 0.5, the default); with -1 it stays put."""
-    import threading
+    import signal
+    import subprocess
+    import sys
     import time
+    from pathlib import Path
 
     from std_msgs.msg import Float64MultiArray
 
-    from sas_ros.data.layout import TaskState
     from sas_ros.nodes.common import STREAM_QOS
-    from sas_ros.nodes.convert import task_state_msg
+    from sas_ros.ros_env import apply_network_defaults
 
     period_ns = 10_000_000
     base = {"vocabulary_file": str(vocab_file), "mode": "timer", "control_rate_hz": 100.0,
@@ -286,53 +289,47 @@ def test_timer_mode_moves_its_tick_off_the_state_stream(log_dir, vocab_file) -> 
                          ros_args=["-r", "command:=command_locked"])
     free = NodeProcess("skill_executor", log_dir, params={**base, "tick_phase_after_state": -1.0},
                        name="executor_free", ros_args=["-r", "command:=command_free"])
-    # When each command was sent (its source timestamp) and each state published, on the system clock
+    # When each command was sent (its source timestamp), on the system clock
     sent: dict[str, list[int]] = {"locked": [], "free": []}
-    published: list[int] = []
     with test_node() as node, node_processes(locked, free):
         subs = [node.create_subscription(Float64MultiArray, f"command_{k}",
                                          lambda _m, info, k=k: sent[k].append(info["source_timestamp"]), STREAM_QOS)
                 for k in sent]
-        state_pub = node.create_publisher(Float64MultiArray, "task/state", STREAM_QOS)
-        spin_until(node, lambda: all(s.get_publisher_count() for s in subs) and state_pub.get_subscription_count() == 2,
-                   30.0, "both executors")
+        spin_until(node, lambda: all(s.get_publisher_count() for s in subs), 30.0, "both executors")
         spin_for(node, 1.5)
         before = {k: _phase_ms(v[-100:], period_ns) for k, v in sent.items()}
-        # A 100 Hz state stream published 0.5 ms before each tick of the locked executor, as a
-        # simulator's physics tick would be when the two timers started in phase.
-        first = time.time_ns() + 20_000_000
-        first += round((before["locked"] * 1e6 - 500_000 - first) % period_ns)
-        stop = threading.Event()
-
-        def stream() -> None:
-            observation = np.zeros(4)
-            for step in range(100_000):
-                time.sleep(max(first + step * period_ns - time.time_ns(), 0) / 1e9)
-                if stop.is_set():
-                    return
-                published.append(time.time_ns())
-                state_pub.publish(task_state_msg(TaskState(0, step, 0.0, False, False, False, observation)))
-
-        thread = threading.Thread(target=stream, daemon=True)
-        thread.start()
+        # A 100 Hz state stream, from a process of its own, sent 0.5 ms before each tick of the
+        # locked executor, as a simulator's physics tick would be when the two timers started in phase.
+        phase_ns = round(before["locked"] * 1e6 - 500_000) % period_ns
+        stream = subprocess.Popen(  # noqa: S603 - our own interpreter and script
+            [sys.executable, str(Path(__file__).with_name("state_stream.py")), str(period_ns), str(phase_ns), "60"],
+            stdout=subprocess.PIPE, text=True, env=apply_network_defaults(dict(os.environ)),
+        )
         try:
-            spin_for(node, 2.5)  # the executor looks at the phase every 0.5 s
+            # The executor looks at the phase every 0.5 s, but not after a tick it missed (a loaded
+            # host): the first move may take a while. Then a second for a second move, if any.
+            spin_until(node, lambda: "tick moved" in locked.log(), 30.0, "the locked executor to move its tick")
+            spin_for(node, 1.5)
             after_from = {k: len(v) for k, v in sent.items()}
             spin_for(node, 2.0)
         finally:
-            stop.set()
-            thread.join()
+            stream.send_signal(signal.SIGINT)
+            out, _ = stream.communicate(timeout=10)
+    published = [int(line) for line in out.split()]
+    assert len(published) > 200, out  # noqa: PLR2004 - 2 s and more at 100 Hz
     state_phase = _phase_ms(published, period_ns)
     after = {k: _phase_ms(v[after_from[k]:], period_ns) for k, v in sent.items()}
-    lag_before = _circular_ms(before["locked"] - state_phase, 10.0) % 10.0
+    lag_before = _circular_ms(before["locked"] - state_phase, 10.0)
     lag_after = _circular_ms(after["locked"] - state_phase, 10.0) % 10.0
-    assert lag_before == pytest.approx(0.5, abs=0.5)
-    # 5 ms after the state's arrival at the executor, which came 1.5-2 ms after it was published here
+    # A collision to begin with: sent 0.5 ms before the tick, or a little after where the stream's
+    # sleeps woke late on a loaded host (a CI run: 0.13 ms after)
+    assert abs(lag_before) <= 1.5, (lag_before, lag_after)
+    # 5 ms after the state's arrival at the executor, which came 1.5-2 ms after it was sent
     assert 3.5 <= lag_after <= 9.0, (lag_before, lag_after)
-    # a collision (half a period off) takes one or two moves of at most 0.3 periods, then none: no hunting
+    # a collision (half a period off) takes one or two moves of at most 0.3 periods, and no stream more
     moves = {name: re.search(r"(\d+) tick moves", proc.log()) for name, proc in (("locked", locked), ("free", free))}
     assert all(moves.values()), (locked.log(), free.log())
-    assert 1 <= int(moves["locked"].group(1)) <= 3 and int(moves["free"].group(1)) == 0, locked.log()
+    assert 1 <= int(moves["locked"].group(1)) <= 2 and int(moves["free"].group(1)) == 0, locked.log()
     assert abs(_circular_ms(after["free"] - before["free"], 10.0)) < 1.0, (before, after)
 
 
