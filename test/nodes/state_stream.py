@@ -2,7 +2,7 @@
 
 ``python test/nodes/state_stream.py PERIOD_NS PHASE_NS SECONDS``: once two subscribers have
 matched, publishes a task/state every PERIOD_NS, at the system-clock times t with
-t % PERIOD_NS == PHASE_NS, for SECONDS or until SIGINT, and prints the send times (ns, one per
+t % PERIOD_NS == PHASE_NS, for SECONDS or until SIGTERM, and prints the send times (ns, one per
 line) on exit. A test that published such a stream from its own process
 would have it wait for the GIL whenever the test took a message, which couples the stream's phase
 to the very ticks it is meant to be independent of.
@@ -10,6 +10,7 @@ to the very ticks it is meant to be independent of.
 
 from __future__ import annotations
 
+import signal
 import sys
 import time
 from pathlib import Path
@@ -17,8 +18,15 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 
+def _stop(_signum: int, _frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def main() -> None:
     period_ns, phase_ns, seconds = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
+    # Installed here, not inherited: a process started from a background job inherits SIGINT
+    # ignored, and Python then never turns it into KeyboardInterrupt (a CI run waited on it so).
+    signal.signal(signal.SIGTERM, _stop)
     from sas_ros.ros_env import apply_network_defaults
 
     apply_network_defaults()
@@ -33,7 +41,7 @@ def main() -> None:
     from rclpy.duration import Duration
     from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)  # SIGINT: KeyboardInterrupt, below
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)  # SIGTERM: KeyboardInterrupt, below
     node = rclpy.create_node("state_stream")
     publisher = node.create_publisher(Float64MultiArray, "task/state", STREAM_QOS)
     while publisher.get_subscription_count() < 2:  # noqa: PLR2004 - the test's two executors

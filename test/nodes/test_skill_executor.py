@@ -271,10 +271,8 @@ def _circular_ms(delta_ms: float, period_ms: float) -> float:
 def test_timer_mode_moves_its_tick_off_the_state_stream(log_dir, vocab_file) -> None:  # noqa: ANN001
     """States arriving with the tick (a realtime sim's physics tick on the same cores) move the tick
     about half a period away (tick_phase_after_state 0.5, the default); with -1 it stays put."""
-    import signal
     import subprocess
     import sys
-    import time
     from pathlib import Path
 
     from std_msgs.msg import Float64MultiArray
@@ -313,7 +311,7 @@ def test_timer_mode_moves_its_tick_off_the_state_stream(log_dir, vocab_file) -> 
             after_from = {k: len(v) for k, v in sent.items()}
             spin_for(node, 2.0)
         finally:
-            stream.send_signal(signal.SIGINT)
+            stream.terminate()
             out, _ = stream.communicate(timeout=10)
     published = [int(line) for line in out.split()]
     assert len(published) > 200, out  # noqa: PLR2004 - 2 s and more at 100 Hz
