@@ -28,7 +28,10 @@ headless only, about 2 minutes). The last line printed is one JSON object. Every
    last command on a tick that has none (half a period; an episode's end drops the queue). A fresh
    process of this script (``realtime_in_own_process``) stamps every ``command`` on arrival
    (steady clock, its own thread spinning): period error ``|Δt − 1/f|`` p50/p99 and missed ticks
-   (a gap of n periods counts n − 1). The executor keeps its default ``tick_phase_after_state``
+   (a gap of n periods counts n − 1). The window opens ``--rt-settle-s`` (5) seconds after the
+   stream began: that start-up, while Fast DDS's discovery traffic has not yet settled (it once held
+   the stream ~330 ms there), is reported on its own as ``startup_missed`` and
+   ``startup_delivery_max_ms``. The executor keeps its default ``tick_phase_after_state``
    (0.5: its tick half a period after the bridge's states arrive; ``--tick-phase`` sets another,
    -1: off, the phase then drawn at each start). Each rate runs once with normal scheduling and once with
    the executor's ``thread_priority`` and the receiving process both under SCHED_FIFO
@@ -75,6 +78,8 @@ def _args() -> argparse.Namespace:
     parser.add_argument("--lockstep-s", type=float, default=30.0, help="lockstep measurement window")
     parser.add_argument("--headless-steps", type=int, default=100_000, help="primitive steps of the headless run")
     parser.add_argument("--rt-s", type=float, default=60.0, help="seconds of each real-time run")
+    parser.add_argument("--rt-settle-s", type=float, default=5.0,
+                        help="seconds of each real-time stream measured apart (startup_*) before its window")
     parser.add_argument("--rates", type=float, nargs="+", default=[100.0, 500.0], help="real-time rates (Hz)")
     parser.add_argument("--skip-rt", action="store_true", help="lockstep and headless only")
     parser.add_argument("--variants", nargs="+", choices=list(LOCKSTEP_VARIANTS), default=list(LOCKSTEP_VARIANTS),
@@ -282,7 +287,7 @@ SKILLS_AHEAD = 3  # skill ids the real-time stream is kept ahead by: one running
 
 
 def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, priority: int = 0,
-             tick_phase: float | None = None) -> dict[str, float]:
+             tick_phase: float | None = None, settle_s: float = 0.0) -> dict[str, float]:
     import array
     import threading
 
@@ -356,11 +361,16 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
                 while not stop.is_set() and rclpy.ok(context=node.context):
                     node.executor_for_tests.spin_once(timeout_sec=0.05)
 
+            thread = threading.Thread(target=spin, daemon=True)
+            settle_start = len(arrivals)
+            thread.start()
+            # The graph's first seconds are still Fast DDS's discovery: a discovery completing
+            # late there held the stream ~330 ms (docs/benchmarks.md, "A discovery race"). That
+            # start-up is measured on its own (startup_*), the window after it.
+            time.sleep(settle_s)
             start = len(arrivals)
             gc_pauses = GcPauses()
             steal_before = cpu_steal_ms()
-            thread = threading.Thread(target=spin, daemon=True)
-            thread.start()
             time.sleep(seconds)
             stop.set()
             thread.join()
@@ -368,6 +378,8 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
             steal_after = cpu_steal_ms()
             stamps, sent, received, taken = (np.asarray(a[start:], dtype=np.int64)
                                              for a in (arrivals, sent_ns, received_ns, taken_ns))
+            startup_stamps, startup_sent, startup_received = (np.asarray(a[settle_start:start], dtype=np.int64)
+                                                              for a in (arrivals, sent_ns, received_ns))
             states = np.asarray(state_sent_ns, dtype=np.int64)
             for proc in procs:
                 assert proc.alive(), proc.log()
@@ -387,6 +399,13 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
             "delivery_p99_ms": float(np.percentile(received - sent, 99)) / 1e6,
             "delivery_max_ms": float((received - sent).max()) / 1e6,
             "receiver_wait_max_ms": float((taken - received).max()) / 1e6,
+            # Where the worst of each happened (system clock ns): to line a trace of the run up with it
+            "delivery_max_sent_ns": int(sent[np.argmax(received - sent)]),
+            "receiver_wait_max_received_ns": int(received[np.argmax(taken - received)]),
+            "startup_s": settle_s,
+            "startup_missed": period_stats(startup_stamps, rate_hz)["missed"] if len(startup_stamps) > 1 else None,
+            "startup_delivery_max_ms": (float((startup_received - startup_sent).max()) / 1e6
+                                        if len(startup_stamps) else None),
             "receiver_gc_collections": gc_pauses.count, "receiver_gc_max_ms": gc_pauses.max_ms,
             "bridge_phase_ms": tick_phase_ms(sent, states),
             "steal_ms": None if steal_before is None or steal_after is None else steal_after - steal_before}
@@ -404,7 +423,7 @@ def tick_phase_ms(sent: np.ndarray, bridge_sent: np.ndarray) -> float:
 
 
 def realtime_in_own_process(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, priority: int,
-                            tick_phase: float | None = None) -> dict:
+                            tick_phase: float | None = None, settle_s: float = 0.0) -> dict:
     """:func:`realtime` with a fresh receiving process, as a robot's controller would be.
 
     Measured 2026-12-17: a receiver in this process, after the lockstep phases' DDS participants
@@ -414,7 +433,7 @@ def realtime_in_own_process(vocab_path: Path, log_dir: Path, rate_hz: float, sec
     import subprocess
 
     command = [sys.executable, __file__, "--rt-worker", str(rate_hz), str(priority), str(vocab_path), str(log_dir),
-               "--rt-s", str(seconds)]
+               "--rt-s", str(seconds), "--rt-settle-s", str(settle_s)]
     if tick_phase is not None:
         command += ["--tick-phase", str(tick_phase)]
     done = subprocess.run(command, capture_output=True, text=True, env=dict(os.environ), check=False)  # noqa: S603
@@ -435,7 +454,7 @@ def main() -> None:
         apply_network_defaults()
         rate, priority, vocab, log_dir = args.rt_worker
         print(json.dumps(realtime(Path(vocab), Path(log_dir), float(rate), args.rt_s, int(priority),  # noqa: T201
-                                  args.tick_phase)))
+                                  args.tick_phase, args.rt_settle_s)))
         return
     os.environ["ROS_DOMAIN_ID"] = str(args.domain)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -499,7 +518,8 @@ def main() -> None:
                 for priority in (0, args.priority) if args.priority else (0,):
                     suffix = f"_fifo{priority}" if priority else ""
                     result[f"{key}{suffix}_cpu_pressure_pct"] = cpu_pressure()
-                    rt = realtime_in_own_process(vocab_path, tmp_path, rate, args.rt_s, priority, args.tick_phase)
+                    rt = realtime_in_own_process(vocab_path, tmp_path, rate, args.rt_s, priority, args.tick_phase,
+                                                 args.rt_settle_s)
                     print(f"real time {rate:.0f} Hz, priority {priority}, {args.rt_s:.0f} s: {rt}", flush=True)  # noqa: T201
                     result[f"{key}{suffix}_p50_ms"] = round(rt["p50_ms"], 3)
                     result[f"{key}{suffix}_p99_ms"] = round(rt["p99_ms"], 3)
@@ -512,6 +532,9 @@ def main() -> None:
                     for part in ("delivery_p99_ms", "delivery_max_ms", "receiver_wait_max_ms", "receiver_gc_max_ms",
                                  "sender_gc_max_ms", "bridge_phase_ms", "sender_tick_moves"):
                         result[f"{key}{suffix}_{part}"] = round(rt[part], 3)
+                    result[f"{key}{suffix}_startup_missed"] = rt["startup_missed"]
+                    result[f"{key}{suffix}_startup_delivery_max_ms"] = (None if rt["startup_delivery_max_ms"] is None
+                                                                        else round(rt["startup_delivery_max_ms"], 3))
                     result[f"{key}{suffix}_steal_ms"] = rt["steal_ms"]
     print(json.dumps(result))  # noqa: T201
 
