@@ -25,6 +25,8 @@ def check_layout(prefix: Path) -> None:
     assert (prefix / "share" / "sas_ros" / "package.xml").is_file()
     for config in (REPO / "config").glob("*.yaml"):
         assert (prefix / "share" / "sas_ros" / "config" / config.name).is_file(), f"{config.name} not installed"
+    # sas_ros/ros_env.py points Fast DDS at the profile next to itself
+    assert list(prefix.glob("lib/python3*/site-packages/sas_ros/fastdds_discovery.xml")), "discovery profile not installed"
 
 
 def copy_source(tmp_path: Path) -> Path:

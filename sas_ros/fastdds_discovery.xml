@@ -1,0 +1,27 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  Fast DDS participant defaults that sas_ros sets through FASTDDS_DEFAULT_PROFILES_FILE where no
+  Fast DDS profile is chosen (sas_ros/ros_env.py).
+
+  Why: a participant announces itself 5 times, 100 ms apart, and then every 3 s. A node that starts
+  after an older node's 5 announcements sometimes does not discover it until that node's next
+  periodic announcement, ~3 s later. The late SEDP and type-lookup exchange that follows once held
+  a stream already flowing between two other nodes' endpoints for ~330 ms (docs/benchmarks.md,
+  "A discovery race"). Announcing 20 times, 200 ms apart, covers nodes started up to 4 s apart.
+-->
+<dds xmlns="http://www.eprosima.com">
+  <profiles>
+    <participant profile_name="sas_ros_discovery" is_default_profile="true">
+      <rtps>
+        <builtin>
+          <discovery_config>
+            <initialAnnouncements>
+              <count>20</count>
+              <period><sec>0</sec><nanosec>200000000</nanosec></period>
+            </initialAnnouncements>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+  </profiles>
+</dds>
