@@ -3,7 +3,7 @@
   Fast DDS participant defaults that sas_ros sets through FASTDDS_DEFAULT_PROFILES_FILE where no
   Fast DDS profile is chosen (sas_ros/ros_env.py).
 
-  Why: a participant announces itself 5 times, 100 ms apart, and then every 3 s. A node that starts
+  Why: a participant announces itself 6 times in its first 0.5 s, and then every 3 s. A node that starts
   after an older node's 5 announcements sometimes does not discover it until that node's next
   periodic announcement, ~3 s later. The late SEDP and type-lookup exchange that follows once held
   a stream already flowing between two other nodes' endpoints for ~330 ms (docs/benchmarks.md,

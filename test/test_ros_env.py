@@ -84,8 +84,8 @@ def spdp_datagrams(domain: int, env: dict[str, str], window_s: float = 2.0) -> i
 
 def test_nodes_announce_for_longer_with_the_discovery_profile(ros_domain: int, tmp_path: Path) -> None:
     # The rmw honours the profile: 20 announcements 200 ms apart (11 in the first 2 s here), against
-    # Fast DDS's own 5 in the first 0.4 s, then one each 3 s (6 here), with a profile of the
-    # user's that leaves discovery alone.
+    # Fast DDS's own 6 in the first 0.5 s and then one each 3 s, with a profile of the user's that
+    # leaves discovery alone.
     env = {k: v for k, v in os.environ.items() if k not in ("FASTDDS_DEFAULT_PROFILES_FILE", "FASTRTPS_DEFAULT_PROFILES_FILE")}
     assert spdp_datagrams(ros_domain, env) >= 9
     users = tmp_path / "users_profile.xml"
