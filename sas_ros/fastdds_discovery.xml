@@ -3,11 +3,11 @@
   Fast DDS participant defaults that sas_ros sets through FASTDDS_DEFAULT_PROFILES_FILE where no
   Fast DDS profile is chosen (sas_ros/ros_env.py).
 
-  Why: a participant announces itself 6 times in its first 0.5 s, and then every 3 s. A node that starts
-  after an older node's 5 announcements sometimes does not discover it until that node's next
-  periodic announcement, ~3 s later. The late SEDP and type-lookup exchange that follows once held
-  a stream already flowing between two other nodes' endpoints for ~330 ms (docs/benchmarks.md,
-  "A discovery race"). Announcing 20 times, 200 ms apart, covers nodes started up to 4 s apart.
+  Why: a participant announces itself 6 times in its first 0.5 s, then every 3 s. A node that
+  starts after an older node's first 6 often does not discover it until that node's next
+  announcement, ~3 s later; when that late discovery completed, a command stream into the older
+  node was sometimes held ~330 ms (docs/benchmarks.md, "A discovery race"). Announcing 20 times,
+  200 ms apart, covers nodes started up to 4 s apart.
 -->
 <dds xmlns="http://www.eprosima.com">
   <profiles>
