@@ -428,7 +428,10 @@ def realtime_in_own_process(vocab_path: Path, log_dir: Path, rate_hz: float, sec
 
     Measured 2026-12-17: a receiver in this process, after the lockstep phases' DDS participants
     had come and gone in it, took one sample in a few minutes ~320 ms late (DDS delivery, sent on
-    time), which held the 31 behind it; fresh receivers showed none in 20 minutes.
+    time), which held the 31 behind it; fresh receivers showed none in 20 minutes. Later that day
+    fresh receivers met it too: it is a discovery race at start-up (docs/benchmarks.md, "a
+    discovery race behind the ~330 ms stall"), which the discovery profile and the start-up phase
+    now handle. The receiver stays a fresh process because a robot's controller is one.
     """
     import subprocess
 
