@@ -19,6 +19,8 @@
     watchdog_timeout_s: 0.5
     # timer mode: SCHED_FIFO priority 1-99 of the executor's thread (needs CAP_SYS_NICE; 0: normal)
     thread_priority: 0
+    # timer mode, normal scheduling: time slice (us, 100-100000) the executor's threads ask of the kernel (Linux >= 6.12, no privileges), so that a waking tick preempts a running thread; 0: the kernel's
+    thread_slice_us: 100
     # timer mode on sim time: warn when work waits and sim time stood still this long (0: off)
     sim_time_check_s: 2.0
     # watchdog command: 'zero' or 'hold' (repeat the last command)

@@ -99,3 +99,82 @@ class GcPauses:
     def stop(self) -> None:
         if self._on_gc in gc.callbacks:
             gc.callbacks.remove(self._on_gc)
+
+
+# sched_setattr/sched_getattr, which Python's os module lacks: (set, get) syscall numbers.
+_SCHED_ATTR_SYSCALLS = {"x86_64": (314, 315), "aarch64": (274, 275)}
+TIME_SLICE_US_RANGE = (100, 100_000)  # the kernel's bounds on a requested slice
+
+
+class _SchedAttr(ctypes.Structure):
+    _fields_ = [("size", ctypes.c_uint32), ("sched_policy", ctypes.c_uint32), ("sched_flags", ctypes.c_uint64),
+                ("sched_nice", ctypes.c_int32), ("sched_priority", ctypes.c_uint32),
+                ("sched_runtime", ctypes.c_uint64), ("sched_deadline", ctypes.c_uint64),
+                ("sched_period", ctypes.c_uint64), ("sched_util_min", ctypes.c_uint32),
+                ("sched_util_max", ctypes.c_uint32)]
+
+
+def _sched_attr_syscalls() -> tuple[int, int] | None:
+    import platform
+
+    return _SCHED_ATTR_SYSCALLS.get(platform.machine())
+
+
+def _get_sched_attr(tid: int) -> _SchedAttr | None:
+    numbers = _sched_attr_syscalls()
+    if numbers is None:
+        return None
+    attr = _SchedAttr()
+    libc = ctypes.CDLL(None, use_errno=True)
+    return attr if libc.syscall(numbers[1], tid, ctypes.byref(attr), ctypes.sizeof(attr), 0) == 0 else None
+
+
+def time_slice_us(tid: int = 0) -> float | None:
+    """The time slice (us) thread ``tid`` (0: the calling one) has under normal scheduling, or None
+    where sched_getattr is not wired or fails. Kernels before 6.12 report 0."""
+    attr = _get_sched_attr(tid)
+    return None if attr is None else attr.sched_runtime / 1000
+
+
+def request_time_slice(slice_us: int, tid: int = 0) -> str | None:
+    """Ask the kernel for a ``slice_us`` time slice for thread ``tid`` (0: the calling one) under normal
+    scheduling (EEVDF's custom slices, Linux >= 6.12; no privileges needed for one's own threads);
+    threads it starts later inherit it.
+
+    A thread with a shorter slice than the one running preempts it when it wakes, rather than
+    waiting out the other's slice (1.4 ms by default here, several when a kernel thread runs):
+    what a light periodic thread, such as a control tick, wants. Its nice value is kept.
+
+    Returns None when applied, else why not (another architecture, an older kernel that ignores
+    the request, or the kernel's refusal).
+
+    Raises:
+        ConfigError: ``slice_us`` outside the kernel's bounds, :data:`TIME_SLICE_US_RANGE`.
+    """
+    low, high = TIME_SLICE_US_RANGE
+    if not low <= slice_us <= high:
+        msg = f"a time slice must be {low}-{high} us, got {slice_us}"
+        raise ConfigError(msg)
+    numbers = _sched_attr_syscalls()
+    attr = _get_sched_attr(tid)
+    if numbers is None or attr is None:
+        return "sched_getattr is not available on this machine"
+    if attr.sched_policy not in (os.SCHED_OTHER, os.SCHED_BATCH):
+        return "the thread is not under normal scheduling"
+    attr.size, attr.sched_flags, attr.sched_runtime = ctypes.sizeof(attr), 0, slice_us * 1000
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.syscall(numbers[0], tid, ctypes.byref(attr), 0) != 0:
+        return f"sched_setattr failed: {os.strerror(ctypes.get_errno())}"
+    if time_slice_us(tid) != slice_us:
+        return "this kernel ignores a requested slice (it needs Linux 6.12 or later)"
+    return None
+
+
+def request_time_slice_for_process(slice_us: int) -> str | None:
+    """:func:`request_time_slice` for every thread this process has (DDS's included) and, through
+    them, every thread it starts later. Returns None when applied to all, else why not."""
+    for task in os.listdir("/proc/self/task"):
+        why_not = request_time_slice(slice_us, int(task))
+        if why_not and os.path.exists(f"/proc/self/task/{task}"):  # not merely a thread that ended meanwhile
+            return why_not
+    return None

@@ -1,4 +1,5 @@
-"""die_with_parent: a child whose parent is killed gets SIGTERM instead of living on; GcPauses counts collections."""
+"""die_with_parent: a child whose parent is killed gets SIGTERM instead of living on; GcPauses counts collections;
+request_time_slice asks the kernel for a thread's EEVDF slice."""
 
 from __future__ import annotations
 
@@ -79,3 +80,92 @@ def test_gc_pauses_counts_collections_until_stopped() -> None:
     counted = pauses.count
     gc.collect()
     assert pauses.count == counted
+
+
+def _kernel_has_custom_slices() -> bool:
+    import platform
+
+    return tuple(int(part) for part in platform.release().split(".")[:2]) >= (6, 12)
+
+
+def _in_a_thread(work: object) -> object:
+    """``work()`` in a fresh thread: a slice or nice value set there leaves the test process's own alone."""
+    import threading
+
+    result: list[object] = []
+    thread = threading.Thread(target=lambda: result.append(work()))
+    thread.start()
+    thread.join()
+    return result[0]
+
+
+def test_a_requested_time_slice_is_the_threads_and_its_new_threads_and_keeps_its_nice() -> None:
+    import threading
+
+    from sas_ros.process import request_time_slice, time_slice_us
+
+    def work() -> tuple[object, ...]:
+        os.nice(3)  # per thread on Linux
+        why_not = request_time_slice(250)
+        child: list[float | None] = []
+        thread = threading.Thread(target=lambda: child.append(time_slice_us()))
+        thread.start()
+        thread.join()
+        return why_not, time_slice_us(), child[0], os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
+
+    why_not, mine, childs, nice = _in_a_thread(work)
+    main_slice = time_slice_us()
+    if not _kernel_has_custom_slices():
+        assert why_not == "this kernel ignores a requested slice (it needs Linux 6.12 or later)"
+        return
+    assert why_not is None
+    assert mine == childs == 250.0  # a thread started after the request inherits it
+    assert nice == 3
+    assert main_slice != 250.0  # the test process's own thread kept the kernel's
+
+
+def test_a_time_slice_outside_the_kernels_bounds_is_refused_by_name() -> None:
+    import pytest
+
+    from sas_ros.errors import ConfigError
+    from sas_ros.process import request_time_slice
+
+    for slice_us in (50, 200_000):
+        with pytest.raises(ConfigError, match=f"a time slice must be 100-100000 us, got {slice_us}"):
+            request_time_slice(slice_us)
+
+
+def test_a_thread_off_normal_scheduling_is_told_a_slice_does_not_apply() -> None:
+    from sas_ros.process import request_time_slice
+
+    def work() -> str | None:
+        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))  # lowering needs no privilege
+        return request_time_slice(250)
+
+    assert _in_a_thread(work) == "the thread is not under normal scheduling"
+
+
+PROCESS_SLICES = """
+import os, threading
+from sas_ros.process import request_time_slice_for_process, time_slice_us
+started = threading.Event(); release = threading.Event()
+def before():
+    started.set(); release.wait()
+early = threading.Thread(target=before); early.start(); started.wait()
+print(request_time_slice_for_process(300))
+late = []
+threading.Thread(target=lambda: late.append(time_slice_us())).start()
+while not late: pass
+print(sorted({time_slice_us(int(t)) for t in os.listdir("/proc/self/task")} | set(late)))
+release.set(); early.join()
+"""
+
+
+def test_a_time_slice_for_the_process_is_every_threads_before_and_after() -> None:
+    done = subprocess.run([sys.executable, "-c", PROCESS_SLICES], capture_output=True, text=True, timeout=60, check=True)
+    why_not, slices = done.stdout.splitlines()
+    if not _kernel_has_custom_slices():
+        assert why_not == "this kernel ignores a requested slice (it needs Linux 6.12 or later)"
+        return
+    assert why_not == "None"
+    assert slices == "[300.0]"  # the main thread, one started before the request, one after

@@ -29,7 +29,7 @@ from sas_ros.data.layout import CommandBatch, TaskState
 from sas_ros.errors import ConfigError, SasError
 from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, run_node, subscribe_task_states
 from sas_ros.nodes.convert import command_batch_msg
-from sas_ros.process import GcPauses
+from sas_ros.process import TIME_SLICE_US_RANGE, GcPauses, request_time_slice_for_process
 from sas_ros.skills import Vocabulary
 from sas_ros.tick_phase import MoveBudget, tick_phase
 
@@ -76,6 +76,11 @@ class SkillExecutorParams:
         0, "timer mode: SCHED_FIFO priority 1-99 of the executor's thread (needs CAP_SYS_NICE; 0: normal)",
         read_only=True,
     )
+    thread_slice_us: int = param(
+        100, "timer mode, normal scheduling: time slice (us, 100-100000) the executor's threads ask of the kernel "
+        "(Linux >= 6.12, no privileges), so that a waking tick preempts a running thread; 0: the kernel's",
+        read_only=True,
+    )
     sim_time_check_s: float = param(
         2.0, "timer mode on sim time: warn when work waits and sim time stood still this long (0: off)", read_only=True,
     )
@@ -103,6 +108,10 @@ class SkillExecutorParams:
             raise ConfigError(msg)
         if not 0 <= self.thread_priority <= 99:  # noqa: PLR2004 - the SCHED_FIFO range
             msg = f"thread_priority must be in 0..99, got {self.thread_priority}"
+            raise ConfigError(msg)
+        low, high = TIME_SLICE_US_RANGE
+        if self.thread_slice_us and not low <= self.thread_slice_us <= high:
+            msg = f"thread_slice_us must be {low}-{high} (0: the kernel's), got {self.thread_slice_us}"
             raise ConfigError(msg)
         if self.tick_phase_after_state >= 1.0:
             msg = f"tick_phase_after_state must be < 1 period (< 0: off), got {self.tick_phase_after_state}"
@@ -196,6 +205,8 @@ class SkillExecutor(Node):
             self.gc_pauses = GcPauses()  # a collection stalls the timer thread like any other work
             if self.params.thread_priority:
                 self._raise_priority(self.params.thread_priority)
+            elif self.params.thread_slice_us:
+                self._request_slice(self.params.thread_slice_us)
             if self.use_sim_time and self.params.sim_time_check_s > 0:
                 self.sim_time_seen = self.get_clock().now().nanoseconds
                 steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -209,6 +220,20 @@ class SkillExecutor(Node):
             self.get_logger().warning(f"thread_priority {priority} not applied ({err}): normal scheduling")
         else:
             self.get_logger().info(f"timer thread runs SCHED_FIFO priority {priority}")
+
+    def _request_slice(self, slice_us: int) -> None:
+        """Short EEVDF time slices for every thread of this process, DDS's included, and those it starts
+        later (the tick timer's).
+
+        With the kernel's 1.4 ms, a tick waking behind another thread (a kernel thread, our sim's
+        physics step) waited out that thread's slice. At 100 Hz here, 100 us slices halved the
+        missed ticks (21 -> 11 in 12 runs of 40 s) and cut the executor's own tick p99 in 10 of 12
+        runs, at ~0.3 ms more DDS delivery p99 (docs/benchmarks.md, "2026-12-17 19:07 UTC")."""
+        why_not = request_time_slice_for_process(slice_us)
+        if why_not:
+            self.get_logger().warning(f"thread_slice_us {slice_us} not applied ({why_not}): the kernel's slice")
+        else:
+            self.get_logger().info(f"its threads ask for {slice_us} us time slices")
 
     # --- inputs -----------------------------------------------------------------------------
     def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -230,7 +231,23 @@ def test_a_remap_to_a_forward_command_controllers_topic_is_all_it_takes(log_dir,
         skill_pub.publish(Int32(data=a))
         spin_until(node, lambda: len(commands) >= len(skills[a]), 5.0, "the skill on the controller's topic")
         spin_for(node, 0.3)
+        slices = _thread_slices_us(executor.process.pid)
     np.testing.assert_array_equal(np.asarray(commands), skills[a])  # one value per joint, in order, nothing else
+    # thread_slice_us (100 by default) is every thread's of the process: DDS's, the spinning one, the tick timer's
+    if "not applied" in executor.log():
+        assert "it needs Linux 6.12 or later" in executor.log(), executor.log()
+        return
+    assert "its threads ask for 100 us time slices" in executor.log()
+    assert {us for _name, us in slices.values()} == {100.0}, slices
+    assert any(name.startswith("dds.") for name, _us in slices.values()), slices
+
+
+def _thread_slices_us(pid: int) -> dict[int, tuple[str, float | None]]:
+    """Each thread of process ``pid``: its id -> (name, time slice in us)."""
+    from sas_ros.process import time_slice_us
+
+    tasks = Path(f"/proc/{pid}/task")
+    return {int(t.name): ((t / "comm").read_text().strip(), time_slice_us(int(t.name))) for t in tasks.iterdir()}
 
 
 def test_timer_mode_reset_stops_the_stream_then_the_watchdog_zeroes(log_dir, vocab_file) -> None:  # noqa: ANN001
@@ -379,6 +396,7 @@ def test_timer_mode_moves_its_tick_off_the_state_stream(log_dir, vocab_file) -> 
 
 @pytest.mark.parametrize(("params", "message"), [
     ({"thread_priority": 120}, "thread_priority must be in 0..99, got 120"),
+    ({"thread_slice_us": 50}, "thread_slice_us must be 100-100000 (0: the kernel's), got 50"),
     ({"command_min": 1.0, "command_max": -1.0}, "command_min 1.0 > command_max -1.0"),
     ({"vocabulary_file": "/nonexistent/vocabulary.json"}, "cannot read skill vocabulary /nonexistent/vocabulary.json"),
 ])
