@@ -35,7 +35,10 @@ headless only, about 2 minutes). The last line printed is one JSON object. Every
    (0.5: its tick half a period after the bridge's states arrive; ``--tick-phase`` sets another,
    -1: off, the phase then drawn at each start). Each rate runs once with normal scheduling and once with
    the executor's ``thread_priority`` and the receiving process both under SCHED_FIFO
-   (``--priority``), as a robot's controller would run. ``bridge_phase_ms``: how long after the
+   (``--priority``), as a robot's controller would run. Under normal scheduling the executor
+   keeps its default ``thread_slice_us`` (100 us EEVDF slices for its ticking threads;
+   ``--slice-us`` sets another, 0: the kernel's) and the receiving thread asks for the same
+   (``slice_us``). ``bridge_phase_ms``: how long after the
    bridge's physics tick (its ``task/state`` send) the executor's tick sends, a phase fixed for
    the run; near 0 the two collide on the 2 cores. A late
    arrival is attributed from each message's MessageInfo: the executor's own tick gaps
@@ -44,7 +47,14 @@ headless only, about 2 minutes). The last line printed is one JSON object. Every
    late (``receiver_wait_max_ms``: callback − received; ``receiver_gc_max_ms``: its GC pauses);
    ``sender_gc_max_ms``: the executor's GC pauses and ``sender_tick_moves`` how often it moved its
    tick (its timer summary); ``steal_ms``: CPU time the
-   hypervisor took from this VM during the window (/proc/stat, 10 ms steps).
+   hypervisor took from this VM during the window (/proc/stat, 10 ms steps). Meanwhile this
+   process, which only waits for the run, samples the host every 20 ms (``host.HostSampler``):
+   steal and the CPU time of busy kernel threads (``kthread_ms``: this VM's ``kdamond.0``
+   preempted normal-priority threads for up to 4 ms). ``missed_with_host``: the missed ticks
+   whose gap (from the arrival before it to the late one, widened to the samples around it) saw
+   at least 1 ms of either; ``host_span_share``: the share of all spans as long in the window
+   that did, the chance of a coincidence; ``worst_gaps``: the five longest gaps, each with
+   where it arose and what the host did then.
 3. The floor of lockstep through DDS: an Int32 passed around a ring of three processes (this one
    and two relays) spinning the nodes' EventsExecutor and doing nothing else (``--ring-trips``
    round trips). One headless skill plus one ring round trip bounds what any three-process
@@ -65,7 +75,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from host import cpu_pressure, cpu_steal_ms, machine  # bench/host.py, next to this file
+from host import HostSampler, cpu_pressure, cpu_steal_ms, machine  # bench/host.py, next to this file
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
@@ -92,6 +102,9 @@ def _args() -> argparse.Namespace:
                         help="executor of this process's skill_status monitor")
     parser.add_argument("--tick-phase", type=float,
                         help="the executor's tick_phase_after_state in the real-time runs (default: its default; -1: off)")
+    parser.add_argument("--slice-us", type=int,
+                        help="under normal scheduling, the executor's thread_slice_us and the receiving thread's time "
+                             "slice (default: the executor's default; 0: the kernel's)")
     parser.add_argument("--priority", type=int, default=50, help="SCHED_FIFO priority of the second runs (0: skip)")
     parser.add_argument("--control-s", type=float, default=15.0, help="seconds of each bare sleep-loop control")
     parser.add_argument("--quick", action="store_true",
@@ -287,7 +300,7 @@ SKILLS_AHEAD = 3  # skill ids the real-time stream is kept ahead by: one running
 
 
 def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, priority: int = 0,
-             tick_phase: float | None = None, settle_s: float = 0.0) -> dict[str, float]:
+             tick_phase: float | None = None, settle_s: float = 0.0, slice_us: int | None = None) -> dict[str, float]:
     import array
     import threading
 
@@ -297,7 +310,8 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
 
     from ros_harness import NodeProcess, node_processes, spin_until, test_node
     from sas_ros.nodes.common import STREAM_QOS
-    from sas_ros.process import GcPauses
+    from sas_ros.nodes.skill_executor import SkillExecutorParams
+    from sas_ros.process import GcPauses, request_time_slice_for_process
     from sas_ros.skills import Vocabulary
 
     n_skills = len(Vocabulary.load(vocab_path))
@@ -345,6 +359,9 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
                   "watchdog_action": "hold", "watchdog_timeout_s": 0.5 / rate_hz}
         if tick_phase is not None:
             params["tick_phase_after_state"] = tick_phase
+        if slice_us is None:
+            slice_us = SkillExecutorParams().thread_slice_us
+        params["thread_slice_us"] = slice_us
         name = f"executor_{int(rate_hz)}_{priority}"
         with node_processes(
             NodeProcess("sim_bridge", log_dir, params={"mode": "realtime"}, name=f"bridge_{int(rate_hz)}_{priority}"),
@@ -358,6 +375,10 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
             stop = threading.Event()
 
             def spin() -> None:
+                # The receiving controller asks for the executor's slice too, as it takes FIFO with it.
+                if not priority and slice_us:
+                    why_not = request_time_slice_for_process(slice_us)
+                    assert why_not is None, why_not
                 while not stop.is_set() and rclpy.ok(context=node.context):
                     node.executor_for_tests.spin_once(timeout_sec=0.05)
 
@@ -395,6 +416,8 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
     sender["sender_gc_max_ms"] = float(found.group(6))
     sender["sender_tick_moves"] = int(found.group(7))
     return {"commands": int(len(stamps)), "expected": round(seconds * rate_hz), **period_stats(stamps, rate_hz),
+            "late_gaps": late_gaps(stamps, sent, received, taken, rate_hz),
+            "window_ns": [int(stamps[0]), int(stamps[-1])],
             **sender, "sent_missed": period_stats(sent, rate_hz)["missed"],
             "delivery_p99_ms": float(np.percentile(received - sent, 99)) / 1e6,
             "delivery_max_ms": float((received - sent).max()) / 1e6,
@@ -408,7 +431,47 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
                                         if len(startup_stamps) else None),
             "receiver_gc_collections": gc_pauses.count, "receiver_gc_max_ms": gc_pauses.max_ms,
             "bridge_phase_ms": tick_phase_ms(sent, states),
+            "slice_us": 0 if priority else slice_us,
             "steal_ms": None if steal_before is None or steal_after is None else steal_after - steal_before}
+
+
+def late_gaps(arrivals: np.ndarray, sent: np.ndarray, received: np.ndarray, taken: np.ndarray,
+              rate_hz: float, limit: int = 2000) -> list[list[float]]:
+    """Every gap between arrivals that missed a tick, as [previous arrival ns, arrival ns, ticks
+    missed, gap ms, send gap ms, delivery ms, callback wait ms] (the last three of the late
+    message): where its lateness arose, and when (CLOCK_MONOTONIC) to ask the host about it."""
+    period_ns = 1e9 / rate_hz
+    gaps = np.diff(arrivals)
+    missed = np.maximum(np.rint(gaps / period_ns) - 1, 0).astype(int)
+    return [[int(arrivals[i]), int(arrivals[i + 1]), int(missed[i]), gaps[i] / 1e6,
+             (sent[i + 1] - sent[i]) / 1e6, (received[i + 1] - sent[i + 1]) / 1e6, (taken[i + 1] - received[i + 1]) / 1e6]
+            for i in np.flatnonzero(missed)[:limit]]
+
+
+def host_attribution(late: list[list[float]], window_ns: list[int], sampler: HostSampler,
+                     host_ms: float = 1.0) -> dict:
+    """Which missed ticks (``late``: :func:`late_gaps`) came with the host's doing (``sampler``'s
+    steal and busy kernel threads' CPU time, at least ``host_ms`` between the arrivals around the
+    gap), against how often spans as long came with it anywhere in the window: the chance of a
+    coincidence."""
+    def host_time(found: dict) -> float:
+        return (found["steal_ms"] or 0.0) + (found["kthread_ms"] or 0.0)
+
+    gaps = [(gap, sampler.during(gap[0], gap[1])) for gap in late]
+    start_ns, end_ns = window_ns
+    spans = [found["span_ms"] for _gap, found in gaps if found["span_ms"]]
+    width_ns = int(np.median(spans) * 1e6) if spans else round(sampler.period_s * 3e9)
+    chance = [host_time(sampler.during(t, t + width_ns)) >= host_ms for t in range(start_ns, end_ns - width_ns, width_ns)]
+    worst = sorted(gaps, key=lambda g: -g[0][3])[:5]
+    window = sampler.during(start_ns, end_ns)
+    return {"missed_with_host": sum(gap[2] for gap, found in gaps if host_time(found) >= host_ms),
+            "host_span_share": round(float(np.mean(chance)), 3) if chance else None,
+            "kthread_ms": None if window["kthread_ms"] is None else round(window["kthread_ms"], 1),
+            "worst_gaps": [{"gap_ms": round(gap[3], 2), "send_gap_ms": round(gap[4], 2), "delivery_ms": round(gap[5], 2),
+                            "wait_ms": round(gap[6], 2), "span_ms": found["span_ms"] and round(found["span_ms"], 1),
+                            "steal_ms": found["steal_ms"],
+                            "kthread_ms": found["kthread_ms"] and round(found["kthread_ms"], 2),
+                            "kthread": found["kthread"]} for gap, found in worst]}
 
 
 def tick_phase_ms(sent: np.ndarray, bridge_sent: np.ndarray) -> float:
@@ -423,7 +486,7 @@ def tick_phase_ms(sent: np.ndarray, bridge_sent: np.ndarray) -> float:
 
 
 def realtime_in_own_process(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, priority: int,
-                            tick_phase: float | None = None, settle_s: float = 0.0) -> dict:
+                            tick_phase: float | None = None, settle_s: float = 0.0, slice_us: int | None = None) -> dict:
     """:func:`realtime` with a fresh receiving process, as a robot's controller would be.
 
     Measured 2026-12-17: a receiver in this process, after the lockstep phases' DDS participants
@@ -439,11 +502,17 @@ def realtime_in_own_process(vocab_path: Path, log_dir: Path, rate_hz: float, sec
                "--rt-s", str(seconds), "--rt-settle-s", str(settle_s)]
     if tick_phase is not None:
         command += ["--tick-phase", str(tick_phase)]
-    done = subprocess.run(command, capture_output=True, text=True, env=dict(os.environ), check=False)  # noqa: S603
+    if slice_us is not None:
+        command += ["--slice-us", str(slice_us)]
+    # This process only waits meanwhile: it watches the host, from outside the measured processes.
+    with HostSampler() as sampler:
+        done = subprocess.run(command, capture_output=True, text=True, env=dict(os.environ), check=False)  # noqa: S603
     if done.returncode != 0:
         msg = f"real-time run at {rate_hz:g} Hz failed (exit {done.returncode}):\n{done.stderr[-4000:]}"
         raise RuntimeError(msg)
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    rt = json.loads(done.stdout.strip().splitlines()[-1])
+    late, window_ns = rt.pop("late_gaps"), rt.pop("window_ns")
+    return {**rt, **host_attribution(late, window_ns, sampler)}
 
 
 def main() -> None:
@@ -457,7 +526,7 @@ def main() -> None:
         apply_network_defaults()
         rate, priority, vocab, log_dir = args.rt_worker
         print(json.dumps(realtime(Path(vocab), Path(log_dir), float(rate), args.rt_s, int(priority),  # noqa: T201
-                                  args.tick_phase, args.rt_settle_s)))
+                                  args.tick_phase, args.rt_settle_s, args.slice_us)))
         return
     os.environ["ROS_DOMAIN_ID"] = str(args.domain)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -522,7 +591,7 @@ def main() -> None:
                     suffix = f"_fifo{priority}" if priority else ""
                     result[f"{key}{suffix}_cpu_pressure_pct"] = cpu_pressure()
                     rt = realtime_in_own_process(vocab_path, tmp_path, rate, args.rt_s, priority, args.tick_phase,
-                                                 args.rt_settle_s)
+                                                 args.rt_settle_s, args.slice_us)
                     print(f"real time {rate:.0f} Hz, priority {priority}, {args.rt_s:.0f} s: {rt}", flush=True)  # noqa: T201
                     result[f"{key}{suffix}_p50_ms"] = round(rt["p50_ms"], 3)
                     result[f"{key}{suffix}_p99_ms"] = round(rt["p99_ms"], 3)
@@ -539,6 +608,8 @@ def main() -> None:
                     result[f"{key}{suffix}_startup_delivery_max_ms"] = (None if rt["startup_delivery_max_ms"] is None
                                                                         else round(rt["startup_delivery_max_ms"], 3))
                     result[f"{key}{suffix}_steal_ms"] = rt["steal_ms"]
+                    for part in ("slice_us", "kthread_ms", "missed_with_host", "host_span_share"):
+                        result[f"{key}{suffix}_{part}"] = rt[part]
     print(json.dumps(result))  # noqa: T201
 
 

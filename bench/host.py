@@ -7,8 +7,10 @@ ratio of bench/executor.py was 3.2-3.5x on the Intel Sapphire Rapids host of 202
 
 from __future__ import annotations
 
+import bisect
 import os
 import platform
+import time
 from pathlib import Path
 
 
@@ -45,3 +47,98 @@ def cpu_steal_ms() -> float | None:
     except OSError:
         return None
     return int(fields[8]) * 1000 / os.sysconf("SC_CLK_TCK")  # cpu user nice system idle iowait irq softirq steal
+
+
+def _kernel_thread_runtimes() -> dict[int, tuple[str, int]]:
+    """Every kernel thread (kthreadd's children) with its CPU time so far: pid -> (name, ns)."""
+    found = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            fields = stat.rsplit(")", 1)[1].split()
+            if fields[1] != "2":  # the parent pid: kthreadd's children are the kernel's threads
+                continue
+            found[int(entry.name)] = (stat[stat.index("(") + 1:stat.rindex(")")],
+                                      int((entry / "schedstat").read_text().split()[0]))
+        except (OSError, IndexError, ValueError):
+            continue  # gone meanwhile, or not readable here
+    return found
+
+
+class HostSampler:
+    """What the host did to this VM's vCPUs, sampled every ``period_s`` in a thread of its own.
+
+    Scheduler traces of real-time runs here (docs/benchmarks.md, "2026-12-17 19:07 UTC") caught two
+    things outside the measured processes holding the stream's threads off a CPU: steal (the
+    hypervisor running others on our vCPUs) and kernel threads at normal priority, chiefly this
+    VM's ``kdamond.0`` (DAMON's proactive reclaim), which preempted a normal-priority thread for
+    up to 4 ms, about twice a second. Each sample holds the time (CLOCK_MONOTONIC, as ``time.monotonic_ns`` in any process),
+    the vCPUs' steal (/proc/stat, in 1/CLK_TCK steps: 10 ms here) and the CPU time of the busy
+    kernel threads: those that used at least ``busy_ms`` between two scans of all of them (a scan
+    costs ~5 ms, so one runs every ``rescan_s``). A sample rereads open files (~10 us each).
+    """
+
+    def __init__(self, period_s: float = 0.02, rescan_s: float = 5.0, busy_ms: float = 1.0) -> None:
+        import threading
+
+        self.period_s, self.rescan_s, self.busy_ns = period_s, rescan_s, busy_ms * 1e6
+        self.times: list[int] = []  # monotonic ns of each sample
+        self.samples: list[tuple[float, dict[int, int]]] = []  # (steal ms, {pid: CPU ns}) of each sample
+        self.names: dict[int, str] = {}
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="host-sampler", daemon=True)
+
+    def __enter__(self) -> HostSampler:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+
+    def _run(self) -> None:
+        tick_ms = 1000 / os.sysconf("SC_CLK_TCK")
+        stat = os.open("/proc/stat", os.O_RDONLY)
+        watched: dict[int, int] = {}  # pid -> open schedstat
+        last_scan = _kernel_thread_runtimes()
+        next_scan = time.monotonic() + self.rescan_s
+        try:
+            while not self._stop.wait(self.period_s):
+                if time.monotonic() >= next_scan:
+                    scan = _kernel_thread_runtimes()
+                    for pid, (name, ns) in scan.items():
+                        if pid not in watched and pid in last_scan and ns - last_scan[pid][1] >= self.busy_ns:
+                            try:
+                                watched[pid] = os.open(f"/proc/{pid}/schedstat", os.O_RDONLY)
+                            except OSError:
+                                continue
+                            self.names[pid] = name
+                    last_scan, next_scan = scan, time.monotonic() + self.rescan_s
+                runtimes = {}
+                for pid, fd in watched.items():
+                    try:
+                        runtimes[pid] = int(os.pread(fd, 128, 0).split()[0])
+                    except (OSError, IndexError, ValueError):
+                        continue  # the thread is gone
+                steal = int(os.pread(stat, 256, 0).split(maxsplit=9)[8]) * tick_ms
+                self.samples.append((steal, runtimes))
+                self.times.append(time.monotonic_ns())  # after the sample: readers bisect times
+        finally:
+            for fd in (stat, *watched.values()):
+                os.close(fd)
+
+    def during(self, start_ns: int, end_ns: int) -> dict[str, float | str | None]:
+        """Steal and busy kernel threads' CPU time from the last sample before ``start_ns`` to the first
+        after ``end_ns`` (a span up to two periods longer), and the busiest of those threads."""
+        times = self.times
+        first = max(bisect.bisect_right(times, start_ns) - 1, 0)
+        last = min(bisect.bisect_left(times, end_ns), len(times) - 1)
+        if last <= first:
+            return {"span_ms": None, "steal_ms": None, "kthread_ms": None, "kthread": None}
+        (steal0, rt0), (steal1, rt1) = self.samples[first], self.samples[last]
+        used = {pid: ns - rt0[pid] for pid, ns in rt1.items() if pid in rt0}
+        top = max(used, key=used.get, default=None)
+        return {"span_ms": (times[last] - times[first]) / 1e6, "steal_ms": steal1 - steal0, "kthread_ms": sum(used.values()) / 1e6,
+                "kthread": self.names[top] if top is not None and used[top] > 0 else None}
