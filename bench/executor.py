@@ -50,11 +50,13 @@ headless only, about 2 minutes). The last line printed is one JSON object. Every
    hypervisor took from this VM during the window (/proc/stat, 10 ms steps). Meanwhile this
    process, which only waits for the run, samples the host every 20 ms (``host.HostSampler``):
    steal and the CPU time of busy kernel threads (``kthread_ms``: this VM's ``kdamond.0``
-   preempted normal-priority threads for up to 4 ms). ``missed_with_host``: the missed ticks
-   whose gap (from the arrival before it to the late one, widened to the samples around it) saw
-   at least 1 ms of either; ``host_span_share``: the share of all spans as long in the window
-   that did, the chance of a coincidence; ``worst_gaps``: the five longest gaps, each with
-   where it arose and what the host did then.
+   preempted normal-priority threads for up to 4 ms), and a probe thread pinned to each CPU
+   under SCHED_FIFO 99 (``host.VcpuProbe``, its own process) records every wake-up more than
+   1.5 ms late: a vCPU the host did not run, which this guest's steal counter misses
+   (``vcpu_stalls``, their count). ``missed_with_host``: the missed ticks whose gap (from the
+   arrival before it to the late one) saw at least 1 ms of the three; ``host_span_share``: the
+   share of all spans as long in the window that did, the chance of a coincidence;
+   ``worst_gaps``: the five longest gaps, each with where it arose and what the host did then.
 3. The floor of lockstep through DDS: an Int32 passed around a ring of three processes (this one
    and two relays) spinning the nodes' EventsExecutor and doing nothing else (``--ring-trips``
    round trips). One headless skill plus one ring round trip bounds what any three-process
@@ -75,7 +77,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from host import HostSampler, cpu_pressure, cpu_steal_ms, machine  # bench/host.py, next to this file
+from host import HostSampler, VcpuProbe, cpu_pressure, cpu_steal_ms, machine  # bench/host.py, next to this file
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
@@ -300,7 +302,8 @@ SKILLS_AHEAD = 3  # skill ids the real-time stream is kept ahead by: one running
 
 
 def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, priority: int = 0,
-             tick_phase: float | None = None, settle_s: float = 0.0, slice_us: int | None = None) -> dict[str, float]:
+             tick_phase: float | None = None, settle_s: float = 0.0,
+             slice_us: int | None = None) -> dict[str, float]:
     import array
     import threading
 
@@ -374,11 +377,15 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
             # Spin in a thread of its own, as a controller would: the main thread only waits.
             stop = threading.Event()
 
+            receiver_slice = [slice_us]  # emptied where the kernel did not apply it
+
             def spin() -> None:
                 # The receiving controller asks for the executor's slice too, as it takes FIFO with it.
                 if not priority and slice_us:
                     why_not = request_time_slice_for_process(slice_us)
-                    assert why_not is None, why_not
+                    if why_not:
+                        print(f"receiver: slice_us {slice_us} not applied ({why_not})", file=sys.stderr)  # noqa: T201
+                        receiver_slice.clear()
                 while not stop.is_set() and rclpy.ok(context=node.context):
                     node.executor_for_tests.spin_once(timeout_sec=0.05)
 
@@ -431,7 +438,7 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
                                         if len(startup_stamps) else None),
             "receiver_gc_collections": gc_pauses.count, "receiver_gc_max_ms": gc_pauses.max_ms,
             "bridge_phase_ms": tick_phase_ms(sent, states),
-            "slice_us": 0 if priority else slice_us,
+            "slice_us": 0 if priority or not receiver_slice else slice_us,
             "steal_ms": None if steal_before is None or steal_after is None else steal_after - steal_before}
 
 
@@ -444,34 +451,37 @@ def late_gaps(arrivals: np.ndarray, sent: np.ndarray, received: np.ndarray, take
     gaps = np.diff(arrivals)
     missed = np.maximum(np.rint(gaps / period_ns) - 1, 0).astype(int)
     return [[int(arrivals[i]), int(arrivals[i + 1]), int(missed[i]), gaps[i] / 1e6,
-             (sent[i + 1] - sent[i]) / 1e6, (received[i + 1] - sent[i + 1]) / 1e6, (taken[i + 1] - received[i + 1]) / 1e6]
+             (sent[i + 1] - sent[i]) / 1e6, (received[i + 1] - sent[i + 1]) / 1e6,
+             (taken[i + 1] - received[i + 1]) / 1e6]
             for i in np.flatnonzero(missed)[:limit]]
 
 
-def host_attribution(late: list[list[float]], window_ns: list[int], sampler: HostSampler,
+def host_attribution(late: list[list[float]], window_ns: list[int], sampler: HostSampler, probe: VcpuProbe,
                      host_ms: float = 1.0) -> dict:
-    """Which missed ticks (``late``: :func:`late_gaps`) came with the host's doing (``sampler``'s
-    steal and busy kernel threads' CPU time, at least ``host_ms`` between the arrivals around the
-    gap), against how often spans as long came with it anywhere in the window: the chance of a
-    coincidence."""
-    def host_time(found: dict) -> float:
-        return (found["steal_ms"] or 0.0) + (found["kthread_ms"] or 0.0)
+    """Which missed ticks (``late``: :func:`late_gaps`) came with the host's doing, at least ``host_ms``
+    of it between the arrivals around the gap: steal and busy kernel threads' CPU time
+    (``sampler``, over the samples around it) or a vCPU that did not run (``probe``). Against it,
+    how often spans as long came with as much anywhere in the window: the chance of a coincidence."""
+    def host_time(start_ns: int, end_ns: int) -> tuple[float, dict, float | None]:
+        found, stall = sampler.during(start_ns, end_ns), probe.longest_ms(start_ns, end_ns)
+        return (found["steal_ms"] or 0.0) + (found["kthread_ms"] or 0.0) + (stall or 0.0), found, stall
 
-    gaps = [(gap, sampler.during(gap[0], gap[1])) for gap in late]
+    gaps = [(gap, *host_time(gap[0], gap[1])) for gap in late]
     start_ns, end_ns = window_ns
-    spans = [found["span_ms"] for _gap, found in gaps if found["span_ms"]]
-    width_ns = int(np.median(spans) * 1e6) if spans else round(sampler.period_s * 3e9)
-    chance = [host_time(sampler.during(t, t + width_ns)) >= host_ms for t in range(start_ns, end_ns - width_ns, width_ns)]
+    width_ns = int(np.median([gap[1] - gap[0] for gap in late])) if late else round(3e7)
+    chance = [host_time(t, t + width_ns)[0] >= host_ms for t in range(start_ns, end_ns - width_ns, width_ns)]
     worst = sorted(gaps, key=lambda g: -g[0][3])[:5]
     window = sampler.during(start_ns, end_ns)
-    return {"missed_with_host": sum(gap[2] for gap, found in gaps if host_time(found) >= host_ms),
+    return {"missed_with_host": sum(gap[2] for gap, total, _found, _stall in gaps if total >= host_ms),
             "host_span_share": round(float(np.mean(chance)), 3) if chance else None,
             "kthread_ms": None if window["kthread_ms"] is None else round(window["kthread_ms"], 1),
-            "worst_gaps": [{"gap_ms": round(gap[3], 2), "send_gap_ms": round(gap[4], 2), "delivery_ms": round(gap[5], 2),
-                            "wait_ms": round(gap[6], 2), "span_ms": found["span_ms"] and round(found["span_ms"], 1),
-                            "steal_ms": found["steal_ms"],
+            "vcpu_stalls": None if probe.stalls is None else sum(map(len, probe.stalls.values())),
+            "worst_gaps": [{"gap_ms": round(gap[3], 2), "send_gap_ms": round(gap[4], 2),
+                            "delivery_ms": round(gap[5], 2), "wait_ms": round(gap[6], 2),
+                            "span_ms": found["span_ms"] and round(found["span_ms"], 1), "steal_ms": found["steal_ms"],
                             "kthread_ms": found["kthread_ms"] and round(found["kthread_ms"], 2),
-                            "kthread": found["kthread"]} for gap, found in worst]}
+                            "kthread": found["kthread"], "vcpu_stall_ms": stall and round(stall, 2)}
+                           for gap, _total, found, stall in worst]}
 
 
 def tick_phase_ms(sent: np.ndarray, bridge_sent: np.ndarray) -> float:
@@ -486,7 +496,8 @@ def tick_phase_ms(sent: np.ndarray, bridge_sent: np.ndarray) -> float:
 
 
 def realtime_in_own_process(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, priority: int,
-                            tick_phase: float | None = None, settle_s: float = 0.0, slice_us: int | None = None) -> dict:
+                            tick_phase: float | None = None, settle_s: float = 0.0,
+                            slice_us: int | None = None) -> dict:
     """:func:`realtime` with a fresh receiving process, as a robot's controller would be.
 
     Measured 2026-12-17: a receiver in this process, after the lockstep phases' DDS participants
@@ -505,14 +516,14 @@ def realtime_in_own_process(vocab_path: Path, log_dir: Path, rate_hz: float, sec
     if slice_us is not None:
         command += ["--slice-us", str(slice_us)]
     # This process only waits meanwhile: it watches the host, from outside the measured processes.
-    with HostSampler() as sampler:
+    with HostSampler() as sampler, VcpuProbe() as probe:
         done = subprocess.run(command, capture_output=True, text=True, env=dict(os.environ), check=False)  # noqa: S603
     if done.returncode != 0:
         msg = f"real-time run at {rate_hz:g} Hz failed (exit {done.returncode}):\n{done.stderr[-4000:]}"
         raise RuntimeError(msg)
     rt = json.loads(done.stdout.strip().splitlines()[-1])
     late, window_ns = rt.pop("late_gaps"), rt.pop("window_ns")
-    return {**rt, **host_attribution(late, window_ns, sampler)}
+    return {**rt, **host_attribution(late, window_ns, sampler, probe)}
 
 
 def main() -> None:
@@ -608,7 +619,7 @@ def main() -> None:
                     result[f"{key}{suffix}_startup_delivery_max_ms"] = (None if rt["startup_delivery_max_ms"] is None
                                                                         else round(rt["startup_delivery_max_ms"], 3))
                     result[f"{key}{suffix}_steal_ms"] = rt["steal_ms"]
-                    for part in ("slice_us", "kthread_ms", "missed_with_host", "host_span_share"):
+                    for part in ("slice_us", "kthread_ms", "vcpu_stalls", "missed_with_host", "host_span_share"):
                         result[f"{key}{suffix}_{part}"] = rt[part]
     print(json.dumps(result))  # noqa: T201
 

@@ -70,14 +70,15 @@ def _kernel_thread_runtimes() -> dict[int, tuple[str, int]]:
 class HostSampler:
     """What the host did to this VM's vCPUs, sampled every ``period_s`` in a thread of its own.
 
-    Scheduler traces of real-time runs here (docs/benchmarks.md, "2026-12-17 19:07 UTC") caught two
-    things outside the measured processes holding the stream's threads off a CPU: steal (the
+    Scheduler traces of real-time runs here (docs/benchmarks.md, "what holds a tick off") caught
+    two things outside the measured processes holding the stream's threads off a CPU: steal (the
     hypervisor running others on our vCPUs) and kernel threads at normal priority, chiefly this
     VM's ``kdamond.0`` (DAMON's proactive reclaim), which preempted a normal-priority thread for
-    up to 4 ms, about twice a second. Each sample holds the time (CLOCK_MONOTONIC, as ``time.monotonic_ns`` in any process),
-    the vCPUs' steal (/proc/stat, in 1/CLK_TCK steps: 10 ms here) and the CPU time of the busy
-    kernel threads: those that used at least ``busy_ms`` between two scans of all of them (a scan
-    costs ~5 ms, so one runs every ``rescan_s``). A sample rereads open files (~10 us each).
+    up to 4 ms, about twice a second. Each sample holds the time (CLOCK_MONOTONIC, as
+    ``time.monotonic_ns`` in any process), the vCPUs' steal (/proc/stat, in 1/CLK_TCK steps:
+    10 ms here) and the CPU time of the busy kernel threads: those that used at least ``busy_ms``
+    between two scans of all of them (a scan costs ~5 ms, so one runs every ``rescan_s``). A
+    sample rereads open files (~10 us each).
     """
 
     def __init__(self, period_s: float = 0.02, rescan_s: float = 5.0, busy_ms: float = 1.0) -> None:
@@ -103,7 +104,7 @@ class HostSampler:
         stat = os.open("/proc/stat", os.O_RDONLY)
         watched: dict[int, int] = {}  # pid -> open schedstat
         last_scan = _kernel_thread_runtimes()
-        next_scan = time.monotonic() + self.rescan_s
+        next_scan = time.monotonic() + min(2.0, self.rescan_s)  # the first soon: windows open seconds in
         try:
             while not self._stop.wait(self.period_s):
                 if time.monotonic() >= next_scan:
@@ -140,5 +141,82 @@ class HostSampler:
         (steal0, rt0), (steal1, rt1) = self.samples[first], self.samples[last]
         used = {pid: ns - rt0[pid] for pid, ns in rt1.items() if pid in rt0}
         top = max(used, key=used.get, default=None)
-        return {"span_ms": (times[last] - times[first]) / 1e6, "steal_ms": steal1 - steal0, "kthread_ms": sum(used.values()) / 1e6,
+        return {"span_ms": (times[last] - times[first]) / 1e6, "steal_ms": steal1 - steal0,
+                "kthread_ms": sum(used.values()) / 1e6,
                 "kthread": self.names[top] if top is not None and used[top] > 0 else None}
+
+
+_PROBE = """
+import json, os, sys, threading, time
+period_ns, threshold_ns = int(sys.argv[1]), int(sys.argv[2])
+stop, stalls, fifo = threading.Event(), {}, []
+def probe(cpu):
+    os.sched_setaffinity(0, {cpu})  # this thread only (Linux)
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(99))
+        fifo.append(cpu)
+    except PermissionError:
+        return
+    late_list = stalls[cpu] = []
+    deadline = time.monotonic_ns() + period_ns
+    while not stop.is_set():
+        wait = deadline - time.monotonic_ns()
+        if wait > 0:
+            time.sleep(wait / 1e9)
+        late = time.monotonic_ns() - deadline
+        if late > threshold_ns:
+            late_list.append((deadline, late))
+        deadline = max(deadline + period_ns, time.monotonic_ns() + period_ns // 2)
+threads = [threading.Thread(target=probe, args=(cpu,), daemon=True) for cpu in sorted(os.sched_getaffinity(0))]
+for thread in threads:
+    thread.start()
+sys.stdin.read()  # until the parent closes it
+stop.set()
+for thread in threads:
+    thread.join()
+print(json.dumps({"fifo": len(fifo) == len(threads), "stalls": stalls}))
+"""
+
+
+class VcpuProbe:
+    """Stalls of the vCPUs themselves: one thread pinned to each CPU under SCHED_FIFO 99, in a process
+    of its own (no GIL shared with anything measured), wakes every ``period_ms`` and records each
+    wake-up later than ``threshold_ms``.
+
+    Nothing of ours can hold such a thread off, normal or FIFO (as cyclictest, it runs above the
+    measured threads: at FIFO 1, under the benchmark's FIFO 50 runs, it was late >1.5 ms ~18 times
+    a second), so a late wake-up is a vCPU the host did not run. This guest's steal counter misses
+    such stalls: in a trace an executor thread was accounted 8.8 ms of a 9 ms run while its CPU
+    took 1 sampling tick of 35 (docs/benchmarks.md, "what holds a tick off"). Without the right to
+    SCHED_FIFO the probe measures nothing (``stalls`` None): at normal priority it would time our
+    own threads instead.
+    """
+
+    def __init__(self, period_ms: float = 2.0, threshold_ms: float = 1.5) -> None:
+        self.period_ms, self.threshold_ms = period_ms, threshold_ms
+        self.stalls: dict[int, list[tuple[int, int]]] | None = None  # cpu -> [(due ns, late ns)]
+
+    def __enter__(self) -> VcpuProbe:
+        import subprocess
+        import sys
+
+        self._process = subprocess.Popen(  # noqa: S603 - this interpreter, our own code
+            [sys.executable, "-c", _PROBE, str(round(self.period_ms * 1e6)), str(round(self.threshold_ms * 1e6))],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        import json
+
+        out, _err = self._process.communicate(timeout=30)
+        found = json.loads(out)
+        if found["fifo"]:
+            self.stalls = {int(cpu): [tuple(s) for s in stalls] for cpu, stalls in found["stalls"].items()}
+
+    def longest_ms(self, start_ns: int, end_ns: int) -> float | None:
+        """The longest vCPU stall (ms) overlapping ``start_ns``-``end_ns``, 0 if none, None if not probed."""
+        if self.stalls is None:
+            return None
+        overlaps = [min(due + late, end_ns) - max(due, start_ns)
+                    for stalls in self.stalls.values() for due, late in stalls if due < end_ns and due + late > start_ns]
+        return max(overlaps, default=0) / 1e6
