@@ -228,7 +228,7 @@ class SkillExecutor(Node):
         With the kernel's 1.4 ms, a tick waking behind another thread (a kernel thread, our sim's
         physics step) waited out that thread's slice. At 100 Hz here, 100 us slices halved the
         missed ticks (21 -> 11 in 12 runs of 40 s) and cut the executor's own tick p99 in 10 of 12
-        runs, at ~0.3 ms more DDS delivery p99 (docs/benchmarks.md, "2026-12-17 19:07 UTC")."""
+        runs, at ~0.25 ms more DDS delivery p99 (docs/benchmarks.md, "what holds a tick off")."""
         why_not = request_time_slice_for_process(slice_us)
         if why_not:
             self.get_logger().warning(f"thread_slice_us {slice_us} not applied ({why_not}): the kernel's slice")
