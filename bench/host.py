@@ -74,11 +74,12 @@ class HostSampler:
     two things outside the measured processes holding the stream's threads off a CPU: steal (the
     hypervisor running others on our vCPUs) and kernel threads at normal priority, chiefly this
     VM's ``kdamond.0`` (DAMON's proactive reclaim), which preempted a normal-priority thread for
-    up to 4 ms, about twice a second. Each sample holds the time (CLOCK_MONOTONIC, as
+    up to 4 ms, about twice a second. (A third, vCPUs the host did not run and did not count as
+    steal, takes :class:`VcpuProbe`.) Each sample holds the time (CLOCK_MONOTONIC, as
     ``time.monotonic_ns`` in any process), the vCPUs' steal (/proc/stat, in 1/CLK_TCK steps:
     10 ms here) and the CPU time of the busy kernel threads: those that used at least ``busy_ms``
     between two scans of all of them (a scan costs ~5 ms, so one runs every ``rescan_s``). A
-    sample rereads open files (~10 us each).
+    sample costs ~0.1 ms.
     """
 
     def __init__(self, period_s: float = 0.02, rescan_s: float = 5.0, busy_ms: float = 1.0) -> None:
@@ -100,8 +101,6 @@ class HostSampler:
         self._thread.join()
 
     def _run(self) -> None:
-        tick_ms = 1000 / os.sysconf("SC_CLK_TCK")
-        stat = os.open("/proc/stat", os.O_RDONLY)
         watched: dict[int, int] = {}  # pid -> open schedstat
         last_scan = _kernel_thread_runtimes()
         next_scan = time.monotonic() + min(2.0, self.rescan_s)  # the first soon: windows open seconds in
@@ -123,11 +122,10 @@ class HostSampler:
                         runtimes[pid] = int(os.pread(fd, 128, 0).split()[0])
                     except (OSError, IndexError, ValueError):
                         continue  # the thread is gone
-                steal = int(os.pread(stat, 256, 0).split(maxsplit=9)[8]) * tick_ms
-                self.samples.append((steal, runtimes))
+                self.samples.append((cpu_steal_ms() or 0.0, runtimes))
                 self.times.append(time.monotonic_ns())  # after the sample: readers bisect times
         finally:
-            for fd in (stat, *watched.values()):
+            for fd in watched.values():
                 os.close(fd)
 
     def during(self, start_ns: int, end_ns: int) -> dict[str, float | str | None]:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import ctypes
 import gc
 import os
+import platform
 import signal
 import time
 from collections.abc import Callable
@@ -115,8 +116,6 @@ class _SchedAttr(ctypes.Structure):
 
 
 def _sched_attr_syscalls() -> tuple[int, int] | None:
-    import platform
-
     return _SCHED_ATTR_SYSCALLS.get(platform.machine())
 
 

@@ -154,8 +154,7 @@ def before():
 early = threading.Thread(target=before); early.start(); started.wait()
 print(request_time_slice_for_process(300))
 late = []
-threading.Thread(target=lambda: late.append(time_slice_us())).start()
-while not late: pass
+after = threading.Thread(target=lambda: late.append(time_slice_us())); after.start(); after.join()
 print(sorted({time_slice_us(int(t)) for t in os.listdir("/proc/self/task")} | set(late)))
 release.set(); early.join()
 """
