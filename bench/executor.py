@@ -35,7 +35,9 @@ headless only, about 2 minutes). The last line printed is one JSON object. Every
    (0.5: its tick half a period after the bridge's states arrive; ``--tick-phase`` sets another,
    -1: off, the phase then drawn at each start). Each rate runs once with normal scheduling and once with
    the executor's ``thread_priority`` and the receiving process both under SCHED_FIFO
-   (``--priority``), as a robot's controller would run. Under normal scheduling the executor
+   (``--priority``), as a robot's controller would run; the node processes themselves start at
+   normal priority (``node_policies``: their scheduling policies, 0 for normal; before 2026-12-17
+   21:00 they inherited the receiver's FIFO, the whole bridge included). Under normal scheduling the executor
    keeps its default ``thread_slice_us`` (100 us EEVDF slices for its ticking threads;
    ``--slice-us`` sets another, 0: the kernel's) and the receiving thread asks for the same
    (``slice_us``). ``bridge_phase_ms``: how long after the
@@ -366,10 +368,18 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
             slice_us = SkillExecutorParams().thread_slice_us
         params["thread_slice_us"] = slice_us
         name = f"executor_{int(rate_hz)}_{priority}"
+        if priority:
+            # The nodes start at normal priority: spawned from this FIFO process they inherited it, the
+            # whole bridge and executor included (until 2026-12-17 21:00). The executor's own
+            # thread_priority raises its spinning thread; DDS's threads here, already started, keep FIFO.
+            os.sched_setscheduler(0, os.SCHED_FIFO | os.SCHED_RESET_ON_FORK, os.sched_param(priority))
         with node_processes(
             NodeProcess("sim_bridge", log_dir, params={"mode": "realtime"}, name=f"bridge_{int(rate_hz)}_{priority}"),
             NodeProcess("skill_executor", log_dir, params=params, name=name),
         ) as procs:
+            if priority:  # threads this process starts from now on (the spinning one) inherit FIFO again
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            policies = {proc.name: os.sched_getscheduler(proc.process.pid) for proc in procs}
             spin_until(node, lambda: skill_pub.get_subscription_count() > 0 and node.count_publishers("command") > 0,
                        30.0, "the executor")
             send_skills(SKILLS_AHEAD)
@@ -439,6 +449,7 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
             "receiver_gc_collections": gc_pauses.count, "receiver_gc_max_ms": gc_pauses.max_ms,
             "bridge_phase_ms": tick_phase_ms(sent, states),
             "slice_us": 0 if priority or not receiver_slice else slice_us,
+            "node_policies": policies,
             "steal_ms": None if steal_before is None or steal_after is None else steal_after - steal_before}
 
 
