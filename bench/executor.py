@@ -37,8 +37,8 @@ headless only, about 2 minutes). The last line printed is one JSON object. Every
    the executor's ``thread_priority`` and the receiving process both under SCHED_FIFO
    (``--priority``), as a robot's controller would run; the node processes themselves start at
    normal priority (``node_policies``: their scheduling policies, 0 for normal; before 2026-12-17
-   21:00 they inherited the receiver's FIFO, the whole bridge included). Under normal scheduling the executor
-   keeps its default ``thread_slice_us`` (100 us EEVDF slices for its ticking threads;
+   20:58 they inherited the receiver's FIFO, the whole bridge included). Under normal scheduling
+   the executor keeps its default ``thread_slice_us`` (100 us EEVDF slices for its ticking threads;
    ``--slice-us`` sets another, 0: the kernel's) and the receiving thread asks for the same
    (``slice_us``). ``bridge_phase_ms``: how long after the
    bridge's physics tick (its ``task/state`` send) the executor's tick sends, a phase fixed for
@@ -370,7 +370,7 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
         name = f"executor_{int(rate_hz)}_{priority}"
         if priority:
             # The nodes start at normal priority: spawned from this FIFO process they inherited it, the
-            # whole bridge and executor included (until 2026-12-17 21:00). The executor's own
+            # whole bridge and executor included (until 2026-12-17 20:58). The executor's own
             # thread_priority raises its spinning thread; DDS's threads here, already started, keep FIFO.
             os.sched_setscheduler(0, os.SCHED_FIFO | os.SCHED_RESET_ON_FORK, os.sched_param(priority))
         with node_processes(
