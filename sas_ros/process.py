@@ -4,6 +4,7 @@ runner (Linux, ROS-free)."""
 from __future__ import annotations
 
 import ctypes
+import functools
 import gc
 import os
 import platform
@@ -16,13 +17,18 @@ from sas_ros.errors import ConfigError
 _PR_SET_PDEATHSIG = 1
 
 
+@functools.cache
+def _libc() -> ctypes.CDLL:
+    """The C library, for the calls Python's os module lacks (prctl, sched_setattr/getattr)."""
+    return ctypes.CDLL("libc.so.6", use_errno=True)
+
+
 def die_with_parent() -> None:
     """Ask the kernel to SIGTERM this process when its parent dies, so no worker outlives a killed parent.
 
     Called in the child (``preexec_fn`` of a subprocess, ``initializer`` of a process pool).
     """
-    libc = ctypes.CDLL("libc.so.6", use_errno=True)
-    libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    _libc().prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 def allowed_cpus() -> set[int]:
@@ -124,8 +130,7 @@ def _get_sched_attr(tid: int) -> _SchedAttr | None:
     if numbers is None:
         return None
     attr = _SchedAttr()
-    libc = ctypes.CDLL(None, use_errno=True)
-    return attr if libc.syscall(numbers[1], tid, ctypes.byref(attr), ctypes.sizeof(attr), 0) == 0 else None
+    return attr if _libc().syscall(numbers[1], tid, ctypes.byref(attr), ctypes.sizeof(attr), 0) == 0 else None
 
 
 def time_slice_us(tid: int = 0) -> float | None:
@@ -161,8 +166,7 @@ def request_time_slice(slice_us: int, tid: int = 0) -> str | None:
     if attr.sched_policy not in (os.SCHED_OTHER, os.SCHED_BATCH):
         return "the thread is not under normal scheduling"
     attr.size, attr.sched_flags, attr.sched_runtime = ctypes.sizeof(attr), 0, slice_us * 1000
-    libc = ctypes.CDLL(None, use_errno=True)
-    if libc.syscall(numbers[0], tid, ctypes.byref(attr), 0) != 0:
+    if _libc().syscall(numbers[0], tid, ctypes.byref(attr), 0) != 0:
         return f"sched_setattr failed: {os.strerror(ctypes.get_errno())}"
     if time_slice_us(tid) != slice_us:
         return "this kernel ignores a requested slice (it needs Linux 6.12 or later)"
