@@ -58,6 +58,26 @@ def format_table(vocab: Vocabulary, *, width: int = 40, actions: bool = False) -
     return "\n".join(lines)
 
 
+def singular_cov_warning(vocab: Vocabulary) -> str | None:
+    """One line when every SaS-dist merge after the first was scored with a singular Σ_q, else None.
+
+    The file records no count of merged q vectors, but each merge adds exactly one (``merges``), in
+    ``len(obs_dims)`` dimensions. Merge j (from 1) is scored with the covariance of the j - 1 q
+    vectors merged before it (the identity for j = 1), whose rank is at most j - 2: singular for
+    every j <= D + 1. In those directions only the ridge ε stands between the score and a division
+    by zero, so ε, not the demonstrations, decides them.
+    """
+    merges, dims = len(vocab.merges), len(vocab.obs_dims)
+    if vocab.method != "dist" or merges < 2 or merges > dims + 1:  # noqa: PLR2004 - the first merge uses I
+        return None
+    return (
+        f"warning: SaS-dist's Σ_q was singular at all {merges - 1} merges after the first: {merges} merges, "
+        f"each adding one merged q vector, in {dims} q dims (obs_dims), and the covariance of m vectors has rank "
+        f"<= m - 1 < {dims}; so the epsilon={vocab.config.epsilon:g} ridge, not the demonstrations, decided "
+        f"those Mahalanobis scores"
+    )
+
+
 def main(args: list[str] | None = None) -> int:
     ns = build_parser().parse_args(args)
     try:
@@ -65,6 +85,9 @@ def main(args: list[str] | None = None) -> int:
     except SasError as err:
         print(f"vocab_show: {err}", file=sys.stderr)
         return 1
+    warning = singular_cov_warning(vocab)
+    if warning is not None:
+        print(f"vocab_show: {warning}", file=sys.stderr)
     print(format_table(vocab, width=ns.width, actions=ns.actions))
     return 0
 

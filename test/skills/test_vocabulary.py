@@ -221,6 +221,30 @@ def test_vocab_show_prints_a_table(vocab, tmp_path, capsys):
     assert "not a skill vocabulary" in capsys.readouterr().err
 
 
+def test_vocab_show_warns_when_sas_dist_merged_too_few_q_vectors(tmp_path, capsys):
+    """Merge j is scored with the covariance of j - 1 merged q's (rank <= j - 2): singular up to D + 1 merges."""
+    from sas_ros.tools.vocab_show import main, singular_cov_warning
+
+    wide = _demos(obs_dim=31)  # D4RL AntMaze's 29 and the goal
+    dist = build_vocabulary(wide, VocabConfig(method="dist", n_max=20, n_min=8))
+    assert (len(dist.merges), len(dist.obs_dims)) == (16, 31)
+    assert main([str(dist.save(tmp_path / "dist.json"))]) == 0
+    captured = capsys.readouterr()
+    assert "method dist" in captured.out
+    warning = captured.err.strip()
+    assert "\n" not in warning
+    assert warning.startswith("vocab_show: warning: SaS-dist's Σ_q was singular at all 15 merges after the first")
+    assert "16 merges, each adding one merged q vector, in 31 q dims" in warning and "epsilon=1e-06" in warning
+
+    def warns(method: str, dims: int) -> bool:
+        config = VocabConfig(method=method, n_max=20, n_min=8, obs_dims=tuple(range(dims)))
+        return singular_cov_warning(build_vocabulary(wide, config)) is not None
+
+    assert warns("dist", 15)  # 16 merges = D + 1: the last one still saw rank <= 14
+    assert not warns("dist", 14)
+    assert not warns("freq", 31)  # Σ_q is no part of freq's criterion
+
+
 def test_kmeans_restarts_on_a_subset_find_the_clusters():
     from sas_ros.skills.discretize import discretize
 
