@@ -1,19 +1,27 @@
 """Sparse-reward maze tasks from gymnasium-robotics, with a flat observation vector.
 
 The task observation is ``observation ⊕ achieved_goal ⊕ desired_goal`` of the
-gymnasium-robotics goal dict (PointMaze: 4 + 2 + 2 = 8 values; AntMaze with
-contact forces: 105 + 2 + 2). Start and goal cells are fixed per task, as in the
-paper's sparse tasks (bottom-left to top-right), unless a reset overrides them.
+gymnasium-robotics goal dict. PointMaze: 4 + 2 + 2 = 8 values. AntMaze, by default
+(no contact forces): 27 + 2 + 2 = 31, i.e. qpos[2:15] and qvel[0:14], then the torso's
+x, y (qpos[0:2]) and the goal: D4RL's 29 antmaze values (reordered) plus the goal;
+``include_cfrc_ext_in_observation=True`` adds the 78 contact forces (105 + 2 + 2 = 109).
+Start and goal cells are fixed per task, as in the paper's sparse tasks (bottom-left
+to top-right), unless a reset overrides them; each maze's defaults are in
+config/maze_tasks.yaml.
 """
 
 from __future__ import annotations
 
+import functools
+import sys
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
+import yaml
 
 from sas_ros.config import reject_unknown_keys
 from sas_ros.errors import ConfigError
@@ -22,6 +30,76 @@ FloatArray = npt.NDArray[np.float64]
 Cell = tuple[int, int]
 
 _registered = False
+
+MAZE_DEFAULT: Cell = (-1, -1)
+"""A start or goal cell that stands for the maze's own (config/maze_tasks.yaml); None lets the env draw."""
+
+MAZE_TASKS_FILE = "maze_tasks.yaml"
+
+
+def maze_tasks_path() -> Path:
+    """config/maze_tasks.yaml of the source tree, or of the installed package (share/sas_ros/config)."""
+    here = Path(__file__).resolve()
+    candidates = [here.parents[2] / "config", Path(sys.prefix) / "share" / "sas_ros" / "config"]
+    if len(here.parents) > 5:  # noqa: PLR2004 - <prefix>/lib/pythonX.Y/site-packages/sas_ros/sim/: data_files' <prefix>
+        candidates.insert(1, here.parents[5] / "share" / "sas_ros" / "config")
+    for folder in candidates:
+        if (folder / MAZE_TASKS_FILE).is_file():
+            return folder / MAZE_TASKS_FILE
+    try:  # a colcon install elsewhere, found through AMENT_PREFIX_PATH
+        from ament_index_python.packages import get_package_share_directory
+
+        folder = Path(get_package_share_directory("sas_ros")) / "config"
+        candidates.append(folder)
+        if (folder / MAZE_TASKS_FILE).is_file():
+            return folder / MAZE_TASKS_FILE
+    except (ImportError, LookupError, OSError):  # no ament index, or sas_ros not in it
+        pass
+    msg = f"{MAZE_TASKS_FILE} not found in {[str(c) for c in candidates]}"
+    raise ConfigError(msg)
+
+
+@functools.cache
+def maze_tasks() -> dict[str, tuple[Cell, Cell, int]]:
+    """Every maze of config/maze_tasks.yaml: env id -> (start cell, goal cell, max episode steps)."""
+    path = maze_tasks_path()
+    document = yaml.safe_load(path.read_text(encoding="utf-8"))
+    if not isinstance(document, dict):
+        msg = f"{path}: expected a mapping of env ids"
+        raise ConfigError(msg)
+    tasks = {}
+    for env_id, entry in document.items():
+        if not isinstance(entry, dict) or set(entry) != {"start_cell", "goal_cell", "max_episode_steps"}:
+            msg = f"{path}: {env_id} must have exactly start_cell, goal_cell and max_episode_steps"
+            raise ConfigError(msg)
+        start, goal = (_as_cell(f"{path}: {env_id} {key}", entry[key]) for key in ("start_cell", "goal_cell"))
+        steps = entry["max_episode_steps"]
+        if start is None or goal is None or isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
+            msg = f"{path}: {env_id} needs [row, col] cells and max_episode_steps >= 1"
+            raise ConfigError(msg)
+        tasks[str(env_id)] = (start, goal, steps)
+    return tasks
+
+
+def maze_defaults(env_id: str) -> tuple[Cell, Cell, int]:
+    """(start cell, goal cell, max episode steps) of ``env_id``'s sparse task, from config/maze_tasks.yaml.
+
+    Raises:
+        ConfigError: naming gymnasium's nearest maze where ``env_id`` is none, or the mazes the file
+            has where ``env_id`` exists but has no entry there.
+    """
+    tasks = maze_tasks()
+    if env_id in tasks:
+        return tasks[env_id]
+    register_envs()
+    try:
+        gym.spec(env_id)
+    except gym.error.Error as err:
+        msg = f"env_id {env_id!r}: {err}"
+        raise ConfigError(msg) from None
+    msg = (f"env_id {env_id!r} has no default start/goal cells and step limit in {maze_tasks_path()} "
+           f"(it has {', '.join(tasks)}): give the cells and max_episode_steps")
+    raise ConfigError(msg)
 
 
 def register_envs() -> None:
@@ -46,19 +124,28 @@ class MazeTask:
 
     env_id: str = "PointMaze_Medium-v3"
     """gymnasium-robotics id: PointMaze_{UMaze,Medium,Large}-v3 or AntMaze_{UMaze,Medium,Large}-v5."""
-    start_cell: Cell | None = (6, 1)
-    """(row, col) of the start cell; None lets the env draw one. Default: Medium's bottom-left."""
-    goal_cell: Cell | None = (1, 6)
-    """(row, col) of the goal cell; None lets the env draw one. Default: Medium's top-right."""
-    max_episode_steps: int = 600
-    """Primitive steps before truncation."""
-    include_cfrc_ext_in_observation: bool = True
-    """AntMaze only: keep the 78 contact-force values in the observation."""
+    start_cell: Cell | None = MAZE_DEFAULT
+    """(row, col) of the start cell; None lets the env draw one. Default: the maze's (config/maze_tasks.yaml)."""
+    goal_cell: Cell | None = MAZE_DEFAULT
+    """(row, col) of the goal cell; None lets the env draw one. Default: the maze's (config/maze_tasks.yaml)."""
+    max_episode_steps: int | None = None
+    """Primitive steps before truncation. Default (None): the maze's (config/maze_tasks.yaml)."""
+    include_cfrc_ext_in_observation: bool = False
+    """AntMaze only: add the 78 contact forces to the observation (109 values, not D4RL's 29 + the goal's 2)."""
 
     def __post_init__(self) -> None:
         if not (self.env_id.startswith("PointMaze_") or self.env_id.startswith("AntMaze_")):
             msg = f"env_id {self.env_id!r}: only PointMaze_* and AntMaze_* tasks are supported"
             raise ConfigError(msg)
+        if self.start_cell == MAZE_DEFAULT or self.goal_cell == MAZE_DEFAULT or self.max_episode_steps is None:
+            start, goal, steps = maze_defaults(self.env_id)
+            # frozen: the maze's values are written once, here, so the fields always hold real ones
+            if self.start_cell == MAZE_DEFAULT:
+                object.__setattr__(self, "start_cell", start)
+            if self.goal_cell == MAZE_DEFAULT:
+                object.__setattr__(self, "goal_cell", goal)
+            if self.max_episode_steps is None:
+                object.__setattr__(self, "max_episode_steps", steps)
         if self.max_episode_steps < 1:
             msg = f"max_episode_steps must be >= 1, got {self.max_episode_steps}"
             raise ConfigError(msg)
@@ -69,7 +156,7 @@ class MazeTask:
 
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> MazeTask:
-        """Build from a parameter mapping; cells may be lists, an empty list means None."""
+        """Build from a parameter mapping; cells may be lists, an empty list means None, [-1, -1] the maze's."""
         reject_unknown_keys(values, cls, "task")
         kwargs = dict(values)
         for key in ("start_cell", "goal_cell"):
