@@ -26,7 +26,7 @@ from sas_ros.errors import SasError
 from sas_ros.rl.sac_discrete import SacConfig
 from sas_ros.rl.skill_env import SkillEnv, primitive_skills
 from sas_ros.rl.trainer import DiscreteTrainer, TrainConfig
-from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options
+from sas_ros.sim.mazes import MAZE_DEFAULT, MazeTask, flatten_observation, make_env, reset_options
 
 METHODS = ("sas", "primitives", "sac")
 
@@ -34,6 +34,8 @@ METHODS = ("sas", "primitives", "sac")
 def _cell(text: str) -> tuple[int, int] | None:
     if text.lower() in ("", "none"):
         return None
+    if text.lower() == "default":
+        return MAZE_DEFAULT
     row, col = (int(v) for v in text.split(","))
     return row, col
 
@@ -42,11 +44,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="train", description=__doc__.split("\n\n")[0])
     p.add_argument("--method", choices=METHODS, default="sas", help="what to train (default: sas)")
     p.add_argument("--vocab", help="skill vocabulary file (Vocabulary.save); needed by sas and primitives")
-    task = MazeTask()
-    p.add_argument("--env-id", default=task.env_id)
-    p.add_argument("--start-cell", type=_cell, default=task.start_cell, help="row,col or none")
-    p.add_argument("--goal-cell", type=_cell, default=task.goal_cell, help="row,col or none")
-    p.add_argument("--max-episode-steps", type=int, default=task.max_episode_steps)
+    p.add_argument("--env-id", default=MazeTask().env_id)
+    # the cells and step limit default to the --env-id maze's own (config/maze_tasks.yaml)
+    p.add_argument("--start-cell", type=_cell, default="default",
+                   help="row,col; none: the env draws one; default: the maze's (config/maze_tasks.yaml)")
+    p.add_argument("--goal-cell", type=_cell, default="default",
+                   help="row,col; none: the env draws one; default: the maze's (config/maze_tasks.yaml)")
+    p.add_argument("--max-episode-steps", type=int, default=None,
+                   help="primitive steps before truncation (default: the maze's, config/maze_tasks.yaml)")
     tc = TrainConfig()
     p.add_argument("--total-steps", type=int, default=tc.total_steps, help="budget in primitive env steps")
     p.add_argument("--eval-every", type=int, default=tc.eval_every)

@@ -57,3 +57,20 @@ def test_sb3_sac_baseline_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str
 def test_missing_vocab_is_an_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert train.main(["--method", "sas", *UMAZE, "--log-dir", str(tmp_path)]) == 2
     assert "needs --vocab" in capsys.readouterr().err
+
+
+def test_cells_and_step_limit_default_to_the_mazes() -> None:
+    task, _, _ = train.configs(train.build_parser().parse_args(["--env-id", "AntMaze_UMaze-v5"]))
+    assert (task.start_cell, task.goal_cell, task.max_episode_steps) == ((3, 1), (1, 1), 700)
+    assert not task.include_cfrc_ext_in_observation  # D4RL's observation
+    task, _, _ = train.configs(train.build_parser().parse_args([]))
+    assert (task.env_id, task.start_cell, task.goal_cell, task.max_episode_steps) == ("PointMaze_Medium-v3", (6, 1), (1, 6), 600)
+    args = ["--env-id", "PointMaze_Large-v3", "--start-cell", "none", "--goal-cell", "default", "--max-episode-steps", "9"]
+    task, _, _ = train.configs(train.build_parser().parse_args(args))
+    assert (task.start_cell, task.goal_cell, task.max_episode_steps) == (None, (1, 10), 9)
+
+
+def test_an_unknown_maze_is_a_one_line_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert train.main(["--method", "sac", "--env-id", "AntMaze_Huge-v5", "--log-dir", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err == "train: error: env_id 'AntMaze_Huge-v5': Environment `AntMaze_Huge` doesn't exist. Did you mean: `AntMaze_Large`?\n"
