@@ -5,16 +5,16 @@
   ros__parameters:
     # gymnasium-robotics maze id (PointMaze_*-v3, AntMaze_*-v5)
     env_id: "PointMaze_Medium-v3"
-    # [row, col] start cell of later resets; [] lets the env draw one
-    start_cell: [6, 1]
-    # [row, col] goal cell of later resets; [] lets the env draw one
-    goal_cell: [1, 6]
-    # primitive steps before truncation
-    max_episode_steps: 600
+    # [row, col] start cell of later resets; [-1, -1]: the maze's (config/maze_tasks.yaml); [] lets the env draw one
+    start_cell: [-1, -1]
+    # [row, col] goal cell of later resets; [-1, -1]: the maze's (config/maze_tasks.yaml); [] lets the env draw one
+    goal_cell: [-1, -1]
+    # primitive steps before truncation; 0: the maze's (config/maze_tasks.yaml)
+    max_episode_steps: 0
     # goal reached (reward 1, terminated) within this distance (env's own: 0.45)
     success_radius: 0.45
-    # AntMaze: keep contact forces in the observation
-    include_cfrc_ext_in_observation: true
+    # AntMaze: add the 78 contact forces to the observation (109 values; false: D4RL's 29 and the goal, 31)
+    include_cfrc_ext_in_observation: false
     # seed of the first reset
     seed: 0
     # 'lockstep' (one step per command, or per action of a command_batch) or 'realtime' (physics rate, hold last command)

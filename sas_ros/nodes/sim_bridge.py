@@ -43,17 +43,28 @@ from sas_ros.nodes.convert import (
     task_state_batch_msg,
     time_msg,
 )
-from sas_ros.sim.mazes import MazeSim, MazeTask
+from sas_ros.sim.mazes import MAZE_DEFAULT, MazeSim, MazeTask
 
 
 @dataclass(frozen=True)
 class SimBridgeParams:
     env_id: str = param("PointMaze_Medium-v3", "gymnasium-robotics maze id (PointMaze_*-v3, AntMaze_*-v5)", read_only=True)
-    start_cell: list[int] = param([6, 1], "[row, col] start cell of later resets; [] lets the env draw one")
-    goal_cell: list[int] = param([1, 6], "[row, col] goal cell of later resets; [] lets the env draw one")
-    max_episode_steps: int = param(600, "primitive steps before truncation", read_only=True)
+    start_cell: list[int] = param(
+        list(MAZE_DEFAULT), "[row, col] start cell of later resets; [-1, -1]: the maze's (config/maze_tasks.yaml); "
+        "[] lets the env draw one",
+    )
+    goal_cell: list[int] = param(
+        list(MAZE_DEFAULT), "[row, col] goal cell of later resets; [-1, -1]: the maze's (config/maze_tasks.yaml); "
+        "[] lets the env draw one",
+    )
+    max_episode_steps: int = param(
+        0, "primitive steps before truncation; 0: the maze's (config/maze_tasks.yaml)", read_only=True,
+    )
     success_radius: float = param(0.45, "goal reached (reward 1, terminated) within this distance (env's own: 0.45)")
-    include_cfrc_ext_in_observation: bool = param(True, "AntMaze: keep contact forces in the observation", read_only=True)
+    include_cfrc_ext_in_observation: bool = param(
+        False, "AntMaze: add the 78 contact forces to the observation (109 values; false: D4RL's 29 and the goal, 31)",
+        read_only=True,
+    )
     seed: int = param(0, "seed of the first reset", read_only=True)
     mode: str = param(
         "lockstep", "'lockstep' (one step per command, or per action of a command_batch) or 'realtime' (physics rate, "
@@ -88,8 +99,11 @@ class SimBridgeParams:
             raise ConfigError(msg)
         for name in ("start_cell", "goal_cell"):
             if len(getattr(self, name)) not in (0, 2):
-                msg = f"{name} must be [row, col] or [], got {getattr(self, name)}"
+                msg = f"{name} must be [row, col], [-1, -1] or [], got {getattr(self, name)}"
                 raise ConfigError(msg)
+        if self.max_episode_steps < 0:
+            msg = f"max_episode_steps must be >= 1, or 0 for the maze's, got {self.max_episode_steps}"
+            raise ConfigError(msg)
 
     @property
     def batches_states(self) -> bool:
@@ -102,7 +116,7 @@ class SimBridgeParams:
                 "env_id": self.env_id,
                 "start_cell": self.start_cell,
                 "goal_cell": self.goal_cell,
-                "max_episode_steps": self.max_episode_steps,
+                "max_episode_steps": self.max_episode_steps or None,
                 "include_cfrc_ext_in_observation": self.include_cfrc_ext_in_observation,
             },
         )
@@ -113,8 +127,8 @@ ENV_SUCCESS_RADIUS = 0.45
 
 
 
-def _cell(value: list[int]) -> tuple[int, int] | None:
-    return (int(value[0]), int(value[1])) if value else None
+def _listed(cell: tuple[int, int] | None) -> str:
+    return "drawn" if cell is None else str(list(cell))
 
 
 class SimBridge(Node):
@@ -161,9 +175,10 @@ class SimBridge(Node):
             self.create_timer(self.params.republish_period_s / 2, self._on_republish_check, clock=steady)
         self.start_timer = self.create_timer(0.05, self._on_start_check, clock=steady)
         self.get_logger().info(
-            f"{self.params.env_id} ({self.params.mode}), obs dim {self.sim.observation_dim}, "
-            f"action dim {self.sim.action_dim}, dt {self.sim.dt} s, success radius {self.params.success_radius}, "
-            f"states on {state_topic}",
+            f"{self.params.env_id} ({self.params.mode}), cells {_listed(self.sim.task.start_cell)} -> "
+            f"{_listed(self.sim.task.goal_cell)}, {self.sim.task.max_episode_steps} steps per episode, "
+            f"obs dim {self.sim.observation_dim}, action dim {self.sim.action_dim}, dt {self.sim.dt} s, "
+            f"success radius {self.params.success_radius}, states on {state_topic}",
         )
 
     # --- callbacks --------------------------------------------------------------------------
@@ -228,13 +243,15 @@ class SimBridge(Node):
             values[change.name] = value
         try:
             updated = dataclasses.replace(self.params, **values)
+            task = updated.task()  # the next reset's cells ([] draws one, [-1, -1] is the maze's)
         except (ConfigError, TypeError, ValueError) as err:
             return SetParametersResult(successful=False, reason=str(err))
         for name in ("start_cell", "goal_cell"):
-            cell = _cell(getattr(updated, name))
+            cell = getattr(task, name)
             if cell is not None and not self._free(cell):
                 return SetParametersResult(successful=False, reason=f"{name} {list(cell)} is a wall or outside the maze")
         self.params = updated
+        self.sim.task = task
         return SetParametersResult(successful=True)
 
     def _free(self, cell: tuple[int, int]) -> bool:
@@ -306,8 +323,7 @@ class SimBridge(Node):
 
     def _reset(self) -> None:
         self._check_listeners()
-        params = self.params
-        self.sim.reset(_cell(params.start_cell), _cell(params.goal_cell))
+        self.sim.reset()
         self.held_action = np.zeros(self.sim.action_dim)
         self.goal_pub.publish(goal_msg(self.sim.sim_time_ns, self.sim.goal))
         self._publish()

@@ -147,6 +147,17 @@ def test_reset_service_with_cells_from_parameters(log_dir) -> None:  # noqa: ANN
         np.testing.assert_allclose(state.observation[-2:], [0.5, 0.5], atol=0.26)
         np.testing.assert_allclose(state.observation[:2], [0.5, -1.5], atol=0.26)
         assert ctl.step([0.0, 0.0]).step == 1  # the new episode steps on
+        # [-1, -1]: back to the maze's goal (Medium's (1, 6) at (2.5, 2.5)); []: the env draws the start,
+        # where it used to fall back to the start-up cell ((6, 1) at (-2.5, -2.5))
+        assert set_cell("goal_cell", [-1, -1]).successful
+        assert set_cell("start_cell", []).successful
+        starts = []
+        for episode in (2, 3, 4):
+            assert call(reset, Trigger.Request()).success
+            spin_until(node, lambda e=episode: ctl.states[-1].episode == e, 10.0, "the state after the reset")
+            np.testing.assert_allclose(ctl.states[-1].observation[-2:], [2.5, 2.5], atol=0.26)
+            starts.append(ctl.states[-1].observation[:2])
+        assert any(np.abs(xy - [-2.5, -2.5]).max() > 0.26 for xy in starts), starts  # not all at (6, 1)
 
 
 def test_realtime_mode_holds_the_command_and_publishes_sim_time(log_dir) -> None:  # noqa: ANN001
@@ -184,6 +195,24 @@ def test_realtime_mode_holds_the_command_and_publishes_sim_time(log_dir) -> None
     assert last.position[0] > joints[before].position[0] + 0.5
     states = ctl.states
     assert all(b.step == a.step + 1 for a, b in zip(states[1:], states[2:]) if b.episode == a.episode)
+
+
+def test_an_antmaze_bridge_takes_the_mazes_cells_and_d4rls_observation(log_dir) -> None:  # noqa: ANN001
+    task = MazeTask(env_id="AntMaze_UMaze-v5")
+    env = make_env(task)
+    maze = env.unwrapped.maze
+    start, goal = (maze.cell_rowcol_to_xy(np.asarray(cell)) for cell in (task.start_cell, task.goal_cell))
+    env.close()
+    bridge = NodeProcess("sim_bridge", log_dir, params={"env_id": "AntMaze_UMaze-v5", "wait_for_subscribers": 1})
+    with test_node() as node, node_processes(bridge):
+        ctl = Controller(node)
+        ctl.wait_first()
+        first = ctl.states[0]
+    assert first.observation.shape == (31,)  # D4RL's 29 (qpos, qvel) and the goal
+    noise = 0.25 * maze.maze_size_scaling + 0.01
+    np.testing.assert_allclose(first.observation[-4:-2], start, atol=noise)
+    np.testing.assert_allclose(first.observation[-2:], goal, atol=noise)
+    assert "cells [3, 1] -> [1, 1], 700 steps per episode, obs dim 31," in bridge.log()
 
 
 @pytest.mark.parametrize(("params", "message"), [
