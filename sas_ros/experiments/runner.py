@@ -43,9 +43,9 @@ def vocab_path(out: Path, vocab: VocabSpec) -> Path:
 
 
 def maze_task(task: TaskSpec) -> MazeTask:
+    """The grid task as a MazeTask, with MazeTask's default observation (AntMaze: D4RL's, no contact forces)."""
     return MazeTask(env_id=task.env_id, start_cell=task.start_cell, goal_cell=task.goal_cell,
-                    max_episode_steps=task.max_episode_steps,
-                    include_cfrc_ext_in_observation=True)
+                    max_episode_steps=task.max_episode_steps)
 
 
 def _write_json(path: Path, data: Any) -> None:  # noqa: ANN401
