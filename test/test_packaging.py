@@ -29,6 +29,18 @@ def check_layout(prefix: Path) -> None:
     assert list(prefix.glob("lib/python3*/site-packages/sas_ros/fastdds_discovery.xml")), "discovery profile not installed"
 
 
+def check_finds_maze_tasks(prefix: Path, env: dict[str, str], cwd: Path) -> None:
+    """The installed sas_ros reads the installed config/maze_tasks.yaml (MazeTask's defaults)."""
+    site = next((prefix / "lib").glob("python3*/site-packages"))
+    code = "import sas_ros.sim.mazes as m; print(m.__file__); print(m.maze_tasks_path())"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                            env=dict(env, PYTHONPATH=str(site)), cwd=cwd, check=False)
+    assert result.returncode == 0, result.stderr[-3000:]
+    module, found = result.stdout.split()
+    assert Path(module).is_relative_to(site), module
+    assert Path(found) == prefix / "share" / "sas_ros" / "config" / "maze_tasks.yaml"
+
+
 def copy_source(tmp_path: Path) -> Path:
     """Build from a copy so that build artefacts never land in the work tree."""
     source = tmp_path / "src" / "sas_ros"
@@ -52,6 +64,7 @@ def test_pip_install_gives_the_ros2_run_layout(tmp_path: Path) -> None:
         timeout=300,
     )
     check_layout(prefix)
+    check_finds_maze_tasks(prefix, dict(os.environ), tmp_path)
     result = subprocess.run([prefix / "lib" / "sas_ros" / "bringup", "--help"], capture_output=True, text=True, timeout=60, check=False)
     assert result.returncode == 0, result.stderr
     assert "graph" in result.stdout
@@ -71,6 +84,7 @@ def test_colcon_build_gives_the_ros2_run_layout(tmp_path: Path) -> None:
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     prefix = tmp_path / "install" / "sas_ros"
     check_layout(prefix)
+    check_finds_maze_tasks(prefix, env, tmp_path)
     site = next((prefix / "lib").glob("python3*/site-packages"))
     run_env = dict(env, PYTHONPATH=str(site))
     result = subprocess.run([prefix / "lib" / "sas_ros" / "bringup", "--help"], capture_output=True, text=True, timeout=60, env=run_env, check=False)
