@@ -41,7 +41,8 @@ def maze_tasks_path() -> Path:
     """config/maze_tasks.yaml of the source tree, or of the installed package (share/sas_ros/config)."""
     here = Path(__file__).resolve()
     candidates = [here.parents[2] / "config", Path(sys.prefix) / "share" / "sas_ros" / "config"]
-    if len(here.parents) > 5:  # noqa: PLR2004 - <prefix>/lib/pythonX.Y/site-packages/sas_ros/sim/: data_files' <prefix>
+    # installed as <prefix>/lib/pythonX.Y/site-packages/sas_ros/sim/mazes.py: data_files went to <prefix>/share
+    if len(here.parents) > 5:  # noqa: PLR2004
         candidates.insert(1, here.parents[5] / "share" / "sas_ros" / "config")
     for folder in candidates:
         if (folder / MAZE_TASKS_FILE).is_file():
