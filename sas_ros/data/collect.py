@@ -69,8 +69,8 @@ class CollectConfig:
     """rosbag2 storage: 'mcap' or 'sqlite3'."""
     compression: str | None = "zstd"
     """'zstd' (file compression) or None."""
-    contact_forces: bool = True
-    """AntMaze only: keep the 78 contact-force values in the observation (False: 27 + 4 values)."""
+    contact_forces: bool = False
+    """AntMaze only: add the 78 contact-force values to the observation (default: D4RL's, without them)."""
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
@@ -107,7 +107,7 @@ class CollectSummary:
         return self.transitions / self.seconds if self.seconds > 0 else 0.0
 
 
-def default_task(env_id: str, max_episode_steps: int | None = None, *, contact_forces: bool = True) -> MazeTask:
+def default_task(env_id: str, max_episode_steps: int | None = None, *, contact_forces: bool = False) -> MazeTask:
     """The task of ``env_id`` with the env's own step limit unless given (cells drawn per episode)."""
     steps = max_episode_steps
     if steps is None:

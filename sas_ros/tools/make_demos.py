@@ -28,7 +28,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--max-episode-steps", type=int, default=None, help="default: the env's own limit")
     parser.add_argument(
-        "--no-contact-forces", action="store_true", help="AntMaze: leave the 78 contact forces out of the observation",
+        "--contact-forces", action="store_true",
+        help="AntMaze: add the 78 contact forces to the observation (default: D4RL's, without them)",
     )
     parser.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
     parser.add_argument("--compression", choices=("zstd", "none"), default="zstd")
@@ -47,7 +48,7 @@ def main(args: list[str] | None = None) -> int:
             seed=ns.seed,
             max_episode_steps=ns.max_episode_steps,
             storage=ns.storage,
-            contact_forces=not ns.no_contact_forces,
+            contact_forces=ns.contact_forces,
             compression=None if ns.compression == "none" else ns.compression,
         )
         with tqdm(total=config.episodes, unit="ep", desc=config.env_id) as bar:
