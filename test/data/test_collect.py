@@ -143,4 +143,5 @@ def test_make_demos_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
     assert "success 100.0%" in text
     assert "read back: 3 episodes" in text
     assert make_demos.main(["--episodes", "1", "--out", str(out)]) == 1
-    assert "make_demos: error: cannot create bag" in capsys.readouterr().err
+    assert "make_demos: error: " in (err := capsys.readouterr().err)
+    assert "holds a collection with env_id='PointMaze_UMaze-v3', max_episode_steps=300" in err
