@@ -42,6 +42,9 @@ class TrainConfig:
     """Episodes per evaluation."""
     checkpoint_every: int = 50_000
     """Primitive steps between checkpoints (also at the end); 0 disables periodic ones."""
+    checkpoint_minutes: float = 5.0
+    """Also checkpoint when this much wall time passed since the last one, which bounds what a kill
+    loses; 0 disables."""
     seed: int = 0
     """Seeds the agent, the replay sampler, exploration and the environments' resets."""
     log_dir: str = "runs/sas"
@@ -60,6 +63,9 @@ class TrainConfig:
                 raise ConfigError(msg)
         if self.checkpoint_every < 0:
             msg = f"checkpoint_every must be >= 0, got {self.checkpoint_every}"
+            raise ConfigError(msg)
+        if not self.checkpoint_minutes >= 0:
+            msg = f"checkpoint_minutes must be >= 0, got {self.checkpoint_minutes}"
             raise ConfigError(msg)
 
 
@@ -178,6 +184,7 @@ class DiscreteTrainer:
         self.logger = RunLogger(self.log_dir, tensorboard=config.tensorboard,
                                 resume_step=int(self.state["step"]) if resumed else None)
         self.resumed = resumed
+        self._wall_before = 0.0
 
     def save_checkpoint(self, start: float) -> None:
         self.state["explore_rng"] = dict(self.explore_rng.bit_generator.state)
@@ -188,7 +195,8 @@ class DiscreteTrainer:
         """Train until ``total_steps`` primitive steps; returns the evaluation rows of this run."""
         cfg, sac, st = self.config, self.sac, self.state
         rows: list[dict[str, float]] = []
-        start = time.perf_counter()
+        start = last_checkpoint = time.perf_counter()
+        self._wall_before = float(st["wall_s"])
         bar = None
         if cfg.progress_bar:
             from tqdm import tqdm
@@ -231,8 +239,11 @@ class DiscreteTrainer:
                     rows.append(self._evaluate(start))
                     while st["next_eval"] <= st["step"]:
                         st["next_eval"] += cfg.eval_every
-                if st["step"] >= st["next_checkpoint"] or final:
+                overdue = bool(cfg.checkpoint_minutes) and (
+                    time.perf_counter() - last_checkpoint >= cfg.checkpoint_minutes * 60.0)
+                if st["step"] >= st["next_checkpoint"] or final or overdue:
                     self.save_checkpoint(start)
+                    last_checkpoint = time.perf_counter()
                     while st["next_checkpoint"] <= st["step"] and cfg.checkpoint_every:
                         st["next_checkpoint"] += cfg.checkpoint_every
         finally:
@@ -242,7 +253,7 @@ class DiscreteTrainer:
 
     def _wall_s(self, start: float) -> float:
         """Training wall time including the runs this one resumed (start: this run's perf_counter)."""
-        return float(self.state.get("wall_s", 0.0)) + time.perf_counter() - start
+        return self._wall_before + time.perf_counter() - start
 
     def _evaluate(self, start: float) -> dict[str, float]:
         st = self.state
