@@ -7,7 +7,9 @@ Examples::
     train --method sac --log-dir runs/sac_s0                                  # SB3 SAC, same network size
     train ... --resume                                                        # continue from log-dir
 
-Every budget is in primitive environment steps. Evaluation runs the deterministic policy over
+Every budget is in primitive environment steps. SaS and SAC-discrete run on two cores by default:
+the simulator in an actor process, the learning in this one, meeting every 64 decisions
+(``--loop serial`` alternates them in one process). Evaluation runs the deterministic policy over
 ``--eval-episodes`` episodes every ``--eval-every`` steps and writes ``progress.csv`` (plus
 TensorBoard events) in ``--log-dir``; the last line printed is a JSON summary.
 """
@@ -25,10 +27,12 @@ import torch
 from sas_ros.errors import SasError
 from sas_ros.rl.sac_discrete import SacConfig
 from sas_ros.rl.skill_env import SkillEnv, primitive_skills
+from sas_ros.rl.pipeline import MazeSkillEnv, PipelineTrainer
 from sas_ros.rl.trainer import DiscreteTrainer, TrainConfig
 from sas_ros.sim.mazes import MAZE_DEFAULT, MazeTask, flatten_observation, make_env, reset_options
 
 METHODS = ("sas", "primitives", "sac")
+LOOPS = ("pipeline", "serial")
 
 
 def _cell(text: str) -> tuple[int, int] | None:
@@ -57,6 +61,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--eval-every", type=int, default=tc.eval_every)
     p.add_argument("--eval-episodes", type=int, default=tc.eval_episodes)
     p.add_argument("--checkpoint-every", type=int, default=tc.checkpoint_every)
+    p.add_argument("--checkpoint-minutes", type=float, default=tc.checkpoint_minutes,
+                   help="also checkpoint after this much wall time (bounds what a kill loses); 0: off")
+    p.add_argument("--loop", choices=LOOPS, default="pipeline",
+                   help="sas and primitives: 'pipeline' overlaps simulation (an actor process) and learning on "
+                        "two cores (sas_ros.rl.pipeline); 'serial' alternates them in one process")
     p.add_argument("--seed", type=int, default=tc.seed)
     p.add_argument("--log-dir", default=tc.log_dir)
     p.add_argument("--resume", action="store_true", help="continue from the checkpoint in --log-dir")
@@ -93,7 +102,8 @@ def configs(args: argparse.Namespace) -> tuple[MazeTask, SacConfig, TrainConfig]
                     updates_per_transition=args.updates_per_transition, device=args.device,
                     matmul_dtype=args.matmul_dtype, authors_release_returns=args.authors_release_returns)
     train = TrainConfig(total_steps=args.total_steps, eval_every=args.eval_every, eval_episodes=args.eval_episodes,
-                        checkpoint_every=args.checkpoint_every, seed=args.seed, log_dir=args.log_dir,
+                        checkpoint_every=args.checkpoint_every, checkpoint_minutes=args.checkpoint_minutes,
+                        seed=args.seed, log_dir=args.log_dir,
                         progress_bar=not args.no_progress, tensorboard=not args.no_tensorboard)
     return task, sac, train
 
@@ -115,8 +125,13 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
 
         vocab = Vocabulary.load(args.vocab)
         skills = primitive_skills(vocab) if args.method == "primitives" else vocab
-        trainer = DiscreteTrainer(lambda: SkillEnv(make_env(task), skills, obs_fn=flatten_observation), sac, train,
-                                  reset_options=reset_options(task), resume=args.resume)
+        trainer: DiscreteTrainer | PipelineTrainer
+        if args.loop == "pipeline":
+            trainer = PipelineTrainer(MazeSkillEnv.of(task, skills), sac, train, reset_options=reset_options(task),
+                                      resume=args.resume)
+        else:
+            trainer = DiscreteTrainer(lambda: SkillEnv(make_env(task), skills, obs_fn=flatten_observation), sac,
+                                      train, reset_options=reset_options(task), resume=args.resume)
         try:
             rows = trainer.run()
         finally:

@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import csv
 import json
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -30,11 +34,11 @@ def vocab_path(tmp_path: Path) -> Path:
     return vocab.save(tmp_path / "vocab.json")
 
 
-@pytest.mark.parametrize("method", ["sas", "primitives"])
-def test_discrete_methods_train_log_and_resume(method: str, vocab_path: Path, tmp_path: Path,
+@pytest.mark.parametrize(("method", "loop"), [("sas", "pipeline"), ("primitives", "pipeline"), ("sas", "serial")])
+def test_discrete_methods_train_log_and_resume(method: str, loop: str, vocab_path: Path, tmp_path: Path,
                                                capsys: pytest.CaptureFixture[str]) -> None:
     log_dir = tmp_path / method
-    args = ["--method", method, "--vocab", str(vocab_path), *UMAZE, *SMALL, "--eval-every", "300",
+    args = ["--method", method, "--loop", loop, "--vocab", str(vocab_path), *UMAZE, *SMALL, "--eval-every", "300",
             "--log-dir", str(log_dir)]
     assert train.main([*args, "--total-steps", "300"]) == 0
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
@@ -74,3 +78,30 @@ def test_an_unknown_maze_is_a_one_line_error(tmp_path: Path, capsys: pytest.Capt
     assert train.main(["--method", "sac", "--env-id", "AntMaze_Huge-v5", "--log-dir", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err == "train: error: env_id 'AntMaze_Huge-v5': Environment `AntMaze_Huge` doesn't exist. Did you mean: `AntMaze_Large`?\n"
+
+
+@pytest.mark.slow
+def test_a_sigkilled_run_resumes_to_the_uninterrupted_result(vocab_path: Path, tmp_path: Path) -> None:
+    args = ["--method", "sas", "--vocab", str(vocab_path), *UMAZE, *SMALL, "--eval-every", "1000",
+            "--total-steps", "6000", "--checkpoint-every", "1500", "--no-tensorboard"]
+    command = [sys.executable, "-m", "sas_ros.tools.train", *args]
+    whole = subprocess.run([*command, "--log-dir", str(tmp_path / "whole")], capture_output=True, text=True,
+                           timeout=240, check=True)
+    split = tmp_path / "split"
+    checkpoint = split / "checkpoint.pt"
+    proc = subprocess.Popen([*command, "--log-dir", str(split)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 240
+    while not checkpoint.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before its first checkpoint"
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=30)
+    resumed = subprocess.run([*command, "--log-dir", str(split), "--resume"], capture_output=True, text=True,
+                             timeout=240, check=True)
+    last = [json.loads(r.stdout.strip().splitlines()[-1]) for r in (whole, resumed)]
+    for summary in last:
+        summary.pop("wall_s")
+        summary.pop("sps")
+    assert last[0] == last[1]
+    assert (tmp_path / "whole" / "progress.csv").read_text().splitlines()[-1].split(",")[:6] == (
+        split / "progress.csv").read_text().splitlines()[-1].split(",")[:6]
