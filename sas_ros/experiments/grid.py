@@ -35,6 +35,8 @@ class TaskSpec:
     """Demonstration source: a bag directory, or ``collect:<episodes>`` for the scripted expert."""
     eval_every: int
     eval_episodes: int = 5
+    final_eval_episodes: int | None = None
+    """Deterministic episodes of the evaluation at the end of the budget (None: ``eval_episodes``)."""
 
 
 @dataclass(frozen=True)
@@ -53,12 +55,21 @@ class AgentSpec:
     """SaS and SAC-discrete: the temperature before the first update."""
     matmul_dtype: str = "float32"
     """SaS and SAC-discrete: precision of the training matmuls (``SacConfig.matmul_dtype``)."""
+    buffer_size: int = 1_000_000
+    """Replay capacity (at most the budget)."""
 
     @property
     def discrete_tag(self) -> str:
         """The SAC-discrete settings in a run id (runs with other settings are other runs)."""
         precision = "" if self.matmul_dtype == "float32" else f"-{self.matmul_dtype}"
-        return f"te{self.target_entropy_scale:g}-a{self.initial_alpha:g}-u{self.updates_per_transition}{precision}"
+        size = f"-{self.size_tag}" if self.size_tag else ""
+        return (f"te{self.target_entropy_scale:g}-a{self.initial_alpha:g}-u{self.updates_per_transition}"
+                f"{precision}{size}")
+
+    @property
+    def size_tag(self) -> str:
+        """The network size in a run id, where it is not the default one."""
+        return "" if self.hidden == AgentSpec.hidden else "h" + "x".join(str(h) for h in self.hidden)
 
 
 @dataclass(frozen=True)
@@ -105,7 +116,7 @@ class RunSpec:
     @property
     def run_id(self) -> str:
         vocab = self.vocab.name if self.vocab is not None else "novocab"
-        tag = self.agent.discrete_tag if self.method != "sac" else ""
+        tag = self.agent.discrete_tag if self.method != "sac" else self.agent.size_tag
         agent = f"__{tag}" if tag else ""
         return f"{self.task.name}__{self.method}__{vocab}__b{self.task.budget}{agent}__s{self.seed}"
 

@@ -1,64 +1,17 @@
-"""Record where the agent went: a gymnasium wrapper that keeps the (x, y) of every primitive step.
+"""Record where the agent went: the (x, y) of every primitive step of a run's first part.
 
-The trainers in ``sas_ros.rl`` have no visitation hook, so the experiment runner wraps the
-primitive environment it hands them. For SB3 SAC, whose trainer builds its own environment, the
-positions are read back from its saved replay buffer instead (:func:`positions_from_sb3_buffer`).
+The pipelined trainer reports each round's positions (:class:`PositionLog` keeps them). For SB3 SAC,
+whose trainer builds its own environment, they are read back from its saved replay buffer
+(:func:`positions_from_sb3_buffer`).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
-
-import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 
 FloatArray = npt.NDArray[np.float64]
-
-
-class PositionRecorder(gym.Wrapper[Any, Any, Any, Any]):
-    """Keep ``achieved_goal`` (the robot's x, y) of the first ``limit`` primitive steps; save them once.
-
-    Args:
-        env: a maze env with goal-dict observations.
-        limit: primitive steps to record (the "first part of training").
-        path: where the ``(limit, 2)`` positions go (``.npy``) when the limit is reached (or on ``flush``).
-    """
-
-    def __init__(self, env: gym.Env[Any, Any], limit: int, path: Path) -> None:
-        super().__init__(env)
-        self.limit = limit
-        self.path = path
-        self.positions: list[FloatArray] = []
-        self.done = path.exists()  # a resumed run keeps what it recorded before
-
-    def _keep(self, obs: dict[str, Any]) -> None:
-        if self.done:
-            return
-        self.positions.append(np.asarray(obs["achieved_goal"], dtype=np.float64)[:2].copy())
-        if len(self.positions) >= self.limit:
-            self.flush()
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
-        obs, info = self.env.reset(seed=seed, options=options)
-        return obs, info
-
-    def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:  # noqa: ANN401
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        self._keep(obs)
-        return obs, reward, terminated, truncated, info
-
-    def flush(self) -> None:
-        """Write what was recorded (at most ``limit`` steps) and stop recording."""
-        if self.done:
-            return
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = self.path.with_suffix(".tmp.npy")
-        np.save(tmp, np.asarray(self.positions[: self.limit], dtype=np.float32).reshape(-1, 2))
-        tmp.replace(self.path)
-        self.done = True
-        self.positions = []
 
 
 def positions_from_sb3_buffer(buffer_path: Path, limit: int, achieved_slice: slice) -> FloatArray:
@@ -72,3 +25,46 @@ def positions_from_sb3_buffer(buffer_path: Path, limit: int, achieved_slice: sli
     buffer = load_from_pkl(buffer_path)
     n = min(limit, buffer.buffer_size if buffer.full else buffer.pos)
     return np.asarray(buffer.next_observations[:n, 0, achieved_slice], dtype=np.float64)
+
+
+class PositionLog:
+    """The (x, y) of the first ``limit`` primitive steps of a pipelined run, saved as ``path`` (``.npy``).
+
+    Each round's positions are appended to a raw float32 file beside ``path`` as they come. A resumed
+    pipeline run repeats the steps after its checkpoint exactly, so the raw file is cut back to the
+    checkpoint's step (``resume_step``) and those steps are appended again.
+    """
+
+    def __init__(self, path: Path, limit: int, resume_step: int = 0) -> None:
+        self.path = path
+        self.limit = limit
+        self.raw = path.with_suffix(".f32")
+        self.done = path.exists()
+        self.n = 0
+        if self.done:
+            return
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with self.raw.open("ab") as f:
+            f.truncate(min(resume_step, limit, self.raw.stat().st_size // 8) * 8)
+        self.n = self.raw.stat().st_size // 8
+
+    def __call__(self, xy: npt.NDArray[np.float32]) -> None:
+        if self.done:
+            return
+        take = np.ascontiguousarray(xy[: self.limit - self.n], dtype=np.float32)
+        with self.raw.open("ab") as f:
+            f.write(take.tobytes())
+        self.n += len(take)
+        if self.n >= self.limit:
+            self.finish()
+
+    def finish(self) -> None:
+        """Write ``path`` from what was recorded and drop the raw file."""
+        if self.done:
+            return
+        xy = np.fromfile(self.raw, dtype=np.float32).reshape(-1, 2)
+        tmp = self.path.with_suffix(".tmp.npy")
+        np.save(tmp, xy)
+        tmp.replace(self.path)
+        self.raw.unlink()
+        self.done = True

@@ -160,9 +160,9 @@ def execute(run: RunSpec, out: Path) -> dict[str, Any]:
     torch.set_num_threads(1)
     from sas_ros.rl.sac_discrete import SacConfig  # noqa: PLC0415
     from sas_ros.rl.trainer import TrainConfig  # noqa: PLC0415
-    from sas_ros.sim.mazes import flatten_observation, make_env, reset_options  # noqa: PLC0415
+    from sas_ros.sim.mazes import reset_options  # noqa: PLC0415
 
-    from sas_ros.experiments.recording import PositionRecorder, positions_from_sb3_buffer  # noqa: PLC0415
+    from sas_ros.experiments.recording import positions_from_sb3_buffer  # noqa: PLC0415
 
     run_dir = runs_dir(out) / run.run_id
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -170,12 +170,13 @@ def execute(run: RunSpec, out: Path) -> dict[str, Any]:
     budget = run.task.budget
     sac = SacConfig(hidden=run.agent.hidden, batch_size=run.agent.batch_size,
                     learning_starts=run.agent.learning_starts,
-                    updates_per_transition=run.agent.updates_per_transition, buffer_size=max(budget, 1_000),
+                    updates_per_transition=run.agent.updates_per_transition,
+                    buffer_size=min(max(budget, 1_000), run.agent.buffer_size),
                     target_entropy_scale=run.agent.target_entropy_scale, initial_alpha=run.agent.initial_alpha,
                     matmul_dtype=run.agent.matmul_dtype)
     train = TrainConfig(total_steps=budget, eval_every=run.task.eval_every, eval_episodes=run.task.eval_episodes,
-                        checkpoint_every=max(budget // 4, 1), seed=run.seed, log_dir=str(run_dir),
-                        progress_bar=False, tensorboard=False)
+                        final_eval_episodes=run.task.final_eval_episodes, checkpoint_every=max(budget // 4, 1),
+                        seed=run.seed, log_dir=str(run_dir), progress_bar=False, tensorboard=False)
     limit = max(1, int(run.record_fraction * budget))
     positions = run_dir / POSITIONS
     start = time.perf_counter()
@@ -198,33 +199,31 @@ def execute(run: RunSpec, out: Path) -> dict[str, Any]:
         extra["mean_skill_length"] = 1.0
         env.close()
     else:
-        from sas_ros.rl.skill_env import SkillEnv, primitive_skills  # noqa: PLC0415
-        from sas_ros.rl.trainer import DiscreteTrainer  # noqa: PLC0415
+        from sas_ros.rl.pipeline import MazeSkillEnv, PipelineTrainer  # noqa: PLC0415
+        from sas_ros.rl.sac_discrete import SkillPolicy  # noqa: PLC0415
+        from sas_ros.rl.skill_env import primitive_skills  # noqa: PLC0415
         from sas_ros.skills import Vocabulary  # noqa: PLC0415
+
+        from sas_ros.experiments.recording import PositionLog  # noqa: PLC0415
 
         assert run.vocab is not None  # noqa: S101 - grid invariant
         vocab = Vocabulary.load(vocab_path(out, run.vocab))
         skills: Any = primitive_skills(vocab) if run.method == "sac-discrete" else vocab
-        made: list[PositionRecorder] = []
-
-        def make() -> SkillEnv:
-            inner = make_env(task)
-            if not made:  # the first env is the training env; the second evaluates
-                inner = PositionRecorder(inner, limit, positions)
-                made.append(inner)
-            return SkillEnv(inner, skills, obs_fn=flatten_observation)
-
-        trainer = DiscreteTrainer(make, sac, train, reset_options=reset_options(task), resume=True)
+        eval_env = MazeSkillEnv.of(task, skills)
+        trainer = PipelineTrainer(MazeSkillEnv.of(task, skills, record_positions=True), sac, train,
+                                  make_eval_env=eval_env, reset_options=reset_options(task), resume=True)
         try:
-            trainer.run()
-            wall = time.perf_counter() - start
-            made[0].flush()
-            obs, _ = trainer.eval_env.reset(seed=0, options=reset_options(task))
-            extra["inference_ms_per_decision"] = _time_calls(lambda: trainer.agent.predict(obs, deterministic=True))
+            trainer.on_positions = log = PositionLog(positions, limit, resume_step=trainer.state["step"])
+            wall = trainer.run()[-1]["wall_s"]  # resumed runs' time included
+            log.finish()
+            policy = SkillPolicy.from_weights(trainer.agent.policy_weights())
         finally:
             trainer.close()
-        lengths = [len(a) for a in SkillEnv(make_env(task), skills).skills]
-        extra["mean_skill_length"] = float(np.mean(lengths))
+        env = eval_env()
+        obs, _ = env.reset(seed=0, options=reset_options(task))
+        extra["inference_ms_per_decision"] = _time_calls(lambda: policy.act(obs))
+        env.close()
+        extra["mean_skill_length"] = float(np.mean([len(a) for a in eval_env.skills]))
     extra["train_goal_hits"] = training_goal_hits(run_dir, run.method)
     curve = _read_curve(run_dir / "progress.csv")
     result = {"run_id": run.run_id, "spec": run.to_dict(), "final": curve[-1], "curve": curve,

@@ -9,6 +9,7 @@ Evaluation uses the same deterministic success-rate protocol as the discrete tra
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 from typing import Any
@@ -21,6 +22,8 @@ from sas_ros.rl.trainer import RunLogger, TrainConfig, evaluate
 from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options
 
 SB3_CHECKPOINT = "sb3_sac.zip"
+SB3_WALL = "sb3_wall.json"
+"""Training wall time and steps as of the last checkpoint (SB3's files keep no wall time)."""
 
 
 class FlatObservation(gym.ObservationWrapper[np.ndarray, Any, Any]):
@@ -69,7 +72,12 @@ def evaluate_sb3(model: Any, env: gym.Env[Any, Any], episodes: int, seed: int) -
 
 
 def train_sb3_sac(task: MazeTask, sac: SacConfig, config: TrainConfig, *, resume: bool = False) -> list[dict[str, float]]:
-    """Train SB3 SAC for ``config.total_steps`` primitive steps, evaluating every ``eval_every``."""
+    """Train SB3 SAC for ``config.total_steps`` primitive steps, evaluating every ``eval_every``.
+
+    Checkpoints (model and replay) follow each evaluation and at most ``checkpoint_minutes`` apart, in
+    chunks of ``learn`` sized from the measured rate. A resumed run continues from its last checkpoint,
+    though not bit for bit (SB3 keeps no RNG or environment state in its files), and the interrupted
+    episode starts again."""
     from stable_baselines3 import SAC
 
     log_dir = Path(config.log_dir)
@@ -85,20 +93,42 @@ def train_sb3_sac(task: MazeTask, sac: SacConfig, config: TrainConfig, *, resume
         model = make_sb3_sac(env, sac, config.seed)
     logger = RunLogger(log_dir, tensorboard=config.tensorboard, resume_step=model.num_timesteps if resumed else None)
     rows: list[dict[str, float]] = []
-    start = time.perf_counter()
+    start = last_checkpoint = time.perf_counter()
+    wall_file = log_dir / SB3_WALL
+    wall_before = float(json.loads(wall_file.read_text())["wall_s"]) if resumed and wall_file.exists() else 0.0
+
+    def wall() -> float:
+        return wall_before + time.perf_counter() - start
+
+    next_eval = (model.num_timesteps // config.eval_every + 1) * config.eval_every
+    step_rate = 50.0  # steps/s until measured; sizes the first chunk between time-based checkpoints
     try:
-        while model.num_timesteps < config.total_steps:
-            chunk = min(config.eval_every - model.num_timesteps % config.eval_every,
-                        config.total_steps - model.num_timesteps)
+        while model.num_timesteps < config.total_steps and not (config.max_wall_s and wall() >= config.max_wall_s):
+            chunk = min(next_eval, config.total_steps) - model.num_timesteps
+            if config.checkpoint_minutes:
+                chunk = min(chunk, max(1, int(step_rate * config.checkpoint_minutes * 60.0 / 4)))
+            chunk_start, steps_before = time.perf_counter(), model.num_timesteps
             model.learn(total_timesteps=chunk, reset_num_timesteps=False, progress_bar=config.progress_bar)
-            result = evaluate_sb3(model, eval_env, config.eval_episodes, seed=config.seed + 7_919)
-            row = {"step": model.num_timesteps, "episodes": model._episode_num,  # noqa: SLF001
-                   "updates": model._n_updates, **result, "wall_s": time.perf_counter() - start}  # noqa: SLF001
-            logger.evaluation(row)
-            rows.append(row)
-            if config.checkpoint_every or model.num_timesteps >= config.total_steps:
+            step_rate = (model.num_timesteps - steps_before) / max(time.perf_counter() - chunk_start, 1e-6)
+            final = model.num_timesteps >= config.total_steps or bool(config.max_wall_s and wall() >= config.max_wall_s)
+            if model.num_timesteps >= next_eval or final:
+                episodes = config.final_eval_episodes if final else None
+                result = evaluate_sb3(model, eval_env, episodes or config.eval_episodes, seed=config.seed + 7_919)
+                row = {"step": model.num_timesteps, "episodes": model._episode_num,  # noqa: SLF001
+                       "updates": model._n_updates, **result, "wall_s": wall()}  # noqa: SLF001
+                logger.evaluation(row)
+                rows.append(row)
+                while next_eval <= model.num_timesteps:
+                    next_eval += config.eval_every
+            overdue = bool(config.checkpoint_minutes) and (
+                time.perf_counter() - last_checkpoint >= config.checkpoint_minutes * 60.0)
+            if final or overdue or (config.checkpoint_every and rows and rows[-1]["step"] == model.num_timesteps):
                 model.save(ckpt)
                 model.save_replay_buffer(ckpt.with_suffix(".replay.pkl"))
+                tmp = wall_file.with_suffix(".tmp")
+                tmp.write_text(json.dumps({"wall_s": wall(), "step": model.num_timesteps}))
+                tmp.replace(wall_file)
+                last_checkpoint = time.perf_counter()
     finally:
         logger.close()
         env.close()

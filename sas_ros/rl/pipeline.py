@@ -276,15 +276,16 @@ class Actor:
             seconds=time.perf_counter() - start,
         )
 
-    def evaluate(self, policy: SkillPolicy | bytes | None) -> dict[str, float]:
-        """The deterministic policy over ``eval_episodes`` episodes (the serial trainer's seeds)."""
+    def evaluate(self, policy: SkillPolicy | bytes | None, episodes: int | None = None) -> dict[str, float]:
+        """The deterministic policy over ``episodes`` (default ``eval_episodes``) episodes, on the serial
+        trainer's seeds."""
         if isinstance(policy, bytes):
             policy = self._load(policy)
         if policy is None:
             msg = "evaluation needs policy weights"
             raise ConfigError(msg)
         act = policy.act
-        return evaluate(self.eval_env, lambda o: act(o, deterministic=True), self.config.eval_episodes,
+        return evaluate(self.eval_env, lambda o: act(o, deterministic=True), episodes or self.config.eval_episodes,
                         seed=self.config.seed + EVAL_SEED_OFFSET, reset_options=self.config.reset_options)
 
     def snapshot(self) -> dict[str, Any]:
@@ -498,7 +499,8 @@ class PipelineTrainer:
 
     # -- the loop -------------------------------------------------------------------------------
     def run(self) -> list[dict[str, float]]:
-        """Train until ``total_steps`` primitive steps; returns the evaluation rows of this run."""
+        """Train until ``total_steps`` primitive steps (or ``max_wall_s``); returns the evaluation rows of
+        this run, the last one at the end of the budget."""
         cfg, st = self.config, self.state
         rows: list[dict[str, float]] = []
         start = last_checkpoint = time.perf_counter()
@@ -512,7 +514,7 @@ class PipelineTrainer:
 
             bar = tqdm(total=cfg.total_steps, initial=st["step"], unit="step", dynamic_ncols=True, smoothing=0.05)
         try:
-            while st["step"] < cfg.total_steps:
+            while st["step"] < cfg.total_steps and not self._out_of_time(start):
                 eval_weights = self.agent.policy_weights() if st["step"] >= st["next_eval"] else None
                 eval_at = (st["step"], self.agent.num_updates)
                 self.actor.submit("round", self.round_decisions, self._weights(), cfg.total_steps,
@@ -530,13 +532,13 @@ class PipelineTrainer:
                 now = time.perf_counter()
                 due = st["step"] >= st["next_checkpoint"]
                 overdue = bool(cfg.checkpoint_minutes) and now - last_checkpoint >= cfg.checkpoint_minutes * 60.0
-                if (due or overdue) and st["step"] < cfg.total_steps:
+                if (due or overdue) and st["step"] < cfg.total_steps and not self._out_of_time(start):
                     self.save_checkpoint(start)
                     last_checkpoint = now
                     if due:
                         self._advance("next_checkpoint", cfg.checkpoint_every)
             self._make_due_updates()
-            evaluation = self.actor.call("evaluate", self.agent.policy_weights())
+            evaluation = self.actor.call("evaluate", self.agent.policy_weights(), cfg.final_eval_episodes)
             rows.append(self._log_evaluation(evaluation, st["step"], self.agent.num_updates, start))
             self._advance("next_eval", cfg.eval_every)
             self.save_checkpoint(start)
@@ -587,6 +589,9 @@ class PipelineTrainer:
         self.logger.evaluation(row)
         row["sps"] = self.state["step"] / max(row["wall_s"], 1e-9)
         return row
+
+    def _out_of_time(self, start: float) -> bool:
+        return self.config.max_wall_s is not None and self._wall_s(start) >= self.config.max_wall_s
 
     def _wall_s(self, start: float) -> float:
         """Training wall time, the runs this one resumed included (start: this run's perf_counter)."""

@@ -85,8 +85,9 @@ class SacConfig:
     hidden: tuple[int, ...] = (256, 256, 256, 256)
     """Hidden layer widths of the actor and of each critic (the paper's 4 × 256)."""
     target_entropy_scale: float = 0.98
-    """Target entropy = scale · log|V|. 0.98 is Christodoulou (2019), "Soft Actor-Critic for Discrete
-    Action Settings", §4 (CleanRL's sac_atari uses 0.89)."""
+    """Target entropy = scale · log|V|, scale in [-1, 1]. 0.98 is Christodoulou (2019), "Soft Actor-Critic
+    for Discrete Action Settings", §4 (CleanRL's sac_atari uses 0.89); the Subwords-as-Skills paper uses
+    −log|V| (Appendix E), below any policy's entropy, so its temperature only decreases."""
     initial_alpha: float = 1.0
     """Temperature before any update (log α starts at log of this)."""
     autotune: bool = True
@@ -117,8 +118,8 @@ class SacConfig:
             (self.batch_size >= 1, f"batch_size must be >= 1, got {self.batch_size}"),
             (len(self.hidden) >= 1 and all(int(h) >= 1 for h in self.hidden),
              f"hidden must be one or more positive widths, got {self.hidden}"),
-            (0.0 < self.target_entropy_scale <= 1.0,
-             f"target_entropy_scale must be in (0, 1], got {self.target_entropy_scale}"),
+            (-1.0 <= self.target_entropy_scale <= 1.0,
+             f"target_entropy_scale must be in [-1, 1], got {self.target_entropy_scale}"),
             (self.initial_alpha > 0.0, f"initial_alpha must be > 0, got {self.initial_alpha}"),
             (self.buffer_size >= 1, f"buffer_size must be >= 1, got {self.buffer_size}"),
             (self.learning_starts >= 0, f"learning_starts must be >= 0, got {self.learning_starts}"),

@@ -36,10 +36,16 @@ class TrainConfig:
 
     total_steps: int = 1_000_000
     """Budget in primitive environment steps."""
+    max_wall_s: float | None = None
+    """Also stop once training took this many seconds of wall time, resumed runs' time included
+    (an equal-compute budget; the steps reached are reported). None: no limit. The pipelined trainer
+    and SB3 SAC honour it."""
     eval_every: int = 10_000
     """Primitive steps between deterministic evaluations (also at the end)."""
     eval_episodes: int = 10
     """Episodes per evaluation."""
+    final_eval_episodes: int | None = None
+    """Episodes of the evaluation at the end of the budget (None: ``eval_episodes``)."""
     checkpoint_every: int = 50_000
     """Primitive steps between checkpoints (also at the end); 0 disables periodic ones."""
     checkpoint_minutes: float = 5.0
@@ -61,6 +67,12 @@ class TrainConfig:
             if getattr(self, name) < 1:
                 msg = f"{name} must be >= 1, got {getattr(self, name)}"
                 raise ConfigError(msg)
+        if self.max_wall_s is not None and not self.max_wall_s > 0:
+            msg = f"max_wall_s must be > 0, got {self.max_wall_s}"
+            raise ConfigError(msg)
+        if self.final_eval_episodes is not None and self.final_eval_episodes < 1:
+            msg = f"final_eval_episodes must be >= 1, got {self.final_eval_episodes}"
+            raise ConfigError(msg)
         if self.checkpoint_every < 0:
             msg = f"checkpoint_every must be >= 0, got {self.checkpoint_every}"
             raise ConfigError(msg)
@@ -236,7 +248,7 @@ class DiscreteTrainer:
                     obs = next_obs
                 final = st["step"] >= cfg.total_steps
                 if st["step"] >= st["next_eval"] or final:
-                    rows.append(self._evaluate(start))
+                    rows.append(self._evaluate(start, cfg.final_eval_episodes if final else None))
                     while st["next_eval"] <= st["step"]:
                         st["next_eval"] += cfg.eval_every
                 overdue = bool(cfg.checkpoint_minutes) and (
@@ -255,10 +267,10 @@ class DiscreteTrainer:
         """Training wall time including the runs this one resumed (start: this run's perf_counter)."""
         return self._wall_before + time.perf_counter() - start
 
-    def _evaluate(self, start: float) -> dict[str, float]:
+    def _evaluate(self, start: float, episodes: int | None = None) -> dict[str, float]:
         st = self.state
         result = evaluate(self.eval_env, lambda o: int(self.agent.predict(o, deterministic=True)),
-                          self.config.eval_episodes, seed=self.config.seed + 7_919, reset_options=self.reset_options)
+                          episodes or self.config.eval_episodes, seed=self.config.seed + 7_919, reset_options=self.reset_options)
         row = {"step": st["step"], "episodes": st["episodes"], "updates": self.agent.num_updates,
                **result, "wall_s": self._wall_s(start)}
         elapsed = max(row["wall_s"], 1e-9)

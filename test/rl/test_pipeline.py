@@ -149,3 +149,18 @@ def test_an_actor_that_cannot_start_is_one_error(tmp_path: Path) -> None:
     cfg = TrainConfig(total_steps=100, log_dir=str(tmp_path), progress_bar=False, tensorboard=False)
     with pytest.raises(SasError, match=r"actor process: ConfigError: skills have action_dim 8"):
         PipelineTrainer(MazeSkillEnv.of(TASK, bad), SAC, cfg, actor_process=True)
+
+
+def test_a_wall_time_budget_ends_the_run_with_a_final_evaluation(tmp_path: Path) -> None:
+    cfg = TrainConfig(total_steps=10_000_000, max_wall_s=1.5, eval_every=1_000_000, eval_episodes=1,
+                      final_eval_episodes=2, checkpoint_minutes=0, seed=0, log_dir=str(tmp_path),
+                      progress_bar=False, tensorboard=False)
+    trainer = PipelineTrainer(MazeSkillEnv.of(TASK, _skills()), SAC, cfg, reset_options=reset_options(TASK),
+                              actor_process=False)
+    try:
+        rows = trainer.run()
+    finally:
+        trainer.close()
+    assert 0 < trainer.state["step"] < cfg.total_steps
+    assert rows[-1]["step"] == trainer.state["step"] and rows[-1]["wall_s"] >= 1.5  # noqa: PLR2004
+    assert (tmp_path / "checkpoint.pt").exists()

@@ -310,7 +310,7 @@ def test_load_refuses_arbitrary_pickle(tmp_path: Path, capsys: pytest.CaptureFix
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [({"gamma": 1.5}, "gamma"), ({"tau": 0.0}, "tau"), ({"hidden": ()}, "hidden"),
-     ({"target_entropy_scale": 0.0}, "target_entropy_scale"), ({"batch_size": 0}, "batch_size"),
+     ({"target_entropy_scale": 1.5}, "target_entropy_scale"), ({"batch_size": 0}, "batch_size"),
      ({"device": "nonsense"}, "device"), ({"learning_starts": -1}, "learning_starts")],
 )
 def test_config_validation(kwargs: dict[str, object], match: str) -> None:
