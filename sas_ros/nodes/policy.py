@@ -109,6 +109,9 @@ class Policy(Node):
         if self.vocab is not None and policy.n_actions != len(self.vocab):
             self.get_logger().error(f"ignored weights for {policy.n_actions} skills (vocabulary has {len(self.vocab)})")
             return
+        if not policy.checksummed:
+            self.get_logger().warning("/policy_weights without a checksum (a learner older than format 2): used "
+                                      "unchecked", once=True)
         self.policy = policy
         self.get_logger().info(f"policy weights v{policy.version}", throttle_duration_sec=10.0)
         state = self.last_state

@@ -24,6 +24,7 @@ Efficiency (the update is matmul-bound; see bench/learning.py):
 from __future__ import annotations
 
 import io
+import logging
 import math
 import os
 import zipfile
@@ -38,18 +39,25 @@ from torch import nn
 
 from sas_ros.config import reject_unknown_keys
 from sas_ros.errors import CheckpointError, ConfigError
+from sas_ros.integrity import MISMATCH, OK, file_seal_status, seal, seal_file, seal_status
 from sas_ros.rl.replay import Batch, ReplayBuffer
 
 if TYPE_CHECKING:
     from typing_extensions import Self
 
-CHECKPOINT_FORMAT = "sas_ros.sac_discrete/v2"
-"""v2: one optimizer state for actor, critics and temperature (v1 had three; still read)."""
-CHECKPOINT_FORMATS_READ = ("sas_ros.sac_discrete/v1", CHECKPOINT_FORMAT)
+CHECKPOINT_FORMAT = "sas_ros.sac_discrete/v3"
+"""v3: the file ends in a sha256 of its content (:mod:`sas_ros.integrity`); v2: one optimizer state
+for actor, critics and temperature (v1 had three). v1 and v2 are still read, unchecked, with a warning."""
+CHECKPOINT_FORMATS_READ = ("sas_ros.sac_discrete/v1", "sas_ros.sac_discrete/v2", CHECKPOINT_FORMAT)
+UNSEALED_CHECKPOINT_FORMATS = CHECKPOINT_FORMATS_READ[:2]
 MATMUL_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
 NATIVE_BF16_CPU_FLAGS = ("amx_bf16", "avx512_bf16")  # /proc/cpuinfo: CPUs with bfloat16 matmul instructions
-WEIGHTS_FORMAT = 1
-"""Version of the :meth:`SacDiscrete.policy_weights` blob, checked by :meth:`SkillPolicy.from_weights`."""
+WEIGHTS_FORMAT = 2
+"""Version of the :meth:`SacDiscrete.policy_weights` blob, checked by :meth:`SkillPolicy.from_weights`.
+2: the npz sealed with a sha256 trailer (:mod:`sas_ros.integrity`); 1, unsealed, is still read with a warning."""
+UNSEALED_WEIGHTS_FORMAT = 1
+
+log = logging.getLogger(__name__)
 
 
 def bfloat16_emulated(device: str, cpuinfo: str | None = None) -> bool:
@@ -458,7 +466,8 @@ class SacDiscrete:
         """Actor weights as an ``.npz`` blob (no pickle) for :meth:`SkillPolicy.from_weights`.
 
         Holds ``format`` (:data:`WEIGHTS_FORMAT`), ``obs_dim``, ``n_actions``, ``version``
-        (= ``num_updates``, increasing over training) and ``w{i}``/``b{i}`` per layer.
+        (= ``num_updates``, increasing over training) and ``w{i}``/``b{i}`` per layer, and ends in
+        the sha256 of all that (:func:`sas_ros.integrity.seal`).
         """
         arrays: dict[str, npt.NDArray[Any]] = {
             "format": np.array(WEIGHTS_FORMAT, dtype=np.int64),
@@ -472,7 +481,7 @@ class SacDiscrete:
                 arrays[f"b{i}"] = b[0, 0].cpu().numpy().astype(np.float32)
         out = io.BytesIO()
         np.savez(out, **arrays)  # type: ignore[arg-type]
-        return out.getvalue()
+        return seal(out.getvalue())
 
     # -- checkpoints ------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
@@ -494,8 +503,9 @@ class SacDiscrete:
 
     def save(self, path: str | os.PathLike[str], replay: ReplayBuffer | None = None, *,
              extra: dict[str, Any] | None = None) -> None:
-        """Write a checkpoint (``torch.save`` of tensors and plain values only) atomically, and the
-        policy's weights beside it (:func:`policy_weights_path`), the file a policy node runs from.
+        """Write a checkpoint (``torch.save`` of tensors and plain values only, then the sha256 of
+        those bytes) atomically, and the policy's weights beside it (:func:`policy_weights_path`),
+        the file a policy node runs from.
 
         Args:
             path: file to write.
@@ -507,6 +517,7 @@ class SacDiscrete:
         path = Path(path)
         tmp = path.with_name(path.name + ".tmp")
         torch.save(state, tmp)
+        seal_file(tmp)
         tmp.replace(path)
         weights = policy_weights_path(path)
         tmp = weights.with_name(weights.name + ".tmp")
@@ -517,13 +528,15 @@ class SacDiscrete:
     def load(cls, path: str | os.PathLike[str], *, device: str | None = None) -> tuple[SacDiscrete, ReplayBuffer | None]:
         """Read a checkpoint written by :meth:`save` (a new agent; not in place).
 
-        Loading uses ``torch.load(weights_only=True)``: no arbitrary pickle is executed.
+        Loading uses ``torch.load(weights_only=True)``: no arbitrary pickle is executed, and only
+        once the file's sha256 matches the one it ends in.
 
         Returns:
             ``(agent, replay)`` where replay is None if the checkpoint holds none.
 
         Raises:
-            CheckpointError: the file is missing, not a checkpoint, of another format, or inconsistent.
+            CheckpointError: the file is missing, damaged (checksum), not a checkpoint, of another
+                format, or inconsistent.
         """
         agent, replay, _ = cls.load_with_extra(path, device=device)
         return agent, replay
@@ -534,10 +547,19 @@ class SacDiscrete:
         """:meth:`load` that also returns the ``extra`` values given to :meth:`save`."""
         path = Path(path)
         try:
-            state = torch.load(path, map_location="cpu", weights_only=True)
+            sealed = file_seal_status(path)
         except FileNotFoundError:
             msg = f"checkpoint {path} does not exist"
             raise CheckpointError(msg) from None
+        except OSError as err:
+            msg = f"cannot read checkpoint {path}: {err}"
+            raise CheckpointError(msg) from None
+        if sealed == MISMATCH:
+            msg = (f"{path} is damaged: its content no longer matches the sha256 it carries "
+                   "(changed or corrupted since); not loaded")
+            raise CheckpointError(msg)
+        try:
+            state = torch.load(path, map_location="cpu", weights_only=True)
         except Exception as err:  # noqa: BLE001 - torch/pickle/zip raise many kinds for corrupt files
             msg = f"{path} is not a readable sas_ros checkpoint (damaged, or not written by sas_ros): {_load_failure(err)}"
             raise CheckpointError(msg) from err
@@ -546,6 +568,12 @@ class SacDiscrete:
             if a["format"] not in CHECKPOINT_FORMATS_READ:
                 msg = f"{path}: checkpoint format {a['format']!r}, expected one of {list(CHECKPOINT_FORMATS_READ)}"
                 raise CheckpointError(msg)
+            if sealed != OK:
+                if a["format"] not in UNSEALED_CHECKPOINT_FORMATS:
+                    msg = f"{path} is damaged: the sha256 it ends in is missing or unreadable (cut short?); not loaded"
+                    raise CheckpointError(msg)
+                log.warning("%s: a %s checkpoint, written before checkpoints carried a checksum: loaded unchecked",
+                            path, a["format"])
             cfg_values = dict(a["config"])
             if device is not None:
                 cfg_values["device"] = device
@@ -584,6 +612,15 @@ def _merged_v1_optimizers(agent_state: dict[str, Any]) -> dict[str, Any]:
     return {"state": state, "param_groups": [group]}
 
 
+def _scalar_int(arrays: dict[str, npt.NDArray[Any]], key: str) -> int:
+    """The integer a weights blob holds under ``key`` (a 0-d integer array)."""
+    value = arrays[key]
+    if value.shape != () or value.dtype.kind not in "iu":
+        msg = f"policy weights: {key} must be one integer, got {value.dtype} of shape {value.shape}"
+        raise CheckpointError(msg)
+    return int(value)
+
+
 _METRIC_KEYS = (
     "losses/qf1_loss",
     "losses/qf2_loss",
@@ -607,10 +644,12 @@ class SkillPolicy:
     """
 
     def __init__(self, weights: list[npt.NDArray[np.float32]], biases: list[npt.NDArray[np.float32]],
-                 version: int, seed: int = 0) -> None:
+                 version: int, seed: int = 0, *, checksummed: bool = True) -> None:
         self.weights = weights
         self.biases = biases
         self.version = int(version)
+        self.checksummed = checksummed
+        """False for weights of format 1, written before they carried a checksum (read unchecked)."""
         self.obs_dim = int(weights[0].shape[0])
         self.n_actions = int(weights[-1].shape[1])
         self.rng = np.random.default_rng(seed)
@@ -623,22 +662,32 @@ class SkillPolicy:
         if not path.is_file():
             msg = f"policy weights file not found: {path}"
             raise CheckpointError(msg)
-        if zipfile.is_zipfile(path):
+        try:
             with zipfile.ZipFile(path) as archive:
                 torch_checkpoint = any(name.endswith("/data.pkl") for name in archive.namelist())
-            if torch_checkpoint:
-                msg = (f"{path} is a learner checkpoint (agent and replay buffer), not policy weights: "
-                       f"give the weights the learner writes beside it, {policy_weights_path(path)}")
-                raise CheckpointError(msg)
+        except (zipfile.BadZipFile, OSError, ValueError, EOFError):
+            torch_checkpoint = False  # not a zip, or a damaged one: from_weights says which
+        if torch_checkpoint:
+            msg = (f"{path} is a learner checkpoint (agent and replay buffer), not policy weights: "
+                   f"give the weights the learner writes beside it, {policy_weights_path(path)}")
+            raise CheckpointError(msg)
         try:
-            return cls.from_weights(path.read_bytes(), seed=seed)
+            policy = cls.from_weights(path.read_bytes(), seed=seed)
         except CheckpointError as err:
             msg = f"{path}: {err}"
             raise CheckpointError(msg) from None
+        if not policy.checksummed:
+            log.warning("%s: policy weights of format %d, written before weights carried a checksum: loaded "
+                        "unchecked", path, UNSEALED_WEIGHTS_FORMAT)
+        return policy
 
     @classmethod
     def from_weights(cls, blob: bytes, seed: int = 0) -> SkillPolicy:
-        """Parse a weights blob; anything malformed raises CheckpointError."""
+        """Parse a weights blob; anything malformed, or a checksum that does not match, raises CheckpointError."""
+        sealed = seal_status(blob)
+        if sealed == MISMATCH:
+            msg = "policy weights are damaged: their content no longer matches the sha256 they carry; not loaded"
+            raise CheckpointError(msg)
         try:
             with np.load(io.BytesIO(blob), allow_pickle=False) as z:
                 arrays = {k: z[k] for k in z.files}
@@ -649,16 +698,21 @@ class SkillPolicy:
             if key not in arrays:
                 msg = f"policy weights lack {key!r}"
                 raise CheckpointError(msg)
-        if int(arrays["format"]) != WEIGHTS_FORMAT:
-            msg = f"policy weights format {int(arrays['format'])}, expected {WEIGHTS_FORMAT}"
+        fmt, obs_dim, n_actions, version = (_scalar_int(arrays, k) for k in ("format", "obs_dim", "n_actions", "version"))
+        if fmt not in (WEIGHTS_FORMAT, UNSEALED_WEIGHTS_FORMAT):
+            msg = f"policy weights format {fmt}, expected {WEIGHTS_FORMAT}"
+            raise CheckpointError(msg)
+        if fmt == WEIGHTS_FORMAT and sealed != OK:
+            msg = "policy weights are damaged: the sha256 they end in is missing or unreadable (cut short?); not loaded"
             raise CheckpointError(msg)
         n_layers = sum(1 for k in arrays if k.startswith("w"))
         weights, biases = [], []
-        prev = int(arrays["obs_dim"])
+        prev = obs_dim
         for i in range(n_layers):
             w, b = arrays.get(f"w{i}"), arrays.get(f"b{i}")
-            if w is None or b is None or w.ndim != 2 or w.shape[0] != prev or b.shape != (w.shape[1],):  # noqa: PLR2004
-                msg = f"policy weights: layer {i} missing or of inconsistent shape"
+            if (w is None or b is None or w.ndim != 2 or w.shape[0] != prev or b.shape != (w.shape[1],)  # noqa: PLR2004
+                    or w.dtype.kind != "f" or b.dtype.kind != "f"):
+                msg = f"policy weights: layer {i} missing, not floats or of inconsistent shape"
                 raise CheckpointError(msg)
             if not (np.isfinite(w).all() and np.isfinite(b).all()):
                 msg = f"policy weights: layer {i} holds non-finite values"
@@ -666,10 +720,10 @@ class SkillPolicy:
             weights.append(np.ascontiguousarray(w, dtype=np.float32))
             biases.append(np.ascontiguousarray(b, dtype=np.float32))
             prev = w.shape[1]
-        if prev != int(arrays["n_actions"]):
-            msg = f"policy weights: output width {prev} != n_actions {int(arrays['n_actions'])}"
+        if prev != n_actions:
+            msg = f"policy weights: output width {prev} != n_actions {n_actions}"
             raise CheckpointError(msg)
-        return cls(weights, biases, int(arrays["version"]), seed=seed)
+        return cls(weights, biases, version, seed=seed, checksummed=sealed == OK)
 
     def logits(self, obs: npt.ArrayLike) -> npt.NDArray[np.float32]:
         """Actor logits for (obs_dim,) or (B, obs_dim)."""

@@ -252,3 +252,30 @@ def test_policy_waits_for_its_transitions_subscribers(log_dir: Path, small_vocab
         node.create_subscription(Float64MultiArray, "transitions", lambda _m: None, STREAM_QOS)
         publish_until(node, state_pub, start, lambda: bool(skills), 20, "a skill after transitions got a subscriber")
     assert "waiting for subscribers on transitions" in policy.log()
+
+
+def test_a_damaged_checkpoint_or_weights_file_stops_the_node_in_one_line(
+    tmp_path: Path, log_dir: Path, small_vocabulary: tuple[Path, Vocabulary]
+) -> None:
+    """20 inverted bytes: the learner's resume and the policy's checkpoint refuse the file, exit 2, one line."""
+    vocab_path, vocab = small_vocabulary
+    checkpoint = tmp_path / "learner.ckpt"
+    SacDiscrete(8, len(vocab), SacConfig(hidden=(16,)), seed=5).save(checkpoint)
+    rng = np.random.default_rng(0)
+    for path in (checkpoint, policy_weights_path(checkpoint)):
+        data = bytearray(path.read_bytes())
+        for i in rng.choice(len(data), size=20, replace=False):
+            data[i] ^= 0xFF
+        path.write_bytes(bytes(data))
+    learner = NodeProcess("learner", log_dir, params={"vocabulary_file": str(vocab_path), "resume": str(checkpoint)})
+    policy = NodeProcess("policy", log_dir, params={"vocabulary_file": str(vocab_path),
+                                                     "checkpoint": str(policy_weights_path(checkpoint))})
+    for node, path in ((learner, checkpoint), (policy, policy_weights_path(checkpoint))):
+        assert node.wait(timeout=60) == 2, node.log()
+        errors = [line for line in node.log().splitlines() if "error" in line.lower()]
+        assert errors == [f"[{node.name}] error: {path} is damaged: its content no longer matches the sha256 "
+                          "it carries (changed or corrupted since); not loaded"
+                          if node is learner else
+                          f"[{node.name}] error: {path}: policy weights are damaged: their content no longer "
+                          "matches the sha256 they carry; not loaded"], node.log()
+        assert "Traceback" not in node.log()

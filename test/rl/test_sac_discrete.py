@@ -10,6 +10,7 @@ import torch
 from torch.nn import functional as F  # noqa: N812
 
 from sas_ros.errors import CheckpointError, ConfigError
+from sas_ros.integrity import MAGIC, TRAILER_BYTES, seal
 from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete, SkillPolicy, policy_weights_path
 from sas_ros.rl.sac_discrete import StackedMLP
 
@@ -202,7 +203,7 @@ def test_policy_from_file_names_what_it_was_given(tmp_path: Path) -> None:
 def _blob(**arrays: np.ndarray) -> bytes:
     out = io.BytesIO()
     np.savez(out, **arrays)  # type: ignore[arg-type]
-    return out.getvalue()
+    return seal(out.getvalue())
 
 
 def test_policy_weights_rejects_malformed() -> None:
@@ -220,6 +221,73 @@ def test_policy_weights_rejects_malformed() -> None:
     # object arrays need pickle, which the loader refuses
     with pytest.raises(CheckpointError):
         SkillPolicy.from_weights(_blob(**{**good, "w0": np.array([object()], dtype=object)}))
+    with pytest.raises(CheckpointError, match="obs_dim must be one integer, got <U1 of shape"):
+        SkillPolicy.from_weights(_blob(**{**good, "obs_dim": np.array("x")}))
+    with pytest.raises(CheckpointError, match="layer 0 missing, not floats"):
+        SkillPolicy.from_weights(_blob(**{**good, "w0": good["w0"].astype("U8")}))
+
+
+def _flip(data: bytes, seed: int, n: int = 20, span: tuple[int, int] | None = None) -> bytes:
+    """``data`` with ``n`` distinct bytes (in ``span``, default all) inverted."""
+    start, stop = span or (0, len(data))
+    damaged = bytearray(data)
+    for i in np.random.default_rng(seed).choice(np.arange(start, stop), size=n, replace=False):
+        damaged[i] ^= 0xFF
+    return bytes(damaged)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_a_checkpoint_or_weights_file_with_20_flipped_bytes_is_refused_in_one_line(seed: int, tmp_path: Path) -> None:
+    agent, buf = SacDiscrete(4, 3, SMALL, seed=0), _filled_buffer(4, 3)
+    agent.learn(buf, 2)
+    checkpoint = tmp_path / "learner.ckpt"
+    agent.save(checkpoint, replay=buf)
+    checkpoint.write_bytes(_flip(checkpoint.read_bytes(), seed))
+    with pytest.raises(CheckpointError, match="damaged") as refused:
+        SacDiscrete.load_with_extra(checkpoint)
+    assert "\n" not in str(refused.value)
+    weights = policy_weights_path(checkpoint)
+    weights.write_bytes(_flip(weights.read_bytes(), seed))
+    with pytest.raises(CheckpointError, match="damaged") as refused:
+        SkillPolicy.from_file(weights)
+    assert "\n" not in str(refused.value) and str(refused.value).startswith(f"{weights}: ")
+
+
+def test_a_damaged_or_missing_checksum_is_refused(tmp_path: Path) -> None:
+    checkpoint = _saved(tmp_path)
+    data = checkpoint.read_bytes()
+    magic = (len(data) - TRAILER_BYTES, len(data) - TRAILER_BYTES + len(MAGIC))
+    checkpoint.write_bytes(_flip(data, 0, n=3, span=magic))  # the seal unrecognisable: v3 says it had one
+    with pytest.raises(CheckpointError, match=r"ok.pt is damaged: the sha256 it ends in is missing or unreadable"):
+        SacDiscrete.load(checkpoint)
+    checkpoint.write_bytes(data[:-TRAILER_BYTES])
+    with pytest.raises(CheckpointError, match="missing or unreadable"):
+        SacDiscrete.load(checkpoint)
+    checkpoint.write_bytes(_flip(data, 0, n=1, span=(len(data) - 32, len(data))))  # the digest itself
+    with pytest.raises(CheckpointError, match="no longer matches the sha256"):
+        SacDiscrete.load(checkpoint)
+    blob = SacDiscrete(4, 3, SMALL).policy_weights()
+    with pytest.raises(CheckpointError, match="missing or unreadable"):
+        SkillPolicy.from_weights(blob[:-TRAILER_BYTES])
+    with pytest.raises(CheckpointError, match="no longer matches the sha256 they carry"):
+        SkillPolicy.from_weights(_flip(blob, 1, n=1))
+
+
+def test_files_from_before_checksums_load_with_a_warning(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    state = torch.load(_saved(tmp_path), weights_only=True)
+    state["agent"]["format"] = "sas_ros.sac_discrete/v2"
+    torch.save(state, tmp_path / "v2.pt")
+    agent, _ = SacDiscrete.load(tmp_path / "v2.pt")
+    assert agent.n_actions == 3  # noqa: PLR2004
+    assert "v2.pt: a sas_ros.sac_discrete/v2 checkpoint, written before checkpoints carried a checksum" in caplog.text
+    arrays = dict(np.load(io.BytesIO(agent.policy_weights())))
+    out = io.BytesIO()
+    np.savez(out, **{**arrays, "format": np.array(1, dtype=np.int64)})  # type: ignore[arg-type]
+    (tmp_path / "v1.npz").write_bytes(out.getvalue())
+    policy = SkillPolicy.from_file(tmp_path / "v1.npz")
+    assert not policy.checksummed and policy.n_actions == 3  # noqa: PLR2004
+    assert "v1.npz: policy weights of format 1, written before weights carried a checksum" in caplog.text
+    assert SkillPolicy.from_weights(agent.policy_weights()).checksummed
 
 
 def test_checkpoint_roundtrip_resumes_identically(tmp_path: Path) -> None:

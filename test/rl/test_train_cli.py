@@ -105,3 +105,22 @@ def test_a_sigkilled_run_resumes_to_the_uninterrupted_result(vocab_path: Path, t
     assert last[0] == last[1]
     assert (tmp_path / "whole" / "progress.csv").read_text().splitlines()[-1].split(",")[:6] == (
         split / "progress.csv").read_text().splitlines()[-1].split(",")[:6]
+
+
+@pytest.mark.parametrize("loop", ["pipeline", "serial"])
+def test_resume_refuses_a_damaged_checkpoint_in_one_line(loop: str, vocab_path: Path, tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    from sas_ros.rl import SacDiscrete
+
+    checkpoint = tmp_path / "run" / "checkpoint.pt"
+    checkpoint.parent.mkdir()
+    SacDiscrete(4, 6).save(checkpoint)
+    data = bytearray(checkpoint.read_bytes())
+    for i in np.random.default_rng(0).choice(len(data), size=20, replace=False):
+        data[i] ^= 0xFF
+    checkpoint.write_bytes(bytes(data))
+    args = ["--method", "sas", "--loop", loop, "--vocab", str(vocab_path), *UMAZE, *SMALL, "--total-steps", "100",
+            "--log-dir", str(checkpoint.parent), "--resume"]
+    assert train.main(args) == 2
+    assert capsys.readouterr().err == (f"train: error: {checkpoint} is damaged: its content no longer matches the "
+                                       "sha256 it carries (changed or corrupted since); not loaded\n")
