@@ -8,7 +8,8 @@ import sys
 
 import sas_ros
 
-ROS_PACKAGES = ("rclpy", "std_msgs", "sensor_msgs", "geometry_msgs", "std_srvs", "rosgraph_msgs", "rcl_interfaces")
+ROS_PACKAGES = ("rclpy", "std_msgs", "sensor_msgs", "geometry_msgs", "std_srvs", "rosgraph_msgs", "rcl_interfaces",
+                "nav_msgs", "visualization_msgs")
 
 
 def ros_free_modules() -> list[str]:
