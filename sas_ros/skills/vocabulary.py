@@ -29,6 +29,8 @@ ProgressCallback = Callable[[str, int, int], None]
 
 FORMAT = "sas_ros.skill_vocabulary"
 FORMAT_VERSION = 1
+MAX_PROVENANCE_DEPTH = 32
+"""Nesting allowed in ``provenance`` (a built one nests 4 deep): deeper would not survive to_json."""
 
 log = logging.getLogger(__name__)
 
@@ -151,9 +153,16 @@ class Vocabulary:
         """Parse :meth:`to_json` output; anything malformed raises :class:`SkillVocabError`."""
         try:
             data = json.loads(text)
-        except (json.JSONDecodeError, TypeError) as err:
-            msg = f"skill vocabulary is not valid JSON: {err}"
-            raise SkillVocabError(msg) from err
+        except json.JSONDecodeError as err:
+            cut = err.pos >= len(text.rstrip()) or err.msg.startswith("Unterminated string")
+            msg = f"skill vocabulary is not valid JSON: {err}{' (the text ends early: truncated?)' if cut else ''}"
+            raise SkillVocabError(msg) from None
+        except RecursionError:
+            msg = "skill vocabulary is not valid JSON: nested too deeply to parse (no vocabulary nests so)"
+            raise SkillVocabError(msg) from None
+        except TypeError as err:
+            msg = f"skill vocabulary is not JSON text: {err}"
+            raise SkillVocabError(msg) from None
         return cls.from_dict(data)
 
     @classmethod
@@ -168,8 +177,8 @@ class Vocabulary:
             return _parse(data)
         except SkillVocabError:
             raise
-        except (KeyError, TypeError, ValueError, IndexError) as err:
-            msg = f"malformed skill vocabulary: {type(err).__name__}: {err}"
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError) as err:
+            msg = f"malformed skill vocabulary: {type(err).__name__}: {' '.join(str(err).split())[:200]}"
             raise SkillVocabError(msg) from err
 
     def save(self, path: str | Path) -> Path:
@@ -183,13 +192,28 @@ class Vocabulary:
 
     @classmethod
     def load(cls, path: str | Path) -> Vocabulary:
-        """Read a file written by :meth:`save` (not in place: returns a new vocabulary)."""
+        """Read a file written by :meth:`save` (not in place: returns a new vocabulary).
+
+        Raises:
+            SkillVocabError: in one line naming ``path``: unreadable, binary, not JSON, truncated,
+                nested too deeply, or not a valid vocabulary.
+        """
         try:
-            text = Path(path).read_text(encoding="utf-8")
+            raw = Path(path).read_bytes()
         except OSError as err:
-            msg = f"cannot read skill vocabulary {path}: {err}"
+            msg = f"cannot read skill vocabulary {path}: {err.strerror or err}"
             raise SkillVocabError(msg) from err
-        return cls.from_json(text)
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as err:
+            msg = (f"{path} is not a skill vocabulary: binary data, not UTF-8 JSON text "
+                   f"(byte 0x{raw[err.start]:02x} at offset {err.start})")
+            raise SkillVocabError(msg) from None
+        try:
+            return cls.from_json(text)
+        except SkillVocabError as err:
+            msg = f"{path}: {err}"
+            raise SkillVocabError(msg) from None
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Vocabulary) and self.to_dict() == other.to_dict()
@@ -244,6 +268,9 @@ def _parse(data: dict[str, Any]) -> Vocabulary:
     if not isinstance(provenance, dict):
         msg = "skill vocabulary provenance must be an object"
         raise SkillVocabError(msg)
+    if _nesting(provenance, MAX_PROVENANCE_DEPTH) > MAX_PROVENANCE_DEPTH:
+        msg = f"skill vocabulary provenance nests deeper than {MAX_PROVENANCE_DEPTH} levels"
+        raise SkillVocabError(msg)
     return Vocabulary(
         skills=tuple(skills),
         config=config,
@@ -252,6 +279,21 @@ def _parse(data: dict[str, Any]) -> Vocabulary:
         merges=merges,
         provenance=provenance,
     )
+
+
+def _nesting(value: Any, limit: int) -> int:  # noqa: ANN401 - parsed JSON
+    """How deep lists and objects nest in ``value`` (a scalar: 0), counted up to ``limit`` + 1 (iterative)."""
+    deepest, stack = 0, [(value, 1)]
+    while stack:
+        item, depth = stack.pop()
+        children = item.values() if isinstance(item, dict) else item if isinstance(item, list) else None
+        if children is None:
+            continue
+        deepest = max(deepest, depth)
+        if deepest > limit:
+            break
+        stack.extend((child, depth + 1) for child in children)
+    return deepest
 
 
 def _expand(k: int, merges: list[Merge]) -> list[tuple[int, ...]]:

@@ -143,7 +143,7 @@ def main(args: list[str] | None = None) -> int:
         written = render(vocab, ns.out, env_id=env_id, steps=ns.steps, seed=ns.seed)
     except SasError as err:
         print(f"vocab_render: {err}", file=sys.stderr)
-        return 1
+        return 2
     print(f"wrote {len(written)} PNGs to {ns.out} ({env_id})")
     return 0
 

@@ -9,6 +9,8 @@ Example::
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
 from pathlib import Path
 
@@ -79,16 +81,23 @@ def singular_cov_warning(vocab: Vocabulary) -> str | None:
 
 
 def main(args: list[str] | None = None) -> int:
+    """Print the table; 2 (one line on stderr) for a file that is not a vocabulary."""
     ns = build_parser().parse_args(args)
     try:
         vocab = Vocabulary.load(ns.path)
     except SasError as err:
         print(f"vocab_show: {err}", file=sys.stderr)
-        return 1
+        return 2
     warning = singular_cov_warning(vocab)
     if warning is not None:
         print(f"vocab_show: {warning}", file=sys.stderr)
-    print(format_table(vocab, width=ns.width, actions=ns.actions))
+    try:
+        print(format_table(vocab, width=ns.width, actions=ns.actions))
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # The reader stopped (`| head`): end quietly, and keep Python's exit-time flush off the pipe.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
     return 0
 
 

@@ -54,7 +54,7 @@ def test_render_rejects_mismatched_action_dims(tmp_path, capsys):
     data = json.loads(_vocab().to_json())
     src = tmp_path / "v.json"
     src.write_text(json.dumps(data))
-    assert main([str(src), "--out", str(tmp_path / "png"), "--env", "AntMaze_UMaze-v5"]) == 1
+    assert main([str(src), "--out", str(tmp_path / "png"), "--env", "AntMaze_UMaze-v5"]) == 2
     assert "8-dim actions" in capsys.readouterr().err
     assert Vocabulary.load(src) is not None
     with pytest.raises(SystemExit):

@@ -15,7 +15,7 @@ from skills_reference import reference_merges, reference_prune_dist, reference_p
 
 from sas_ros.data.demos import Demonstrations, Episode
 from sas_ros.errors import ConfigError, SkillVocabError
-from sas_ros.skills import FORMAT_VERSION, VocabConfig, Vocabulary, build_vocabulary, vocabulary_from_labels
+from sas_ros.skills import FORMAT_VERSION, Skill, VocabConfig, Vocabulary, build_vocabulary, vocabulary_from_labels
 
 
 def _demos(n_episodes=6, steps=60, action_dim=2, obs_dim=3, seed=0, scale=1.0):
@@ -217,7 +217,7 @@ def test_vocab_show_prints_a_table(vocab, tmp_path, capsys):
     assert out.count("\n") > len(vocab)
     bad = tmp_path / "bad.json"
     bad.write_text("{}")
-    assert main([str(bad)]) == 1
+    assert main([str(bad)]) == 2
     assert "not a skill vocabulary" in capsys.readouterr().err
 
 
@@ -260,3 +260,62 @@ def test_kmeans_restarts_on_a_subset_find_the_clusters():
 def test_progress_true_shows_a_tqdm_bar(demos, capsys):
     build_vocabulary(demos, VocabConfig(n_max=10, n_min=4), progress=True)
     assert "merge" in capsys.readouterr().err
+
+
+def _bad_files(vocab, tmp_path):
+    """A binary, a deeply nested and a truncated vocabulary file, and a valid one whose provenance nests deep."""
+    text = vocab.to_json()
+    deep_provenance = json.loads(text)
+    nest: object = 1
+    for _ in range(40):
+        nest = [nest]
+    deep_provenance["provenance"]["nest"] = nest
+    files = {
+        "binary": (b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 4,
+                   r"is not a skill vocabulary: binary data, not UTF-8 JSON text \(byte 0x89 at offset 0\)$"),
+        "nested": (("[" * 100_000 + "]" * 100_000).encode(), "nested too deeply to parse"),
+        "truncated": (text[: len(text) // 2].encode(), r"not valid JSON: .* \(the text ends early: truncated\?\)$"),
+        "deep_provenance": (json.dumps(deep_provenance).encode(), "provenance nests deeper than 32 levels$"),
+    }
+    paths = {}
+    for name, (data, match) in files.items():
+        path = tmp_path / f"{name}.json"
+        path.write_bytes(data)
+        paths[name] = (path, match)
+    return paths
+
+
+def test_a_binary_deeply_nested_or_truncated_file_is_refused_in_one_line(vocab, tmp_path):
+    for path, match in _bad_files(vocab, tmp_path).values():
+        with pytest.raises(SkillVocabError, match=match) as refused:
+            Vocabulary.load(path)
+        assert str(refused.value).startswith(str(path)) and "\n" not in str(refused.value)
+    with pytest.raises(SkillVocabError, match=r"^cannot read skill vocabulary .*: Is a directory$"):
+        Vocabulary.load(tmp_path)
+
+
+def test_every_tool_that_reads_a_vocabulary_exits_2_on_a_bad_file(vocab, tmp_path, capsys):
+    from sas_ros.tools import train, vocab_render, vocab_show
+
+    for path, _ in _bad_files(vocab, tmp_path).values():
+        for tool, args in ((vocab_show, [str(path)]), (vocab_render, [str(path), "--out", str(tmp_path / "png")]),
+                           (train, ["--vocab", str(path), "--log-dir", str(tmp_path / "run")])):
+            assert tool.main(args) == 2, (tool, path)
+            err = capsys.readouterr().err
+            assert err.count("\n") == 1 and str(path) in err, (tool, err)
+
+
+def test_vocab_show_into_a_closed_pipe_ends_quietly(tmp_path):
+    """`vocab_show FILE | head`: the reader leaves early; no BrokenPipeError traceback, 141 as `cat` gets."""
+    centroids = np.array([[1.0, 0.0], [0.0, 1.0]])
+    rng = np.random.default_rng(0)
+    skills = []
+    for token in range(400):
+        ids = tuple(int(i) for i in rng.integers(2, size=40))
+        skills.append(Skill(centroids[list(ids)], ids, 1, np.zeros(1), 1.0, token))
+    vocab = Vocabulary(tuple(skills), VocabConfig(k=2, n_max=400, n_min=2), centroids, (0,), ())
+    path = vocab.save(tmp_path / "big.json")
+    script = f"{sys.executable} -m sas_ros.tools.vocab_show {path} --actions | head -n 3; exit ${{PIPESTATUS[0]}}"
+    result = subprocess.run(["bash", "-c", script], capture_output=True, text=True, timeout=60, check=False)
+    assert result.stderr == "" and len(result.stdout.splitlines()) == 3
+    assert result.returncode == 141  # noqa: PLR2004 - 128 + SIGPIPE
