@@ -13,14 +13,9 @@ import platform
 import time
 from pathlib import Path
 
+from sas_ros.machine import cpu_model
 
-def cpu_model() -> str:
-    """The CPU's model name as /proc/cpuinfo reports it, or "unknown"."""
-    try:
-        lines = Path("/proc/cpuinfo").read_text().splitlines()
-    except OSError:
-        return "unknown"
-    return next((line.split(":", 1)[1].strip() for line in lines if line.startswith("model name")), "unknown")
+__all__ = ["cpu_model"]  # re-exported: the bench scripts import it from here
 
 
 def machine() -> str:

@@ -32,7 +32,8 @@ class TaskSpec:
     budget: int
     """Primitive env steps per run, the same for every method."""
     demos: str
-    """Demonstration source: a bag directory, or ``collect:<episodes>`` for the scripted expert."""
+    """Demonstration source: a bag directory, ``collect:<episodes>`` for the scripted expert, or
+    ``dataset:<transitions>`` for a collection of that size cached under the data folder."""
     eval_every: int
     eval_episodes: int = 5
     final_eval_episodes: int | None = None
@@ -72,6 +73,12 @@ class AgentSpec:
         return "" if self.hidden == AgentSpec.hidden else "h" + "x".join(str(h) for h in self.hidden)
 
 
+AUTO_N_MAX = 0
+"""``VocabSpec.n_max`` for the paper's rule: the N_max whose vocabulary's mean subword length is closest to
+:data:`TARGET_MEAN_LENGTH`."""
+TARGET_MEAN_LENGTH = 10.0
+
+
 @dataclass(frozen=True)
 class VocabSpec:
     """A vocabulary: which demonstrations, which fraction of them, which Algorithm-1 settings."""
@@ -88,7 +95,9 @@ class VocabSpec:
         parts = [self.source_task, self.method]
         if self.k_per_dof != 2:  # noqa: PLR2004 - the paper's default k = 2 x DoF
             parts.append(f"k{self.k_per_dof}x")
-        if self.n_max != 128:  # noqa: PLR2004
+        if self.n_max == AUTO_N_MAX:
+            parts.append(f"len{TARGET_MEAN_LENGTH:g}")
+        elif self.n_max != 128:  # noqa: PLR2004
             parts.append(f"nmax{self.n_max}")
         if self.n_min != 16:  # noqa: PLR2004
             parts.append(f"nmin{self.n_min}")
@@ -112,13 +121,19 @@ class RunSpec:
     agent: AgentSpec = field(default_factory=AgentSpec)
     record_fraction: float = 0.25
     """Positions of the first this-fraction of the budget are kept for the heatmaps."""
+    equal_time_as: str | None = None
+    """An equal-compute baseline: train for the mean wall time of this method's finished ``paper`` runs
+    on the same task (``task.budget`` is then only a cap), and report the steps reached."""
+    rank: int = 0
+    """Scheduling rank within the grid (lower first); not part of the run id."""
 
     @property
     def run_id(self) -> str:
         vocab = self.vocab.name if self.vocab is not None else "novocab"
         tag = self.agent.discrete_tag if self.method != "sac" else self.agent.size_tag
         agent = f"__{tag}" if tag else ""
-        return f"{self.task.name}__{self.method}__{vocab}__b{self.task.budget}{agent}__s{self.seed}"
+        budget = f"b{self.task.budget}" if self.equal_time_as is None else f"eqtime-{self.equal_time_as}"
+        return f"{self.task.name}__{self.method}__{vocab}__{budget}{agent}__s{self.seed}"
 
     @property
     def cost(self) -> float:
@@ -127,10 +142,10 @@ class RunSpec:
         return float(self.task.budget) * per_step.get(self.method, 0.05 * self.agent.updates_per_transition)
 
     @property
-    def priority(self) -> tuple[int, int]:
-        """Scheduling order: every cheap SaS run first, then the baselines seed by seed, so that a grid
-        stopped early still has every method with as many seeds as possible."""
-        return (0 if self.method.startswith("sas-") else 1, self.seed)
+    def priority(self) -> tuple[int, int, int]:
+        """Scheduling order: by rank, then every cheap SaS run first, then the baselines seed by seed, so
+        that a grid stopped early still has every method with as many seeds as possible."""
+        return (self.rank, 0 if self.method.startswith("sas-") else 1, self.seed)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -232,14 +247,77 @@ def _settings_runs(seeds: range) -> list[RunSpec]:
             for label, agent in SETTINGS_VARIANTS.items() for seed in seeds]
 
 
+PAPER_AGENT = AgentSpec(hidden=(256, 256, 256, 256), batch_size=256, learning_starts=1_000, updates_per_transition=1,
+                        target_entropy_scale=-1.0, initial_alpha=1.0, buffer_size=1_000_000)
+"""The paper's SAC-discrete (Appendix E): 4 × 256, target entropy −log|V|, one update per skill decision,
+lr 3e-4 (SacConfig's), replay 1M, batch 256."""
+TUNED_AGENT = AgentSpec(buffer_size=1_000_000)
+"""The settings tuned on the small grids here (0.2·log|V|, α₀ 0.05, 8 updates per decision, 2 × 128)."""
+FAST_AGENT = replace(PAPER_AGENT, hidden=(256, 256), target_entropy_scale=TUNED_AGENT.target_entropy_scale,
+                     initial_alpha=TUNED_AGENT.initial_alpha)
+"""The 1M-steps-in-20-minutes loop's agent: the paper's update ratio, batch and replay with 2 × 256."""
+D4RL_DEMOS = "dataset:1000000"
+"""~1M transitions of diverse expert episodes (D4RL's *-diverse size), cached under the data folder."""
+PAPER_TASKS: dict[str, TaskSpec] = {
+    "antmaze-umaze-diverse": TaskSpec("antmaze-umaze-diverse", "AntMaze_UMaze-v5", (3, 1), (1, 1), 700, 2_000_000,
+                                      D4RL_DEMOS, eval_every=100_000, eval_episodes=10, final_eval_episodes=100),
+    "antmaze-medium-diverse": TaskSpec("antmaze-medium-diverse", "AntMaze_Medium-v5", (6, 1), (1, 6), 1000,
+                                       2_000_000, D4RL_DEMOS, eval_every=100_000, eval_episodes=10,
+                                       final_eval_episodes=100),
+    "pointmaze-large-diverse": TaskSpec("pointmaze-large-diverse", "PointMaze_Large-v3", (7, 1), (1, 10), 800,
+                                        200_000, D4RL_DEMOS, eval_every=20_000, eval_episodes=10,
+                                        final_eval_episodes=100),
+}
+"""The paper-scale tasks: D4RL-sized demonstrations, budgets of millions of steps."""
+PAPER_SEEDS = {"umaze": 5, "medium": 3, "baselines": 3, "tuned": 3, "agent-size": 3}
+BASELINE_STEPS = {"sac-discrete": 200_000, "sac": 300_000}
+"""The baselines' fixed budgets: the largest that fit 2 CPU-hours per run (``experiments plan``), at
+least 200k env steps."""
+
+
+def _paper_runs() -> list[RunSpec]:
+    umaze, medium, large = (PAPER_TASKS[k] for k in ("antmaze-umaze-diverse", "antmaze-medium-diverse",
+                                                     "pointmaze-large-diverse"))
+    seeds = {k: range(n) for k, n in PAPER_SEEDS.items()}
+    record = {"record_fraction": min(1.0, 1_000_000 / umaze.budget)}  # visitation over the first 1M steps
+    runs: list[RunSpec] = []
+    # the agent size of the fast loop against the authors', at its settings: does 2 x 256 learn as well?
+    for agent, label in ((FAST_AGENT, "2x256"), (replace(FAST_AGENT, hidden=PAPER_AGENT.hidden), "4x256")):
+        vocab = VocabSpec(large.name, method="freq", n_max=AUTO_N_MAX)
+        runs += [RunSpec("agent-size", large, "sas-freq", s, vocab, label, agent, rank=0) for s in seeds["agent-size"]]
+    for method in ("sas-dist", "sas-freq"):
+        runs += [RunSpec("paper", umaze, method, s, VocabSpec(umaze.name, method=method.removeprefix("sas-"),
+                                                                n_max=AUTO_N_MAX), "paper settings", PAPER_AGENT,
+                         rank=1, **record) for s in seeds["umaze"]]
+    runs += [RunSpec("paper", medium, "sas-dist", s, VocabSpec(medium.name, n_max=AUTO_N_MAX), "paper settings",
+                     PAPER_AGENT, rank=2, **record) for s in seeds["medium"]]
+    primitives = VocabSpec(umaze.name, n_max=AUTO_N_MAX)  # its k-means centroids
+    for method in ("sac-discrete", "sac"):
+        vocab = primitives if method == "sac-discrete" else None
+        runs += [RunSpec("baselines", umaze, method, s, vocab, "equal CPU time", PAPER_AGENT,
+                         equal_time_as="sas-dist", rank=3, **record) for s in seeds["baselines"]]
+        fixed = replace(umaze, budget=BASELINE_STEPS[method], eval_every=BASELINE_STEPS[method] // 10)
+        runs += [RunSpec("baselines", fixed, method, s, vocab, f"{BASELINE_STEPS[method] // 1000}k steps",
+                         PAPER_AGENT, rank=3) for s in seeds["baselines"]]
+    for method in ("sas-dist", "sas-freq"):
+        runs += [RunSpec("tuned", umaze, method, s, VocabSpec(umaze.name, method=method.removeprefix("sas-"),
+                                                                n_max=AUTO_N_MAX), "tuned settings", TUNED_AGENT,
+                         rank=4, **record) for s in seeds["tuned"]]
+    return runs
+
+
 def quick_task(task: TaskSpec) -> TaskSpec:
     """The smoke-test version of a task: a tiny budget and few evaluation episodes."""
     demos = "collect:20" if task.demos.startswith("collect:") else task.demos
     return replace(task, budget=600, eval_every=300, eval_episodes=1, max_episode_steps=150, demos=demos)
 
 
+GRIDS = ("quick", "reduced", "full", "paper")
+
+
 def build_grid(name: str) -> list[RunSpec]:
-    """``quick`` (smoke test), ``reduced`` (what fits this machine now) or ``full`` (5 seeds, all tasks)."""
+    """``quick`` (smoke test), ``reduced`` (what fits this machine now), ``full`` (5 seeds, all tasks) or
+    ``paper`` (AntMaze at the paper's scale, with equal-compute baselines)."""
     if name == "quick":
         runs = _main_runs(["pointmaze-medium"], ("sas-dist", "sas-freq", "sac-discrete", "sac"), range(1))
         runs += _study_runs(range(1), k_values=(1,), n_max_values=(32,), n_min_values=(8,), fractions=(0.5,))
@@ -251,7 +329,9 @@ def build_grid(name: str) -> list[RunSpec]:
     if name == "full":
         return (_main_runs(list(TASKS), METHODS, range(5)) + _study_runs(range(5))
                 + _budget_runs(range(5), ("pointmaze-medium", "pointmaze-large")) + _settings_runs(range(3)))
-    msg = f"unknown grid {name!r}; use quick, reduced or full"
+    if name == "paper":
+        return _paper_runs()
+    msg = f"unknown grid {name!r}; use {', '.join(GRIDS)}"
     raise ConfigError(msg)
 
 

@@ -22,7 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from sas_ros.experiments.grid import RunSpec, TaskSpec, VocabSpec
+from sas_ros.experiments.grid import AUTO_N_MAX, TARGET_MEAN_LENGTH, RunSpec, TaskSpec, VocabSpec
+from sas_ros.errors import ConfigError
+from sas_ros.machine import cpu_model
 from sas_ros.process import die_with_parent
 from sas_ros.sim.mazes import MazeTask
 
@@ -58,8 +60,20 @@ def _write_json(path: Path, data: Any) -> None:  # noqa: ANN401
 # ---------------------------------------------------------------------------------------------
 # Demonstrations and vocabularies (in the parent process, before the runs)
 
+def _dataset_config(task: TaskSpec) -> Any:  # noqa: ANN401
+    from sas_ros.data.collect import CollectConfig  # noqa: PLC0415
+
+    return CollectConfig(env_id=task.env_id, transitions=int(task.demos.split(":", 1)[1]), mode="diverse",
+                         noise=0.1, seed=0)
+
+
 def demos_path(out: Path, task: TaskSpec) -> Path:
-    """The bag of ``task``'s demonstrations: bundled, or collected once under ``<out>/runs/demos``."""
+    """The bag of ``task``'s demonstrations: bundled, collected once under ``<out>/runs/demos``, or a
+    dataset under the data folder (shared with ``make_demos``)."""
+    if task.demos.startswith("dataset:"):
+        from sas_ros.data.collect import dataset_name, default_data_dir  # noqa: PLC0415
+
+        return default_data_dir() / dataset_name(_dataset_config(task))
     if not task.demos.startswith("collect:"):
         return Path(task.demos)
     episodes = int(task.demos.split(":", 1)[1])
@@ -68,7 +82,13 @@ def demos_path(out: Path, task: TaskSpec) -> Path:
 
 def ensure_demos(out: Path, task: TaskSpec) -> Path:
     path = demos_path(out, task)
-    if task.demos.startswith("collect:") and not (path / "metadata.yaml").exists():
+    if task.demos.startswith("dataset:"):
+        from sas_ros.data.collect import collect_dataset  # noqa: PLC0415
+
+        print(f"demonstrations: {task.demos} on {task.env_id} -> {path} (collected or resumed if incomplete)",
+              flush=True)
+        collect_dataset(_dataset_config(task), path)
+    elif task.demos.startswith("collect:") and not (path / "metadata.yaml").exists():
         from sas_ros.data.collect import CollectConfig, collect  # noqa: PLC0415
 
         if path.exists():
@@ -95,20 +115,49 @@ def ensure_vocab(out: Path, vocab: VocabSpec, tasks: dict[str, TaskSpec]) -> Pat
         keep = sorted(np.random.default_rng(0).permutation(n)[: max(1, math.ceil(vocab.demo_fraction * n))])
         demos = Demonstrations(tuple(demos.episodes[i] for i in keep),
                                provenance={**demos.provenance, "demo_fraction": vocab.demo_fraction})
-    config = VocabConfig(method=vocab.method, k=vocab.k_per_dof * demos.action_dim, n_max=vocab.n_max,
+    config = VocabConfig(method=vocab.method, k=vocab.k_per_dof * demos.action_dim, n_max=vocab.n_max or 128,
                          n_min=vocab.n_min)
     start = time.perf_counter()
-    built = build_vocabulary(demos, config)
+    tried: dict[int, float] = {}
+    if vocab.n_max == AUTO_N_MAX:
+        built, tried = _vocabulary_of_mean_length(demos, config, TARGET_MEAN_LENGTH)
+    else:
+        built = build_vocabulary(demos, config)
     seconds = time.perf_counter() - start
     path.parent.mkdir(parents=True, exist_ok=True)
     built.save(path)
     stats = built.stats()
     stats.update(build_seconds=seconds, episodes=len(demos.episodes), transitions=demos.num_transitions,
-                 spec=asdict(vocab))
+                 spec=asdict(vocab), n_max=built.config.n_max,
+                 **({"mean_length_by_n_max": {str(k): v for k, v in tried.items()}} if tried else {}))
     _write_json(path.with_suffix(".stats.json"), stats)
     print(f"vocabulary {vocab.name}: {stats['n_skills']} skills, length {stats['length_mean']:.1f} "
           f"± {stats['length_std']:.1f}, built in {seconds:.2f} s", flush=True)
     return path
+
+
+N_MAX_CANDIDATES = (32, 64, 128, 256, 512, 1024)
+
+
+def _vocabulary_of_mean_length(demos: Any, config: Any, target: float) -> tuple[Any, dict[int, float]]:  # noqa: ANN401
+    """The paper's rule for N_max: of :data:`N_MAX_CANDIDATES`, the vocabulary whose mean subword length
+    is closest to ``target`` (longer subwords come with larger N_max, so the search stops once past it)."""
+    from dataclasses import replace as dc_replace  # noqa: PLC0415
+
+    from sas_ros.skills import build_vocabulary  # noqa: PLC0415
+
+    best, tried = None, {}
+    for n_max in N_MAX_CANDIDATES:
+        if n_max < config.n_min:
+            continue
+        built = build_vocabulary(demos, dc_replace(config, n_max=n_max))
+        tried[n_max] = float(built.stats()["length_mean"])
+        if best is None or abs(tried[n_max] - target) < abs(float(best.stats()["length_mean"]) - target):
+            best = built
+        if tried[n_max] >= target:
+            break
+    assert best is not None  # noqa: S101 - N_MAX_CANDIDATES reach past n_min
+    return best, tried
 
 
 # ---------------------------------------------------------------------------------------------
@@ -153,8 +202,33 @@ def training_goal_hits(run_dir: Path, method: str) -> int:
     return 0 if replay is None else int((replay.reward[: replay.size] > 0).sum())
 
 
+def equal_time_budget(out: Path, run: RunSpec) -> float:
+    """The mean training wall time of the finished ``paper`` runs of ``run.equal_time_as`` on its task."""
+    walls = []
+    for path in runs_dir(out).glob(f"{run.task.name}__{run.equal_time_as}__*/{RESULT}"):
+        result = json.loads(path.read_text())
+        if result["spec"]["group"] == "paper":
+            walls.append(float(result["train_wall_s"]))
+    if not walls:
+        msg = (f"{run.run_id}: no finished paper run of {run.equal_time_as} on {run.task.name} "
+               "to take its wall time from (they run first)")
+        raise ConfigError(msg)
+    return float(np.mean(walls))
+
+
 def execute(run: RunSpec, out: Path) -> dict[str, Any]:
     """Train ``run`` (resuming from its checkpoint if one exists) and write its result file."""
+    from sas_ros.experiments.plan import RUNNING  # noqa: PLC0415
+
+    marker = runs_dir(out) / run.run_id / RUNNING
+    _write_json(marker, {"pid": os.getpid(), "started": time.time()})
+    try:
+        return _execute(run, out)
+    finally:
+        marker.unlink(missing_ok=True)
+
+
+def _execute(run: RunSpec, out: Path) -> dict[str, Any]:
     import torch  # noqa: PLC0415
 
     torch.set_num_threads(1)
@@ -174,9 +248,11 @@ def execute(run: RunSpec, out: Path) -> dict[str, Any]:
                     buffer_size=min(max(budget, 1_000), run.agent.buffer_size),
                     target_entropy_scale=run.agent.target_entropy_scale, initial_alpha=run.agent.initial_alpha,
                     matmul_dtype=run.agent.matmul_dtype)
-    train = TrainConfig(total_steps=budget, eval_every=run.task.eval_every, eval_episodes=run.task.eval_episodes,
-                        final_eval_episodes=run.task.final_eval_episodes, checkpoint_every=max(budget // 4, 1),
-                        seed=run.seed, log_dir=str(run_dir), progress_bar=False, tensorboard=False)
+    max_wall_s = equal_time_budget(out, run) if run.equal_time_as is not None else None
+    train = TrainConfig(total_steps=budget, max_wall_s=max_wall_s, eval_every=run.task.eval_every,
+                        eval_episodes=run.task.eval_episodes, final_eval_episodes=run.task.final_eval_episodes,
+                        checkpoint_every=max(budget // 4, 1), seed=run.seed, log_dir=str(run_dir),
+                        progress_bar=False, tensorboard=False)
     limit = max(1, int(run.record_fraction * budget))
     positions = run_dir / POSITIONS
     start = time.perf_counter()
@@ -227,7 +303,7 @@ def execute(run: RunSpec, out: Path) -> dict[str, Any]:
     extra["train_goal_hits"] = training_goal_hits(run_dir, run.method)
     curve = _read_curve(run_dir / "progress.csv")
     result = {"run_id": run.run_id, "spec": run.to_dict(), "final": curve[-1], "curve": curve,
-              "train_wall_s": wall, **extra}
+              "train_wall_s": wall, "max_wall_s": max_wall_s, "cpu_model": cpu_model(), **extra}
     _write_json(run_dir / RESULT, result)
     return result
 
@@ -253,14 +329,14 @@ def unique_runs(runs: list[RunSpec]) -> list[RunSpec]:
 
 
 def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict[str, Any]:
-    """Prepare vocabularies, then train every unfinished run on ``jobs`` processes (default: all cores).
+    """Prepare vocabularies, then train every unfinished run on ``jobs`` workers (default: half the cores).
 
     Returns counts (``total``, ``skipped``, ``ran``, ``failed``) and ``seconds``.
     """
     from sas_ros.experiments.grid import TASKS  # noqa: PLC0415
 
     start = time.perf_counter()
-    jobs = jobs or os.cpu_count() or 1
+    jobs = jobs or max(1, (os.cpu_count() or 1) // 2)  # a pipelined run holds two cores
     tasks = {**TASKS, **{r.task.name: r.task for r in runs}}
     todo_all = unique_runs(runs)
     for vocab in {r.vocab.name: r.vocab for r in todo_all if r.vocab is not None}.values():

@@ -7,6 +7,8 @@ Examples::
     experiments run --out /tmp/q --quick             # smoke test: tiny budgets, one seed
     experiments run --out results --only main --only 'pointmaze-large*' --jobs 2
     experiments report --out results                 # tables, figures and README.md from finished runs
+    experiments plan --grid paper                    # estimated CPU-hours per row, from rates measured here
+    experiments status --grid paper                  # finished, running and remaining runs, CPU-hours left
 
 Runs go under ``<out>/runs/<run_id>/`` (checkpoints, progress.csv, positions; not for git); a run
 with a ``result.json`` is skipped, an interrupted one resumes from its checkpoint.
@@ -22,23 +24,33 @@ from pathlib import Path
 
 from sas_ros.errors import SasError
 
+GRID_CHOICES = ("reduced", "full", "paper")
+GRID_HELP = ("reduced: PointMaze-Medium/Large x 3 seeds + studies; full: all tasks x 5 seeds; "
+             "paper: AntMaze at the paper's scale with equal-compute baselines")
+
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="experiments", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="train every unfinished run of the grid, then write the report")
     run.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: results)")
-    run.add_argument("--grid", choices=("reduced", "full"), default="reduced",
-                     help="reduced: PointMaze-Medium/Large x 3 seeds + studies; full: all tasks x 5 seeds")
+    run.add_argument("--grid", choices=GRID_CHOICES, default="reduced", help=GRID_HELP)
     run.add_argument("--quick", action="store_true", help="tiny budgets, one seed (the smoke test)")
-    run.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    run.add_argument("--jobs", type=int, default=None,
+                     help="runs at once (default: half the cores: a pipelined run holds two)")
     run.add_argument("--only", action="append", default=None,
                      help="keep runs whose group/task/method/run id matches (fnmatch; repeatable)")
     run.add_argument("--no-report", action="store_true", help="only train")
     rep = sub.add_parser("report", help="tables, figures and README.md from the finished runs")
     rep.add_argument("--out", type=Path, default=Path("results"))
-    rep.add_argument("--grid", choices=("reduced", "full"), default="reduced")
+    rep.add_argument("--grid", choices=GRID_CHOICES, default="reduced")
     rep.add_argument("--quick", action="store_true")
+    for name, text in (("plan", "each row's estimated CPU-hours on this machine (a short calibration first)"),
+                       ("status", "finished, running and remaining runs, and the CPU-hours left")):
+        cmd = sub.add_parser(name, help=text)
+        cmd.add_argument("--out", type=Path, default=Path("results"))
+        cmd.add_argument("--grid", choices=GRID_CHOICES, default="reduced", help=GRID_HELP)
+        cmd.add_argument("--only", action="append", default=None, help="as for run")
     return p
 
 
@@ -46,10 +58,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from sas_ros.experiments.grid import build_grid, select  # noqa: PLC0415
 
-    grid_name = "quick" if args.quick else args.grid
+    grid_name = "quick" if getattr(args, "quick", False) else args.grid
     start = time.perf_counter()
     try:
         grid = build_grid(grid_name)
+        if args.command in ("plan", "status"):
+            from sas_ros.experiments.plan import calibrate, plan_text  # noqa: PLC0415
+
+            runs = select(grid, args.only)
+            print(plan_text(runs, calibrate(runs, args.out), args.out, status=args.command == "status"))
+            return 0
         if args.command == "run":
             from sas_ros.experiments.runner import run_grid  # noqa: PLC0415
 

@@ -1,0 +1,286 @@
+"""What a grid costs on this machine, and where it stands: ``experiments plan`` and ``experiments status``.
+
+The estimates come from rates measured here by a short calibration (simulator steps/s per maze,
+SAC-discrete updates/s per network size, SB3 SAC steps/s at one update per step), cached in
+``<out>/calibration.json`` with the CPU model, and re-measured when the CPU differs. A pipelined run
+holds two cores (actor and learner) and takes the longer of its simulation and its learning; SB3 SAC
+holds one. Evaluations are counted at full episode length, so the estimates lean high.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sas_ros.experiments.grid import TARGET_MEAN_LENGTH, RunSpec
+from sas_ros.machine import cpu_model
+
+CALIBRATION = "calibration.json"
+CALIBRATION_FORMAT = 1
+RUNNING = "running.json"
+"""In a run's folder while a worker trains it: the worker's pid and start time."""
+PIPELINE_OVERHEAD = 1.1
+"""Barriers, replay insertion and logging on top of the longer side of a pipelined run."""
+
+
+# ---------------------------------------------------------------------------------------------
+# Calibration
+# ---------------------------------------------------------------------------------------------
+def _sim_rate(env_id: str, seconds: float) -> float:
+    from sas_ros.sim.mazes import MazeTask, make_env  # noqa: PLC0415
+
+    env = make_env(MazeTask(env_id=env_id, start_cell=None, goal_cell=None))
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    actions = rng.uniform(-1, 1, (4096, *env.action_space.shape)).astype(np.float32)  # type: ignore[misc]
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        _, _, terminated, truncated, _ = env.step(actions[steps % len(actions)])
+        steps += 1
+        if terminated or truncated:
+            env.reset()
+    rate = steps / (time.perf_counter() - start)
+    env.close()
+    return rate
+
+
+def _update_rate(hidden: tuple[int, ...], batch_size: int, obs_dim: int, seconds: float) -> float:
+    import torch  # noqa: PLC0415
+
+    from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete  # noqa: PLC0415
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # as the learner of a pipelined run
+    try:
+        agent = SacDiscrete(obs_dim, 16, SacConfig(hidden=hidden, batch_size=batch_size))
+        buf = ReplayBuffer(obs_dim, 10_000)
+        rng = np.random.default_rng(0)
+        for _ in range(1_000):
+            buf.add(rng.normal(size=obs_dim), int(rng.integers(16)), 0.0, 0.99, rng.normal(size=obs_dim))
+        for _ in range(3):
+            agent.update(buf.sample(batch_size))
+        n, start = 0, time.perf_counter()
+        while time.perf_counter() - start < seconds:
+            agent.update(buf.sample(batch_size))
+            n += 1
+        return n / (time.perf_counter() - start)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _sb3_rate(env_id: str, hidden: tuple[int, ...], steps: int) -> float:
+    import torch  # noqa: PLC0415
+
+    from sas_ros.rl import SacConfig  # noqa: PLC0415
+    from sas_ros.rl.baselines import make_flat_env, make_sb3_sac  # noqa: PLC0415
+    from sas_ros.sim.mazes import MazeTask  # noqa: PLC0415
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        env = make_flat_env(MazeTask(env_id=env_id))
+        model = make_sb3_sac(env, SacConfig(hidden=hidden, learning_starts=100), seed=0)
+        model.learn(total_timesteps=200)  # past learning_starts: every later step makes an update
+        start = time.perf_counter()
+        model.learn(total_timesteps=steps, reset_num_timesteps=False)
+        rate = steps / (time.perf_counter() - start)
+        env.close()
+        return rate
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _needs(runs: list[RunSpec]) -> dict[str, set[Any]]:
+    needs: dict[str, set[Any]] = {"sim": set(), "updates": set(), "sb3": set()}
+    for run in runs:
+        needs["sim"].add(run.task.env_id)
+        if run.method == "sac":
+            needs["sb3"].add((run.task.env_id, run.agent.hidden))
+        else:
+            needs["updates"].add((run.agent.hidden, run.agent.batch_size))
+    return needs
+
+
+def _key(value: Any) -> str:  # noqa: ANN401
+    return json.dumps(value)
+
+
+def calibrate(runs: list[RunSpec], out: Path, *, seconds: float = 2.0, sb3_steps: int = 300,
+              log: Any = print) -> dict[str, Any]:  # noqa: ANN401
+    """Rates for ``runs`` measured on this machine, read from ``out/calibration.json`` where it has them
+    for this CPU; what is missing is measured and added."""
+    path = out / CALIBRATION
+    cal: dict[str, Any] = {}
+    if path.exists():
+        cal = json.loads(path.read_text())
+    if cal.get("format") != CALIBRATION_FORMAT or cal.get("cpu_model") != cpu_model():
+        cal = {"format": CALIBRATION_FORMAT, "cpu_model": cpu_model(), "cores": os.cpu_count(),
+               "sim_steps_per_s": {}, "updates_per_s": {}, "sb3_steps_per_s": {}}
+    needs = _needs(runs)
+    measured = False
+    obs_dims = {}
+    for env_id in sorted(needs["sim"]):
+        if env_id not in cal["sim_steps_per_s"]:
+            log(f"calibrating: {env_id} simulator steps/s ...")
+            cal["sim_steps_per_s"][env_id] = _sim_rate(env_id, seconds)
+            measured = True
+        obs_dims[env_id] = 31 if env_id.startswith("AntMaze_") else 8  # noqa: PLR2004 - the flat task observations
+    for hidden, batch in sorted(needs["updates"]):
+        key = _key([list(hidden), batch])
+        if key not in cal["updates_per_s"]:
+            log(f"calibrating: SAC-discrete {'x'.join(map(str, hidden))} updates/s at batch {batch} ...")
+            cal["updates_per_s"][key] = _update_rate(hidden, batch, max(obs_dims.values(), default=31), seconds)
+            measured = True
+    for env_id, hidden in sorted(needs["sb3"]):
+        key = _key([env_id, list(hidden)])
+        if key not in cal["sb3_steps_per_s"]:
+            log(f"calibrating: SB3 SAC steps/s on {env_id} ...")
+            cal["sb3_steps_per_s"][key] = _sb3_rate(env_id, hidden, sb3_steps)
+            measured = True
+    if measured:
+        cal["measured_at"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+        cal["load_average"] = os.getloadavg()[0]  # rates taken on busy cores come out low
+        out.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(cal, indent=1))
+        tmp.replace(path)
+    return cal
+
+
+# ---------------------------------------------------------------------------------------------
+# Estimates
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Estimate:
+    """One run's expected wall time and the cores it holds."""
+
+    wall_s: float
+    cores: int
+    mean_length: float
+
+    @property
+    def cpu_hours(self) -> float:
+        return self.wall_s * self.cores / 3600.0
+
+
+def mean_length(run: RunSpec, out: Path) -> float:
+    """The run's mean skill length: its vocabulary's where built, else the paper's target (SaS) or 1."""
+    if run.method in ("sac", "sac-discrete"):
+        return 1.0
+    from sas_ros.experiments.runner import vocab_path  # noqa: PLC0415
+
+    stats = vocab_path(out, run.vocab).with_suffix(".stats.json") if run.vocab is not None else None
+    if stats is not None and stats.exists():
+        return float(json.loads(stats.read_text())["length_mean"])
+    return TARGET_MEAN_LENGTH
+
+
+def estimate(run: RunSpec, cal: dict[str, Any], out: Path, runs: list[RunSpec] | None = None) -> Estimate:
+    """Expected wall time of ``run`` from the calibration (an equal-time run: its reference's)."""
+    if run.equal_time_as is not None:
+        ref = next((r for r in runs or [] if r.group == "paper" and r.task.name == run.task.name
+                    and r.method == run.equal_time_as), None)
+        if ref is not None:
+            base = estimate(ref, cal, out)
+            return Estimate(base.wall_s, 1 if run.method == "sac" else 2, 1.0)
+    task = run.task
+    sim = cal["sim_steps_per_s"][task.env_id]
+    episodes = (task.budget // task.eval_every) * task.eval_episodes + (task.final_eval_episodes or task.eval_episodes)
+    eval_s = episodes * task.max_episode_steps / sim
+    if run.method == "sac":
+        rate = cal["sb3_steps_per_s"][_key([task.env_id, list(run.agent.hidden)])]
+        return Estimate(task.budget / rate + eval_s, 1, 1.0)
+    length = mean_length(run, out)
+    updates = task.budget / length * run.agent.updates_per_transition
+    learn_s = updates / cal["updates_per_s"][_key([list(run.agent.hidden), run.agent.batch_size])]
+    return Estimate(max(learn_s, task.budget / sim) * PIPELINE_OVERHEAD + eval_s, 2, length)
+
+
+# ---------------------------------------------------------------------------------------------
+# Where a grid stands
+# ---------------------------------------------------------------------------------------------
+def run_state(run: RunSpec, out: Path) -> tuple[str, int]:
+    """('finished' | 'running' | 'started' | 'remaining', primitive steps done as of the last checkpoint)."""
+    from sas_ros.experiments.runner import result_path, runs_dir  # noqa: PLC0415
+
+    if result_path(out, run).exists():
+        return "finished", run.task.budget
+    folder = runs_dir(out) / run.run_id
+    steps = _progress_step(folder)
+    running = folder / RUNNING
+    if running.exists():
+        try:
+            os.kill(int(json.loads(running.read_text())["pid"]), 0)
+        except (OSError, ValueError, KeyError):
+            pass
+        else:
+            return "running", steps
+    return ("started" if steps else "remaining"), steps
+
+
+def _progress_step(folder: Path) -> int:
+    path = folder / "progress.csv"
+    if not path.exists():
+        return 0
+    lines = path.read_text().splitlines()
+    return int(float(lines[-1].split(",")[0])) if len(lines) > 1 else 0
+
+
+def _hours(seconds: float) -> str:
+    return f"{seconds / 3600:.1f} h" if seconds >= 3600 else f"{seconds / 60:.0f} min"  # noqa: PLR2004
+
+
+def plan_text(runs: list[RunSpec], cal: dict[str, Any], out: Path, *, status: bool = False) -> str:
+    """A row per (group, variant, task, method): seeds, budget, estimated wall per run and CPU-hours; with
+    ``status``, the finished/running/remaining counts and the CPU-hours left."""
+    from sas_ros.experiments.runner import unique_runs  # noqa: PLC0415
+
+    runs = unique_runs(runs)
+    rows: dict[tuple[str, str, str, str], list[RunSpec]] = {}
+    for run in runs:
+        rows.setdefault((run.group, run.variant, run.task.name, run.method), []).append(run)
+    header = ["group", "variant", "task", "method", "seeds", "budget", "mean L", "wall/run", "CPU-h"]
+    if status:
+        header += ["done", "running", "left", "CPU-h left"]
+    lines = [header]
+    total = left_total = 0.0
+    counts = {"finished": 0, "running": 0, "started": 0, "remaining": 0}
+    for (group, variant, task, method), members in rows.items():
+        est = [estimate(r, cal, out, runs) for r in members]
+        cpu_h = sum(e.cpu_hours for e in est)
+        total += cpu_h
+        first = members[0]
+        budget = f"{first.task.budget:,}" if first.equal_time_as is None else f"= {first.equal_time_as} wall"
+        line = [group, variant, task, method, str(len(members)), budget, f"{est[0].mean_length:.1f}",
+                _hours(est[0].wall_s), f"{cpu_h:.1f}"]
+        if status:
+            states = [run_state(r, out) for r in members]
+            left = sum(e.cpu_hours * (1 - min(steps / r.task.budget, 1.0))
+                       for e, r, (_, steps) in zip(est, members, states))
+            left_total += left
+            for state, _ in states:
+                counts[state] += 1
+            line += [str(sum(s == "finished" for s, _ in states)), str(sum(s == "running" for s, _ in states)),
+                     str(sum(s in ("started", "remaining") for s, _ in states)), f"{left:.1f}"]
+        lines.append(line)
+    widths = [max(len(row[i]) for row in lines) for i in range(len(header))]
+    text = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths)).rstrip() for row in lines]
+    text.append(f"total: {len(runs)} runs, {total:.1f} CPU-hours on {cal['cores']} cores "
+                f"(~{_hours(total / max(cal['cores'], 1) * 3600)} wall), rates of {cal['cpu_model']} "
+                f"measured {cal.get('measured_at', '?')}")
+    load = cal.get("load_average")
+    if load is not None and load > 0.5 * cal["cores"]:
+        text.append(f"note: calibrated at load average {load:.1f} on {cal['cores']} cores, so the estimates run "
+                    f"high; delete {CALIBRATION} and plan again on idle cores")
+    if status:
+        text.append(f"finished {counts['finished']}, running {counts['running']}, "
+                    f"remaining {counts['started'] + counts['remaining']} ({counts['started']} with a checkpoint); "
+                    f"{left_total:.1f} CPU-hours left")
+    return "\n".join(text)
+

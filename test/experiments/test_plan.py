@@ -1,0 +1,91 @@
+"""The paper grid, the planner's estimates and `experiments status` (no training: fixed rates)."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sas_ros.data.demos import Demonstrations, Episode
+from sas_ros.experiments.grid import PAPER_AGENT, RunSpec, build_grid
+from sas_ros.experiments.plan import RUNNING, estimate, plan_text, run_state
+from sas_ros.experiments.runner import _vocabulary_of_mean_length, runs_dir
+from sas_ros.skills import VocabConfig
+
+CAL = {"format": 1, "cpu_model": "test CPU", "cores": 2, "measured_at": "now",
+       "sim_steps_per_s": {"AntMaze_UMaze-v5": 2000.0, "AntMaze_Medium-v5": 2000.0, "PointMaze_Large-v3": 8000.0},
+       "updates_per_s": {"[[256, 256, 256, 256], 256]": 50.0, "[[256, 256], 256]": 125.0,
+                         "[[128, 128], 256]": 300.0},
+       "sb3_steps_per_s": {'["AntMaze_UMaze-v5", [256, 256, 256, 256]]': 40.0}}
+
+
+def _run(group: str, method: str, variant: str | None = None) -> RunSpec:
+    return next(r for r in build_grid("paper") if r.group == group and r.method == method
+                and (variant is None or r.variant == variant))
+
+
+def test_the_paper_grid_has_the_issue_rows_with_distinct_ids() -> None:
+    grid = build_grid("paper")
+    assert len({r.run_id for r in grid}) == len(grid)
+    umaze = [r for r in grid if r.group == "paper" and r.task.name == "antmaze-umaze-diverse"]
+    assert {r.method for r in umaze} == {"sas-dist", "sas-freq"} and len(umaze) == 10  # noqa: PLR2004
+    assert all(r.agent == PAPER_AGENT and r.task.budget >= 2_000_000 and r.task.final_eval_episodes == 100
+               for r in umaze)
+    assert PAPER_AGENT.hidden == (256,) * 4 and PAPER_AGENT.updates_per_transition == 1  # noqa: PLR2004
+    assert PAPER_AGENT.target_entropy_scale == -1.0
+    medium = [r for r in grid if r.group == "paper" and r.task.name == "antmaze-medium-diverse"]
+    assert {r.method for r in medium} == {"sas-dist"} and len(medium) >= 3  # noqa: PLR2004
+    baselines = [r for r in grid if r.group == "baselines"]
+    assert {(r.method, r.equal_time_as is not None) for r in baselines} == {
+        ("sac", True), ("sac", False), ("sac-discrete", True), ("sac-discrete", False)}
+    assert all(r.task.budget >= 200_000 for r in baselines)  # noqa: PLR2004
+    # every run that borrows a wall time runs after the runs it borrows it from
+    for run in baselines:
+        if run.equal_time_as:
+            refs = [r for r in grid if r.group == "paper" and r.method == run.equal_time_as
+                    and r.task.name == run.task.name]
+            assert refs and all(r.priority < run.priority for r in refs)
+
+
+def test_estimates_follow_the_rates(tmp_path: Path) -> None:
+    grid = build_grid("paper")
+    sas = estimate(_run("paper", "sas-dist"), CAL, tmp_path)
+    # learner-bound: 2M steps / L 10 = 200k updates at 50/s = 4000 s, x 1.1, plus 20 x 10 + 100 evaluation
+    # episodes of 700 steps at 2000 steps/s
+    assert sas.cores == 2 and sas.wall_s == pytest.approx(4000 * 1.1 + 300 * 700 / 2000)  # noqa: PLR2004
+    fixed = estimate(_run("baselines", "sac", "300k steps"), CAL, tmp_path)
+    assert fixed.cores == 1 and fixed.wall_s == pytest.approx(300_000 / 40 + (10 * 10 + 100) * 700 / 2000)
+    equal = estimate(_run("baselines", "sac-discrete", "equal CPU time"), CAL, tmp_path, grid)
+    assert equal.wall_s == sas.wall_s
+
+
+def test_status_counts_finished_running_and_left(tmp_path: Path) -> None:
+    runs = [r for r in build_grid("paper") if r.group == "agent-size"][:3]
+    done, running, left = runs
+    (runs_dir(tmp_path) / done.run_id).mkdir(parents=True)
+    (runs_dir(tmp_path) / done.run_id / "result.json").write_text("{}")
+    folder = runs_dir(tmp_path) / running.run_id
+    folder.mkdir()
+    (folder / RUNNING).write_text(json.dumps({"pid": os.getpid()}))
+    (folder / "progress.csv").write_text("step,episodes\n100000,3\n")
+    assert run_state(done, tmp_path)[0] == "finished"
+    assert run_state(running, tmp_path) == ("running", 100_000)
+    assert run_state(left, tmp_path) == ("remaining", 0)
+    text = plan_text(runs, CAL, tmp_path, status=True)
+    assert "finished 1, running 1, remaining 1" in text
+    per_run = estimate(left, CAL, tmp_path).cpu_hours
+    assert f"{per_run * 1.5:.1f} CPU-hours left" in text  # half of the running run, all of the remaining one
+
+
+def test_n_max_is_chosen_for_a_mean_length_near_the_target() -> None:
+    rng = np.random.default_rng(0)
+    directions = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    episodes = [Episode(actions=np.repeat(directions[rng.integers(4, size=30)], 6, axis=0)
+                        + rng.normal(0, 0.01, (180, 2)), observations=rng.normal(size=(180, 4))) for _ in range(8)]
+    built, tried = _vocabulary_of_mean_length(Demonstrations(tuple(episodes)), VocabConfig(k=4, n_min=8), 6.0)
+    assert tried and built.config.n_max in tried
+    best = min(tried.values(), key=lambda length: abs(length - 6.0))
+    assert float(built.stats()["length_mean"]) == best
