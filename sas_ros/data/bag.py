@@ -6,6 +6,7 @@ are re-raised as :class:`~sas_ros.errors.BagError` naming the bag.
 
 from __future__ import annotations
 
+import codecs
 import json
 import re
 import struct
@@ -548,6 +549,9 @@ class _open_reader:  # noqa: N801 - used like a function
         if not self.path.exists():
             msg = f"bag not found: {self.path}"
             raise BagError(msg)
+        refusal = _not_a_bag_file(self.path)
+        if refusal is not None:
+            raise BagError(refusal)
         try:
             self.reader = Reader(self.path)
             self.reader.open()
@@ -563,6 +567,49 @@ class _open_reader:  # noqa: N801 - used like a function
 
     def __exit__(self, *exc: object) -> None:
         self.reader.close()
+
+
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+_ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
+_SNIFF_BYTES = 4096
+
+
+def _not_a_bag_file(path: Path) -> str | None:
+    """Why the file ``path`` cannot be read as a bag in one line, or None (a directory, or a storage
+    file: damaged or not, the reader tells)."""
+    if not path.is_file():
+        return None
+    try:
+        with path.open("rb") as f:
+            head = f.read(_SNIFF_BYTES)
+    except OSError as err:
+        return f"cannot read bag {path}: {err.strerror or err}"
+    if path.name.endswith(".zstd") or head.startswith(_ZSTD_MAGIC):
+        if (path.parent / "metadata.yaml").is_file():
+            return (f"{path} is a zstd-compressed storage file of a bag: give the bag directory, {path.parent}, "
+                    "whose metadata.yaml says how to read it")
+        return (f"{path} is a zstd-compressed storage file: give the bag directory it belongs to (with its "
+                "metadata.yaml), or decompress it (zstd -d) and give the .mcap or .db3 file")
+    if head.startswith((_MCAP_MAGIC, _SQLITE_MAGIC)) or (not head and path.suffix in STORAGE_SUFFIXES.values()):
+        return None
+    if path.name == "metadata.yaml":
+        return f"{path} is the metadata of a bag: give its directory, {path.parent}"
+    return (f"{path} is not a bag ({_content_kind(head)}): give a rosbag2 directory (with metadata.yaml) "
+            "or a .mcap or .db3 file")
+
+
+def _content_kind(head: bytes) -> str:
+    """What the first bytes of a file look like, for a message."""
+    if not head:
+        return "an empty file"
+    try:
+        text = codecs.getincrementaldecoder("utf-8")().decode(head, final=False)
+    except UnicodeDecodeError:
+        return "binary data, neither MCAP nor sqlite3"
+    if "\x00" in text:
+        return "binary data, neither MCAP nor sqlite3"
+    return "JSON text" if text.lstrip().startswith(("{", "[")) else "a text file"
 
 
 def _damage_hint(path: Path) -> str:

@@ -150,11 +150,11 @@ class TopicMapping:
 
     def __post_init__(self) -> None:
         if not self.observations:
-            msg = "TopicMapping needs at least one observation field"
+            msg = "at least one observation field is needed (vocab_builder: observation_fields)"
             raise ConfigError(msg)
         for name, value in (("time_gap_s", self.time_gap_s), ("reset_jump", self.reset_jump)):
-            if value is not None and value <= 0:
-                msg = f"TopicMapping.{name} must be > 0, got {value}"
+            if value is not None and not value > 0:
+                msg = f"{name} must be > 0, got {value}"
                 raise ConfigError(msg)
 
     @classmethod
@@ -290,8 +290,9 @@ def load_bag(path: Path | str, mapping: TopicMapping | None = None, *, drop_inva
     if mapping is None:
         if not is_sas_bag(path):
             msg = (
-                f"bag {path} is not in the {BAG_LAYOUT} layout (topics {sorted(available)}); "
-                "pass a TopicMapping naming the action and observation topics"
+                f"bag {path} is not in the {BAG_LAYOUT} layout (topics {sorted(available)}); name its action "
+                "and observation topics: set action_field and observation_fields (vocab_builder parameters; "
+                "in Python, a TopicMapping)"
             )
             raise BagError(msg)
         if _batch_run(available):

@@ -9,10 +9,11 @@ import pytest
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from sas_ros.data.bag import read_messages
+from sas_ros.data.bag import bag_topics, read_messages
 from sas_ros.data.reader import FieldSpec, TopicMapping, load_demonstrations
 from sas_ros.errors import BagError
 
+REPO = Path(__file__).resolve().parents[2]
 CUSTOM = "float64[] torques\nfloat32 gain\nstring note\n"
 
 
@@ -52,6 +53,41 @@ def test_truncated_bare_mcap_is_named(tmp_path: Path) -> None:
     path.write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 64)
     with pytest.raises(BagError, match="truncated or damaged"):
         load_demonstrations(path, TopicMapping(FieldSpec("/a"), (FieldSpec("/b"),)))
+
+
+def test_a_single_compressed_storage_file_is_named_with_the_directory_to_give() -> None:
+    bag = REPO / "bags" / "point_maze_medium_diverse"
+    with pytest.raises(BagError, match=(
+        rf"^{bag}/point_maze_medium_diverse.mcap.zstd is a zstd-compressed storage file of a bag: give the bag "
+        rf"directory, {bag}, whose metadata.yaml says how to read it$")):
+        load_demonstrations(bag / "point_maze_medium_diverse.mcap.zstd")
+    with pytest.raises(BagError, match=rf"^{bag}/metadata.yaml is the metadata of a bag: give its directory, {bag}$"):
+        load_demonstrations(bag / "metadata.yaml")
+
+
+def test_a_lone_compressed_file_is_named_as_such(tmp_path: Path) -> None:
+    path = tmp_path / "run_0.mcap.zstd"
+    path.write_bytes(b"\x28\xb5\x2f\xfd" + b"\x00" * 32)
+    with pytest.raises(BagError, match=r"run_0.mcap.zstd is a zstd-compressed storage file: give the bag directory "
+                                       r"it belongs to .*or decompress it \(zstd -d\)"):
+        load_demonstrations(path)
+
+
+@pytest.mark.parametrize(("name", "content", "kind"), [
+    ("demos.json", b'{"observations": [[0.0]]}', "JSON text"),
+    ("notes.txt", b"recorded on the robot, 3 runs\n", "a text file"),
+    ("blob.bin", bytes(range(256)), "binary data, neither MCAP nor sqlite3"),
+    ("empty.dat", b"", "an empty file"),
+    ("lies.mcap", b"[1, 2, 3]", "JSON text"),
+])
+def test_a_file_that_is_no_bag_is_named_as_not_a_bag(tmp_path: Path, name: str, content: bytes, kind: str) -> None:
+    path = tmp_path / name
+    path.write_bytes(content)
+    expected = (f"{path} is not a bag ({kind}): give a rosbag2 directory (with metadata.yaml) or a .mcap or .db3 file")
+    for read in (load_demonstrations, bag_topics):
+        with pytest.raises(BagError) as refused:
+            read(path)
+        assert str(refused.value) == expected
 
 
 def test_foreign_bare_mcap_with_zstd_chunks(tmp_path: Path) -> None:

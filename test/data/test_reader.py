@@ -469,3 +469,15 @@ def test_npz_errors(tmp_path: Path) -> None:
     (tmp_path / "junk.npz").write_bytes(b"junk")
     with pytest.raises(DemonstrationError, match="corrupt or not .npz"):
         load_demonstrations(tmp_path / "junk.npz")
+
+
+def test_mapping_errors_name_the_vocab_builder_parameters(tmp_path: Path) -> None:
+    with pytest.raises(BagError, match=r"name its action and observation topics: set action_field and "
+                                       r"observation_fields \(vocab_builder parameters; in Python, a TopicMapping\)$"):
+        load_demonstrations(robot_bag(tmp_path))
+    with pytest.raises(ConfigError, match=r"^at least one observation field is needed \(vocab_builder: observation_fields\)$"):
+        TopicMapping(FieldSpec("/a"), ())
+    with pytest.raises(ConfigError, match=r"^time_gap_s must be > 0, got -1.0$"):
+        TopicMapping(FieldSpec("/a"), (FieldSpec("/b"),), time_gap_s=-1.0)
+    with pytest.raises(ConfigError, match=r"^reset_jump must be > 0, got nan$"):
+        TopicMapping(FieldSpec("/a"), (FieldSpec("/b"),), reset_jump=float("nan"))

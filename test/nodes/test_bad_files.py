@@ -29,3 +29,18 @@ def test_every_node_that_reads_a_vocabulary_file_refuses_a_bad_one_in_one_line(
         errors = [line for line in node.log().splitlines() if "error" in line.lower()]
         assert len(errors) == 1 and errors[0].startswith(f"[{node.name}] error: {path}"), node.log()
         assert expected[kind] in errors[0] and "Traceback" not in node.log()
+
+
+def test_vocab_builder_names_what_it_was_given_instead_of_a_bag(tmp_path: Path, log_dir: Path) -> None:
+    bag = Path(__file__).resolve().parents[2] / "bags" / "point_maze_medium_diverse"
+    notes = tmp_path / "demos.json"
+    notes.write_text('{"episodes": []}')
+    given = {"compressed": (bag / "point_maze_medium_diverse.mcap.zstd",
+                            f"is a zstd-compressed storage file of a bag: give the bag directory, {bag}"),
+             "json": (notes, "is not a bag (JSON text): give a rosbag2 directory (with metadata.yaml) or a .mcap")}
+    nodes = [(NodeProcess("vocab_builder", log_dir, name=f"vocab_builder_{kind}", params={"bag": [str(path)]}), path, text)
+             for kind, (path, text) in given.items()]
+    for node, path, text in nodes:
+        assert node.wait(timeout=60) == 2, node.log()
+        errors = [line for line in node.log().splitlines() if "error" in line.lower()]
+        assert len(errors) == 1 and errors[0].startswith(f"[vocab_builder] error: {path} {text}"), node.log()
