@@ -120,7 +120,7 @@ def ensure_vocab(out: Path, vocab: VocabSpec, tasks: dict[str, TaskSpec]) -> Pat
     start = time.perf_counter()
     tried: dict[int, float] = {}
     if vocab.n_max == AUTO_N_MAX:
-        built, tried = _vocabulary_of_mean_length(demos, config, TARGET_MEAN_LENGTH)
+        built, tried = vocabulary_of_mean_length(demos, config, TARGET_MEAN_LENGTH)
     else:
         built = build_vocabulary(demos, config)
     seconds = time.perf_counter() - start
@@ -139,7 +139,7 @@ def ensure_vocab(out: Path, vocab: VocabSpec, tasks: dict[str, TaskSpec]) -> Pat
 N_MAX_CANDIDATES = (32, 64, 128, 256, 512, 1024)
 
 
-def _vocabulary_of_mean_length(demos: Any, config: Any, target: float) -> tuple[Any, dict[int, float]]:  # noqa: ANN401
+def vocabulary_of_mean_length(demos: Any, config: Any, target: float) -> tuple[Any, dict[int, float]]:  # noqa: ANN401
     """The paper's rule for N_max: of :data:`N_MAX_CANDIDATES`, the vocabulary whose mean subword length
     is closest to ``target`` (longer subwords come with larger N_max, so the search stops once past it)."""
     from dataclasses import replace as dc_replace  # noqa: PLC0415

@@ -38,8 +38,7 @@ class TrainConfig:
     """Budget in primitive environment steps."""
     max_wall_s: float | None = None
     """Also stop once training took this many seconds of wall time, resumed runs' time included
-    (an equal-compute budget; the steps reached are reported). None: no limit. The pipelined trainer
-    and SB3 SAC honour it."""
+    (an equal-compute budget; the steps reached are reported). None: no limit."""
     eval_every: int = 10_000
     """Primitive steps between deterministic evaluations (also at the end)."""
     eval_episodes: int = 10
@@ -246,7 +245,8 @@ class DiscreteTrainer:
                     ep_return, ep_len = 0.0, 0
                 else:
                     obs = next_obs
-                final = st["step"] >= cfg.total_steps
+                final = st["step"] >= cfg.total_steps or (
+                    cfg.max_wall_s is not None and self._wall_s(start) >= cfg.max_wall_s)
                 if st["step"] >= st["next_eval"] or final:
                     rows.append(self._evaluate(start, cfg.final_eval_episodes if final else None))
                     while st["next_eval"] <= st["step"]:
@@ -258,6 +258,8 @@ class DiscreteTrainer:
                     last_checkpoint = time.perf_counter()
                     while st["next_checkpoint"] <= st["step"] and cfg.checkpoint_every:
                         st["next_checkpoint"] += cfg.checkpoint_every
+                if final:
+                    break
         finally:
             if bar is not None:
                 bar.close()

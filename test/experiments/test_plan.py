@@ -12,7 +12,7 @@ import pytest
 from sas_ros.data.demos import Demonstrations, Episode
 from sas_ros.experiments.grid import PAPER_AGENT, RunSpec, build_grid
 from sas_ros.experiments.plan import RUNNING, estimate, plan_text, run_state
-from sas_ros.experiments.runner import _vocabulary_of_mean_length, runs_dir
+from sas_ros.experiments.runner import vocabulary_of_mean_length, runs_dir
 from sas_ros.skills import VocabConfig
 
 CAL = {"format": 1, "cpu_model": "test CPU", "cores": 2, "measured_at": "now",
@@ -85,7 +85,7 @@ def test_n_max_is_chosen_for_a_mean_length_near_the_target() -> None:
     directions = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
     episodes = [Episode(actions=np.repeat(directions[rng.integers(4, size=30)], 6, axis=0)
                         + rng.normal(0, 0.01, (180, 2)), observations=rng.normal(size=(180, 4))) for _ in range(8)]
-    built, tried = _vocabulary_of_mean_length(Demonstrations(tuple(episodes)), VocabConfig(k=4, n_min=8), 6.0)
+    built, tried = vocabulary_of_mean_length(Demonstrations(tuple(episodes)), VocabConfig(k=4, n_min=8), 6.0)
     assert tried and built.config.n_max in tried
     best = min(tried.values(), key=lambda length: abs(length - 6.0))
     assert float(built.stats()["length_mean"]) == best
