@@ -12,6 +12,13 @@ arrival). On SIGINT/SIGTERM the bag is flushed and closed with its metadata.yaml
 With ``split_max_bytes`` or ``split_max_duration_s`` the bag is split into several
 storage files (see :class:`~sas_ros.data.bag.BagWriter`). A recording killed before
 it was closed is turned into a valid bag by ``bag_recover``.
+
+Messages lost before they reached the recorder (a queue that overflowed: a publisher faster
+than the recorder) show as gaps in their publisher's sequence numbers
+(:class:`~sas_ros.data.gaps.SequenceGaps`): each is a warning in the log (per topic, at most
+one a second), the closing summary counts them, and the bag's metadata holds them per topic
+(``custom_data`` ``sas_ros``: ``{"recorder": {"message_loss": {topic: {"lost", "gaps",
+"publishers"}}}}``, ``null`` for a topic whose middleware gave no sequence numbers).
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ from rclpy.subscription import MessageInfo, Subscription
 
 from sas_ros.config import run_stamp
 from sas_ros.data.bag import BagWriter
+from sas_ros.data.gaps import SequenceGaps
 from sas_ros.errors import ConfigError, SasError
 from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, run_node
 from sas_ros.nodes.message_types import message_class
@@ -63,6 +71,8 @@ class RecorderParams:
 
 DRAIN_PER_WAKEUP = 2000
 """Messages written per executor wake-up at most (two full 1000-deep topic queues)."""
+LOSS_LOG_PERIOD_S = 1.0
+"""A topic's loss warnings come at most this often; what it lost meanwhile comes in the next one."""
 
 
 class Recorder(Node):
@@ -94,10 +104,15 @@ class Recorder(Node):
         """Topic -> (its subscription, what writes one of its messages to the bag)."""
         self.unrecordable: set[str] = set()
         """Topics whose type could not be loaded (logged once)."""
+        self.gaps: dict[str, SequenceGaps] = {}
+        """Topic -> the messages it lost on the way here."""
+        self.loss_logged: dict[str, tuple[float, int]] = {}
+        """Topic -> (when its last loss warning was logged, the count it gave)."""
         for name, type_name in self.wanted.items():
             if type_name:
                 self._subscribe(name, type_name, latched=False)
         self.create_timer(self.params.discovery_period_s, self._discover)
+        self.create_timer(LOSS_LOG_PERIOD_S, self._log_losses)
         self.get_logger().info(f"recording to {self.path}")
 
     def _discover(self) -> None:
@@ -128,11 +143,16 @@ class Recorder(Node):
         # already replied); send times on one host keep cause before effect. A latched message
         # sent before this subscription existed counts from its arrival instead.
         subscribed_ns = time.time_ns()
+        gaps = self.gaps[topic] = SequenceGaps()
+        add = gaps.add
 
         def write(data: bytes, info: MessageInfo) -> None:
             sent, received = info.get("source_timestamp") or 0, info.get("received_timestamp") or 0
             stamp = received if latched and sent < subscribed_ns else sent
             self.bag.write_raw(topic, stamp or received or time.time_ns(), data)
+            sequence, publisher = info.get("publication_sequence_number"), info.get("publisher_gid")
+            if sequence and publisher and add(publisher["data"], sequence):
+                self._log_loss(topic, gaps)
 
         def on_message(data: bytes, info: MessageInfo) -> None:
             write(data, info)
@@ -147,14 +167,47 @@ class Recorder(Node):
         self.writers[topic] = (subscription, write)
         self.get_logger().info(f"recording {topic} [{type_name}]")
 
+    def _log_losses(self) -> None:
+        for topic, gaps in self.gaps.items():
+            if gaps.lost > self.loss_logged.get(topic, (0.0, 0))[1]:
+                self._log_loss(topic, gaps)
+
+    def _log_loss(self, topic: str, gaps: SequenceGaps) -> None:
+        now = time.monotonic()
+        logged_at, logged = self.loss_logged.get(topic, (-LOSS_LOG_PERIOD_S, 0))
+        if now - logged_at < LOSS_LOG_PERIOD_S:
+            return  # the timer logs it
+        self.loss_logged[topic] = (now, gaps.lost)
+        self.get_logger().warning(
+            f"lost {gaps.lost - logged} message(s) on {topic} before they reached the recorder (gaps in the "
+            f"publisher's sequence numbers): {gaps.lost} lost on it so far, in {gaps.gaps} gap(s)",
+        )
+
+    def message_loss(self) -> dict[str, dict[str, int] | None]:
+        """Per recorded topic: :meth:`SequenceGaps.summary`, or None where no sequence numbers came."""
+        return {
+            topic: gaps.summary() if gaps.publishers else None
+            for topic, gaps in sorted(self.gaps.items()) if self.bag.message_counts.get(topic)
+        }
+
     def close(self) -> None:
         drained = self._drain()
         if drained:
             self.get_logger().info(f"recorded {drained} message(s) still queued at shutdown")
+        loss = self.message_loss()
+        self.bag.set_metadata({"recorder": {"message_loss": loss}})
         self.bag.close()
         counts = ", ".join(f"{t} {n}" for t, n in sorted(self.bag.message_counts.items()))
         files = f" in {self.bag.parts} files" if self.bag.split else ""
         self.get_logger().info(f"closed {self.path}{files}: {counts}")
+        lost = {topic: entry for topic, entry in loss.items() if entry and entry["lost"]}
+        if lost:
+            self.get_logger().warning("messages lost before they reached the recorder: " + ", ".join(
+                f"{topic} {entry['lost']} in {entry['gaps']} gap(s)" for topic, entry in lost.items()))
+        unknown = [topic for topic, entry in loss.items() if entry is None]
+        if unknown:
+            self.get_logger().info(f"no sequence numbers from the middleware on {', '.join(unknown)}: losses there "
+                                   "cannot be told")
 
     def _drain(self, limit: int | None = None) -> int:
         """Write the messages the middleware holds for us that no callback took yet (the rest of a

@@ -65,3 +65,54 @@ def test_sigkilled_recording_is_recovered(tmp_path: Path, log_dir: Path) -> None
     assert len(values) >= 131, f"{len(values)} messages: not even the first 1 MiB chunk\n{summary.format()}"
     assert len(values) < sent  # the chunk in memory died with the process
     assert summary.topics == {"/big": ("std_msgs/msg/Float64MultiArray", len(values))}
+
+
+def test_recorder_reports_the_messages_it_lost_per_topic(tmp_path: Path, log_dir: Path) -> None:
+    """Stopped (SIGSTOP) while a keep-last-1 publisher sends 5000: those that never arrive are reported,
+    as many as the bag lacks, in the log and the bag's metadata; a topic that lost none says 0."""
+    import os
+
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    from sas_ros.data.bag import read_metadata
+
+    bag = tmp_path / "bag"
+    recorder = NodeProcess("recorder", log_dir, params={
+        "output": str(bag), "topics": ["/lossy:std_msgs/msg/Int32", "/steady:std_msgs/msg/Int32"]})
+    sent = 5020
+    with node_processes(recorder), test_node() as node:
+        lossy = node.create_publisher(Int32, "/lossy", QoSProfile(
+            depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE))
+        steady = node.create_publisher(Int32, "/steady", STREAM_QOS)
+        spin_until(node, lambda: lossy.get_subscription_count() > 0 and steady.get_subscription_count() > 0, 30,
+                   "the recorder to subscribe")
+        spin_for(node, 0.5)
+        publish_counter(node, steady, 10)
+        for i in range(10):
+            lossy.publish(Int32(data=i))
+        assert lossy.wait_for_all_acked()
+        os.kill(recorder.process.pid, signal.SIGSTOP)
+        try:
+            for i in range(10, sent - 10):
+                lossy.publish(Int32(data=i))
+        finally:
+            os.kill(recorder.process.pid, signal.SIGCONT)
+        spin_for(node, 0.5)
+        for i in range(sent - 10, sent):
+            lossy.publish(Int32(data=i))
+        assert lossy.wait_for_all_acked()
+        spin_for(node, 1.0)
+        assert recorder.stop() == 0, recorder.log()
+    recorded = [m.message.data for m in read_messages(bag, ["/lossy"])]
+    missing = sent - len(set(recorded))
+    assert recorded[-1] == sent - 1 and missing > 0, f"recorded {len(recorded)} of {sent}: nothing lost to count"
+    assert read_metadata(bag)["recorder"]["message_loss"] == {
+        "/lossy": {"lost": missing, "gaps": read_metadata(bag)["recorder"]["message_loss"]["/lossy"]["gaps"],
+                   "publishers": 1},
+        "/steady": {"lost": 0, "gaps": 0, "publishers": 1},
+    }
+    log = recorder.log()
+    assert f"before they reached the recorder (gaps in the publisher's sequence numbers): {missing} lost on it so " \
+           "far" in log, log  # the timer's line, when it came within a second of another
+    assert f"messages lost before they reached the recorder: /lossy {missing} in" in log, log
+    assert "/steady" not in log.split("messages lost before they reached the recorder: ")[-1], log
