@@ -2,7 +2,7 @@
 
 The estimates come from rates measured here by a short calibration (simulator steps/s per maze,
 SAC-discrete updates/s per network size, SB3 SAC steps/s at one update per step), cached in
-``<out>/calibration.json`` with the CPU model, and re-measured when the CPU differs. A pipelined run
+``<out>/runs/calibration.json`` (working data, as the runs are) with the CPU model, and re-measured when the CPU differs. A pipelined run
 holds two cores (actor and learner) and takes the longer of its simulation and its learning; SB3 SAC
 holds one. Evaluations are counted at full episode length, so the estimates lean high.
 """
@@ -113,9 +113,11 @@ def _key(value: Any) -> str:  # noqa: ANN401
 
 def calibrate(runs: list[RunSpec], out: Path, *, seconds: float = 2.0, sb3_steps: int = 300,
               log: Any = print) -> dict[str, Any]:  # noqa: ANN401
-    """Rates for ``runs`` measured on this machine, read from ``out/calibration.json`` where it has them
-    for this CPU; what is missing is measured and added."""
-    path = out / CALIBRATION
+    """Rates for ``runs`` measured on this machine, read from ``out/runs/calibration.json`` where it has
+    them for this CPU; what is missing is measured and added."""
+    from sas_ros.experiments.runner import runs_dir  # noqa: PLC0415
+
+    path = runs_dir(out) / CALIBRATION
     cal: dict[str, Any] = {}
     if path.exists():
         cal = json.loads(path.read_text())
@@ -146,7 +148,7 @@ def calibrate(runs: list[RunSpec], out: Path, *, seconds: float = 2.0, sb3_steps
     if measured:
         cal["measured_at"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
         cal["load_average"] = os.getloadavg()[0]  # rates taken on busy cores come out low
-        out.mkdir(parents=True, exist_ok=True)
+        path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(".tmp")
         tmp.write_text(json.dumps(cal, indent=1))
         tmp.replace(path)
@@ -277,7 +279,7 @@ def plan_text(runs: list[RunSpec], cal: dict[str, Any], out: Path, *, status: bo
     load = cal.get("load_average")
     if load is not None and load > 0.5 * cal["cores"]:
         text.append(f"note: calibrated at load average {load:.1f} on {cal['cores']} cores, so the estimates run "
-                    f"high; delete {CALIBRATION} and plan again on idle cores")
+                    f"high; delete runs/{CALIBRATION} and plan again on idle cores")
     if status:
         text.append(f"finished {counts['finished']}, running {counts['running']}, "
                     f"remaining {counts['started'] + counts['remaining']} ({counts['started']} with a checkpoint); "
