@@ -275,6 +275,8 @@ class MazeSim:
         self.total_steps = 0
         self.last_action = np.zeros(self.action_dim)
         self.goal = np.zeros(2)
+        self.start_xy = np.zeros(2)
+        """The robot's (x, y) at the episode's start."""
         self.state = None
 
     @property
@@ -289,6 +291,7 @@ class MazeSim:
         self.step_in_episode = 0
         self.last_action = np.zeros(self.action_dim)
         self.goal = np.asarray(obs["desired_goal"], dtype=np.float64)
+        self.start_xy = np.asarray(obs["achieved_goal"], dtype=np.float64)
         self.state = self._state_cls(self.episode, 0, 0.0, False, False, False, flatten_observation(obs))
         return self.state
 
