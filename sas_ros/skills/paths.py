@@ -1,0 +1,110 @@
+"""Where a skill takes the robot in a planar maze: its mean path in the demonstrations, and the
+displacement the vocabulary's ``q`` predicts (ROS-free; for the viewer markers).
+
+The maze tasks' flat observation ends with the achieved goal and the desired goal
+(``sas_ros.sim.mazes``), so the robot's planar position is at :data:`POSITION_DIMS`
+(-4, -3) whatever the robot, PointMaze's ball or AntMaze's torso.
+"""
+
+from __future__ import annotations
+
+import colorsys
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+
+if TYPE_CHECKING:
+    from sas_ros.data.demos import Demonstrations
+    from sas_ros.skills.vocabulary import Skill, Vocabulary
+
+FloatArray = npt.NDArray[np.float64]
+
+POSITION_DIMS = (-4, -3)
+"""Observation dimensions of the robot's (x, y) in the maze tasks' layout: the achieved goal."""
+
+
+def skill_colour(skill_id: int) -> tuple[float, float, float]:
+    """A distinct, stable (r, g, b) in [0, 1] per skill id: hues a golden angle apart.
+
+    >>> skill_colour(0)
+    (0.95, 0.2375, 0.2375)
+    """
+    hue = (skill_id * 0.618033988749895) % 1.0
+    r, g, b = colorsys.hsv_to_rgb(hue, 0.75, 0.95)
+    return (round(r, 4), round(g, 4), round(b, 4))
+
+
+def nearest_primitives(actions: FloatArray, vocab: Vocabulary, scale: FloatArray | None = None) -> npt.NDArray[np.int64]:
+    """The primitive (k-means cluster) of each action: its nearest centroid, distances divided by
+    ``scale`` per dimension (the demonstrations' action std where the vocabulary standardised)."""
+    x = np.asarray(actions, dtype=np.float64)
+    centroids = vocab.centroids
+    if scale is not None:
+        x, centroids = x / scale, centroids / scale
+    # |x - c|² = |x|² - 2 x·c + |c|², without the (steps, k, dims) intermediate
+    distances = (centroids**2).sum(axis=1) - 2.0 * x @ centroids.T
+    return np.argmin(distances, axis=1).astype(np.int64)
+
+
+def mean_skill_paths(
+    vocab: Vocabulary,
+    demos: Demonstrations,
+    dims: tuple[int, int] = POSITION_DIMS,
+) -> list[FloatArray | None]:
+    """Each skill's mean path in the demonstrations: (L + 1, 2) positions relative to its start.
+
+    An occurrence of skill ``i`` is any run of L steps, within one episode, whose actions' nearest
+    primitives are the skill's ``primitive_ids`` (overlapping runs count too), followed by a state
+    of the same episode, its end. ``None`` for a skill with no such run, or every skill when the
+    observation is too short to hold ``dims``.
+    """
+    if demos.obs_dim < max(-d if d < 0 else d + 1 for d in dims):
+        return [None] * len(vocab)
+    actions = demos.all_actions()
+    scale = None
+    if vocab.config.standardize:
+        scale = actions.std(axis=0)
+        scale[scale == 0] = 1.0
+    # Episodes joined with a -1 label between them: no run of real labels crosses a boundary.
+    labels, positions = [], []
+    for episode in demos.episodes:
+        labels += [nearest_primitives(episode.actions, vocab, scale), np.array([-1])]
+        positions += [episode.observations[:, list(dims)], np.zeros((1, 2))]
+    label = np.concatenate(labels)
+    xy = np.concatenate(positions)
+    paths: list[FloatArray | None] = []
+    for skill in vocab.skills:
+        length = skill.length
+        count = len(label) - length
+        if count <= 0:
+            paths.append(None)
+            continue
+        match = label[length:] >= 0  # the state after the run belongs to the same episode
+        for r, primitive in enumerate(skill.primitive_ids):
+            match &= label[r : r + count] == primitive
+        starts = np.flatnonzero(match)
+        if len(starts) == 0:
+            paths.append(None)
+            continue
+        offsets = xy[starts[:, None] + np.arange(length + 1)] - xy[starts][:, None, :]
+        paths.append(offsets.mean(axis=0))
+    return paths
+
+
+def predicted_displacement(skill: Skill, obs_dims: tuple[int, ...], obs_dim: int,
+                           dims: tuple[int, int] = POSITION_DIMS) -> FloatArray | None:
+    """The (dx, dy) a skill's ``q`` predicts over its L steps, or None where ``q`` cannot tell.
+
+    ``q = (1/L) Σ_{r<L} (o_{s+r} − o_s)`` is the mean offset along the skill, its end excluded.
+    Along a path of constant velocity v per step it is v (L − 1) / 2, and the end is L v away:
+    the prediction is ``2 L / (L − 1) · q`` on the position dims. None for a primitive (L = 1:
+    q = 0 says nothing) or where the vocabulary's ``obs_dims`` (of an ``obs_dim``-long
+    observation) leave out a position dim.
+    """
+    length = skill.length
+    wanted = [d % obs_dim for d in dims]
+    if length < 2 or not all(d in obs_dims for d in wanted):  # noqa: PLR2004
+        return None
+    q = skill.q[[obs_dims.index(d) for d in wanted]]
+    return np.asarray(q * (2.0 * length / (length - 1)), dtype=np.float64)
