@@ -33,3 +33,9 @@
     state_batch: true
     # give up waiting for subscribers after this long and start anyway
     wait_timeout_s: 30.0
+    # latched maze/markers (walls, start, goal): sent at the first reset, then at most this often when start or goal moved; 0: off
+    maze_rate_hz: 2.0
+    # the robot's nav_msgs/Odometry on odom at most this often, after a step; 0: off
+    odom_rate_hz: 30.0
+    # the episode's nav_msgs/Path on path at most this often (it keeps every step's position); 0: off
+    path_rate_hz: 0.0

@@ -29,3 +29,5 @@
     tick_phase_after_state: 0.5
     # lockstep: send each skill as one command_batch (sas_ros's sim_bridge; a batch is never preempted); false: a command per step, for other simulators; timer mode: no effect
     lockstep_batch: true
+    # the skill in progress on skill/markers at most this often, as task states arrive; 0: off
+    marker_rate_hz: 10.0

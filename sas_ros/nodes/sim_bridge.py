@@ -8,7 +8,10 @@ state record, the robot's joint states and the sim clock (those two only while
 someone subscribes). In lockstep mode, by default (``state_batch``), the state
 records go out on ``task/state_batch`` instead: the states of one command batch
 (the next episode's first state included) in one message, every other state
-alone; in realtime mode always on ``task/state``.
+alone; in realtime mode always on ``task/state``. For viewers it publishes the latched maze
+(``maze/markers``), the robot's ``odom`` and, optionally, the episode's ``path``, each at most at its
+rate (checked as states go out: never a message per step), and each episode's outcome on
+``task/episode``.
 docs/interfaces.md ("sim_bridge and skill_executor") documents topics, layouts
 and parameters.
 """
@@ -22,6 +25,7 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import PointStamped
+from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
@@ -29,8 +33,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64MultiArray, Int32MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
 
 from sas_ros.data.layout import TASK_STATE_HEADER, LayoutError, TaskState
 from sas_ros.errors import ConfigError
@@ -43,7 +48,10 @@ from sas_ros.nodes.convert import (
     task_state_batch_msg,
     time_msg,
 )
+from sas_ros.nodes.viewer_msgs import maze_markers, odometry_msg, path_msg
 from sas_ros.sim.mazes import MAZE_DEFAULT, MazeSim, MazeTask
+from sas_ros.sim.scene import MazeScene, cell_center, robot_pose
+from sas_ros.skills.paths import POSITION_DIMS
 
 
 @dataclass(frozen=True)
@@ -86,6 +94,17 @@ class SimBridgeParams:
     wait_timeout_s: float = param(
         30.0, "give up waiting for subscribers after this long and start anyway", read_only=True,
     )
+    maze_rate_hz: float = param(
+        2.0, "latched maze/markers (walls, start, goal): sent at the first reset, then at most this often when "
+        "start or goal moved; 0: off", read_only=True,
+    )
+    odom_rate_hz: float = param(
+        30.0, "the robot's nav_msgs/Odometry on odom at most this often, after a step; 0: off", read_only=True,
+    )
+    path_rate_hz: float = param(
+        0.0, "the episode's nav_msgs/Path on path at most this often (it keeps every step's position); 0: off",
+        read_only=True,
+    )
 
     def __post_init__(self) -> None:
         if self.mode not in ("lockstep", "realtime"):
@@ -104,6 +123,10 @@ class SimBridgeParams:
         if self.max_episode_steps < 0:
             msg = f"max_episode_steps must be >= 1, or 0 for the maze's, got {self.max_episode_steps}"
             raise ConfigError(msg)
+        for name in ("maze_rate_hz", "odom_rate_hz", "path_rate_hz"):
+            if getattr(self, name) < 0:
+                msg = f"{name} must be >= 0 (0: off), got {getattr(self, name)}"
+                raise ConfigError(msg)
 
     @property
     def batches_states(self) -> bool:
@@ -124,7 +147,12 @@ class SimBridgeParams:
 
 ENV_SUCCESS_RADIUS = 0.45
 """The goal distance at which gymnasium-robotics mazes pay the sparse reward and terminate."""
+EPISODE_FIELDS = ("episode", "steps", "success", "truncated")
+"""task/episode: one Int32MultiArray per finished episode, one value per field."""
 
+
+def _period_ns(rate_hz: float) -> int | None:
+    return round(1e9 / rate_hz) if rate_hz > 0 else None
 
 
 def _listed(cell: tuple[int, int] | None) -> str:
@@ -144,6 +172,7 @@ class SimBridge(Node):
         self.joint_pub = self.create_publisher(JointState, "joint_states", STREAM_QOS)
         self.goal_pub = self.create_publisher(PointStamped, "task/goal", LATCHED_QOS)
         self.clock_pub = self.create_publisher(Clock, "/clock", STREAM_QOS) if self.params.publish_clock else None
+        self._init_viewer()
         self.create_subscription(Float64MultiArray, "command", self._on_command, STREAM_QOS)
         self.create_subscription(Float64MultiArray, "command_batch", self._on_command_batch, STREAM_QOS)
         self.create_service(Trigger, "task/reset", self._on_reset)
@@ -180,6 +209,30 @@ class SimBridge(Node):
             f"obs dim {self.sim.observation_dim}, action dim {self.sim.action_dim}, dt {self.sim.dt} s, "
             f"success radius {self.params.success_radius}, states on {state_topic}",
         )
+
+    def _init_viewer(self) -> None:
+        """Publishers of the viewer topics, each with its period (None: off) and next due time."""
+        self.episode_pub = self.create_publisher(Int32MultiArray, "task/episode", STREAM_QOS)
+        self.episode_msg = Int32MultiArray()
+        self.episode_msg.layout.dim = [MultiArrayDimension(label=label, size=1, stride=1) for label in EPISODE_FIELDS]
+        self.maze_period = _period_ns(self.params.maze_rate_hz)
+        self.odom_period = _period_ns(self.params.odom_rate_hz)
+        self.path_period = _period_ns(self.params.path_rate_hz)
+        self.maze_pub = self.create_publisher(MarkerArray, "maze/markers", LATCHED_QOS) if self.maze_period else None
+        self.odom_pub = self.create_publisher(Odometry, "odom", STREAM_QOS) if self.odom_period else None
+        self.path_pub = self.create_publisher(Path, "path", STREAM_QOS) if self.path_period else None
+        self.scene = MazeScene.of(self.sim.env) if self.maze_pub is not None else None
+        self.maze_shown: tuple[bytes, bytes] | None = None
+        """(start cell centre, goal) last sent on maze/markers."""
+        self.maze_changed = False
+        """A reset came since maze/markers was last checked: its start or goal may have moved."""
+        self.path_xy: list[np.ndarray] = []
+        """path_rate_hz: the robot's (x, y) at every state of the episode so far."""
+        self.maze_due_ns = self.odom_due_ns = self.path_due_ns = 0
+        self.viewer_due_ns = 0 if (self.maze_pub or self.odom_pub or self.path_pub) else None
+        """The earliest due time of the viewer topics (None: all off), checked at each state."""
+        self.odom_step = -1
+        """sim.total_steps at the last odom message: none again until the sim stepped."""
 
     # --- callbacks --------------------------------------------------------------------------
     def _on_command(self, msg: Float64MultiArray) -> None:
@@ -308,6 +361,8 @@ class SimBridge(Node):
             self.first_step_ns = time.monotonic_ns()
         self._publish()
         if state.done:
+            self.episode_msg.data = [state.episode, state.step, int(state.success), int(state.truncated)]
+            self.episode_pub.publish(self.episode_msg)
             self.episodes_done += 1
             if self.params.auto_reset and self._running():
                 self._reset()
@@ -326,6 +381,10 @@ class SimBridge(Node):
         self.sim.reset()
         self.held_action = np.zeros(self.sim.action_dim)
         self.goal_pub.publish(goal_msg(self.sim.sim_time_ns, self.sim.goal))
+        self.path_xy = []
+        if self.maze_pub is not None:
+            self.maze_changed = True
+            self.viewer_due_ns = min(self.viewer_due_ns, self.maze_due_ns)  # type: ignore[type-var]
         self._publish()
 
     def _check_listeners(self) -> None:
@@ -342,7 +401,12 @@ class SimBridge(Node):
                 joint_state_msg(self.sim.sim_time_ns, joints.names, joints.position, joints.velocity, joints.effort),
             )
         state = self.sim.state
-        self.idle_since_ns = time.monotonic_ns()
+        now = self.idle_since_ns = time.monotonic_ns()
+        if self.viewer_due_ns is not None:
+            if self.path_pub is not None:
+                self.path_xy.append(state.observation[POSITION_DIMS[0] : POSITION_DIMS[1] + 1])
+            if now >= self.viewer_due_ns:
+                self._publish_viewer(now)
         if self.params.batches_states:
             if self.batched_states is not None:
                 self.batched_states.append(state)  # published when the batch is through
@@ -356,6 +420,33 @@ class SimBridge(Node):
             *state.observation.tolist(),
         ]
         self.state_pub.publish(msg)
+
+    def _publish_viewer(self, now: int) -> None:
+        """Whichever viewer topics are due; each at most once per its period of wall time."""
+        stamp = self.sim.sim_time_ns
+        if self.maze_pub is not None and self.maze_changed and now >= self.maze_due_ns:
+            self.maze_changed = False
+            start = cell_center(self.sim.env, self.sim.start_xy)
+            shown = (start.tobytes(), self.sim.goal.tobytes())
+            if shown != self.maze_shown:  # latched: sent again only when start or goal moved
+                assert self.scene is not None
+                self.maze_pub.publish(maze_markers(self.scene, start, self.sim.goal, self.params.success_radius, stamp))
+                self.maze_shown = shown
+                self.maze_due_ns = now + self.maze_period  # type: ignore[operator]
+        if self.odom_pub is not None and now >= self.odom_due_ns and self.sim.total_steps != self.odom_step:
+            self.odom_pub.publish(odometry_msg(stamp, robot_pose(self.sim.env, is_ant=self.sim.task.is_ant)))
+            self.odom_step = self.sim.total_steps
+            self.odom_due_ns = now + self.odom_period  # type: ignore[operator]
+        if self.path_pub is not None and now >= self.path_due_ns:
+            z = robot_pose(self.sim.env, is_ant=self.sim.task.is_ant).position[2]
+            self.path_pub.publish(path_msg(stamp, np.asarray(self.path_xy), float(z)))
+            self.path_due_ns = now + self.path_period  # type: ignore[operator]
+        # A maze already shown waits for a reset to change it (_reset brings the due time back).
+        dues = [due for pub, due in ((self.odom_pub, self.odom_due_ns), (self.path_pub, self.path_due_ns))
+                if pub is not None]
+        if self.maze_pub is not None and self.maze_changed:
+            dues.append(self.maze_due_ns)
+        self.viewer_due_ns = min(dues, default=2**63)
 
     def close(self) -> None:
         if self.first_step_ns is not None:

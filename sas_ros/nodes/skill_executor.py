@@ -5,7 +5,8 @@ forward-command controller convention): remapping ``command`` to
 ``/effort_controller/commands`` drives such a controller. In lockstep mode, by
 default (``lockstep_batch``), each skill goes out as one ``command_batch``
 record instead: the sim steps through it and still reports every state, with
-one DDS round trip per skill instead of one per step. docs/interfaces.md
+one DDS round trip per skill instead of one per step. For viewers it publishes the skill in
+progress on ``skill/markers`` at most ``marker_rate_hz``. docs/interfaces.md
 ("sim_bridge and skill_executor") documents topics, layouts and parameters.
 """
 
@@ -23,13 +24,16 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray, Int32, Int32MultiArray, MultiArrayDimension, String
+from visualization_msgs.msg import MarkerArray
 
 from sas_ros.data.layout import CommandBatch, TaskState
 from sas_ros.errors import ConfigError, SasError
 from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, run_node, subscribe_task_states
 from sas_ros.nodes.convert import command_batch_msg
+from sas_ros.nodes.viewer_msgs import skill_markers, skill_paths_from
 from sas_ros.process import TIME_SLICE_US_RANGE, GcPauses, request_time_slice_for_process
 from sas_ros.skills import Vocabulary
+from sas_ros.skills.paths import POSITION_DIMS, predicted_displacement
 from sas_ros.tick_phase import MoveBudget, tick_phase
 
 STATUS_FIELDS = ("skill", "steps_executed", "length", "interrupted")
@@ -92,6 +96,10 @@ class SkillExecutorParams:
         True, "lockstep: send each skill as one command_batch (sas_ros's sim_bridge; a batch is never preempted); "
         "false: a command per step, for other simulators; timer mode: no effect", read_only=True,
     )
+    marker_rate_hz: float = param(
+        10.0, "the skill in progress on skill/markers at most this often, as task states arrive; 0: off",
+        read_only=True,
+    )
 
     def __post_init__(self) -> None:
         choices = {"mode": ("lockstep", "timer"), "on_new_skill": ("preempt", "queue"), "watchdog_action": ("zero", "hold")}
@@ -117,6 +125,9 @@ class SkillExecutorParams:
             raise ConfigError(msg)
         if self.command_min > self.command_max:
             msg = f"command_min {self.command_min} > command_max {self.command_max}"
+            raise ConfigError(msg)
+        if self.marker_rate_hz < 0:
+            msg = f"marker_rate_hz must be >= 0 (0: off), got {self.marker_rate_hz}"
             raise ConfigError(msg)
 
     @property
@@ -163,7 +174,8 @@ class SkillExecutor(Node):
             # A simulator that takes only per-step commands would never step: say where they go.
             self.get_logger().info("lockstep: each skill goes out as one command_batch (lockstep_batch; "
                                    "false: a command per step on command)")
-        subscribe_task_states(self, self._on_state)
+        self._init_marker()
+        subscribe_task_states(self, self._on_state if self.marker_pub is None else self._on_state_and_marker)
         if self.params.vocabulary_file:
             self._set_vocabulary(Vocabulary.load(self.params.vocabulary_file))  # SkillVocabError names a bad file
         self.running: _Running | None = None
@@ -210,6 +222,23 @@ class SkillExecutor(Node):
                 self.sim_time_seen = self.get_clock().now().nanoseconds
                 steady = Clock(clock_type=ClockType.STEADY_TIME)
                 self.create_timer(self.params.sim_time_check_s, self._on_sim_time_check, clock=steady)
+
+    def _init_marker(self) -> None:
+        """marker_rate_hz: the skill/markers publisher, and where each skill is predicted to go."""
+        self.marker_pub = None
+        self.marker_period_ns = round(1e9 / self.params.marker_rate_hz) if self.params.marker_rate_hz else 0
+        self.marker_due_ns = 0
+        self.skill_origin: np.ndarray | None = None
+        """The observation in which the running skill started."""
+        self.predicted: dict[int, np.ndarray | None] = {}
+        """Skill id -> (n, 2) predicted path from its start, for the vocabulary in use."""
+        self.demo_paths: dict[int, np.ndarray] = {}
+        """The mean paths vocab_builder publishes beside /skill_vocabulary (its vocabulary only)."""
+        if not self.marker_period_ns:
+            return
+        self.marker_pub = self.create_publisher(MarkerArray, "skill/markers", STREAM_QOS)
+        if not self.params.vocabulary_file:
+            self.create_subscription(MarkerArray, "/skill_vocabulary/markers", self._on_vocabulary_markers, LATCHED_QOS)
 
     def _raise_priority(self, priority: int) -> None:
         """Run this (the spinning) thread under SCHED_FIFO, as ros2_control's controller manager does."""
@@ -261,6 +290,7 @@ class SkillExecutor(Node):
     def _set_vocabulary(self, vocab: Vocabulary) -> None:
         self.vocab = vocab
         self.batch_msgs.clear()
+        self.predicted.clear()
         if self.skill_sub is None:
             # Subscribed only now that ids mean something: a policy waiting for its subscribers
             # then makes no choice this executor would have to drop. Created after task/state,
@@ -279,6 +309,10 @@ class SkillExecutor(Node):
             self._set_vocabulary(Vocabulary.from_json(msg.data))
         except SasError as err:
             self.get_logger().error(f"ignored /skill_vocabulary: {err}")
+
+    def _on_vocabulary_markers(self, msg: MarkerArray) -> None:
+        self.demo_paths = skill_paths_from(msg)
+        self.predicted.clear()
 
     def _on_skill_id(self, msg: Int32) -> None:
         skill = int(msg.data)
@@ -342,6 +376,32 @@ class SkillExecutor(Node):
             self._send_next()
         elif (state.episode, state.step) == running.issued_at:
             self._publish(running.actions[running.sent - 1])  # the state was repeated: our command was lost
+
+    def _on_state_and_marker(self, state: TaskState) -> None:
+        self._on_state(state)
+        now = time.monotonic_ns()
+        if now >= self.marker_due_ns and self.running is not None and self.skill_origin is not None:
+            self.marker_due_ns = now + self.marker_period_ns
+            self._publish_marker()
+
+    def _publish_marker(self) -> None:
+        """The running skill's id, step and predicted path from where it started (skill/markers)."""
+        running, origin = self.running, self.skill_origin
+        assert running is not None and origin is not None and self.marker_pub is not None
+        if running.skill not in self.predicted:
+            self.predicted[running.skill] = self._prediction(running.skill, len(origin))
+        position = np.array([origin[POSITION_DIMS[0]], origin[POSITION_DIMS[1]], 0.0])
+        self.marker_pub.publish(skill_markers(self.get_clock().now().nanoseconds, running.skill, running.sent,
+                                              len(running.actions), position, self.predicted[running.skill]))
+
+    def _prediction(self, skill: int, obs_dim: int) -> np.ndarray | None:
+        """vocab_builder's mean path of the skill in the demonstrations where it published one for
+        this vocabulary, else the straight displacement the skill's q predicts (or None)."""
+        assert self.vocab is not None
+        if self.demo_paths and len(self.demo_paths) <= len(self.vocab) and skill in self.demo_paths:
+            return self.demo_paths[skill]
+        displacement = predicted_displacement(self.vocab.skills[skill], self.vocab.obs_dims, obs_dim)
+        return None if displacement is None else np.stack([np.zeros(2), displacement])
 
     def _batch_out(self, running: _Running, state: TaskState) -> bool:
         """Lockstep batch: count the steps ``state`` reports; whether the batch is still out after it."""
@@ -451,6 +511,7 @@ class SkillExecutor(Node):
             self.get_logger().error(f"queued skill {skill} dropped: the vocabulary now has {len(self.vocab)} skills")
             return
         self.running = _Running(skill, self.vocab.skills[skill].actions, batch=self.params.sends_batches)
+        self.skill_origin = None if self.latest is None else self.latest.observation
         ready = self.latest is not None and not self.latest.done
         if self.params.mode == "lockstep" and ready:
             self._send_next()

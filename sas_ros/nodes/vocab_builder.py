@@ -3,7 +3,8 @@
 ``ros2 run sas_ros vocab_builder --ros-args -p bag:=bags/point_maze_medium_diverse -p method:=freq``
 The vocabulary is published on ``/skill_vocabulary`` (std_msgs/String, JSON,
 transient local, like robot_description) and kept there until shutdown unless
-``exit_after_write`` is set.
+``exit_after_write`` is set; beside it, latched on ``/skill_vocabulary/markers``, each skill's mean
+path in the demonstrations (visualization_msgs/MarkerArray, coloured by skill id).
 """
 
 from __future__ import annotations
@@ -15,11 +16,14 @@ from pathlib import Path
 from rclpy.node import Node
 from rclpy.task import Future
 from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
 
 from sas_ros.data.reader import FieldSpec, TopicMapping, load_demonstrations
 from sas_ros.errors import ConfigError
 from sas_ros.nodes.common import LATCHED_QOS, declare_params, param, run_node
+from sas_ros.nodes.viewer_msgs import vocabulary_markers
 from sas_ros.skills import VocabConfig, build_vocabulary
+from sas_ros.skills.paths import mean_skill_paths
 
 
 @dataclass(frozen=True)
@@ -111,6 +115,13 @@ class VocabBuilder(Node):
             f"{stats['method']} vocabulary: {stats['n_skills']} skills, length {stats['length_mean']:.2f} ± "
             f"{stats['length_std']:.2f} (max {stats['length_max']}), k={stats['k']}; {stages}; wrote {path}",
         )
+        started = time.perf_counter()
+        paths = mean_skill_paths(vocab, demos)
+        log.info(f"skill paths: {sum(p is not None for p in paths)} of {len(paths)} skills seen in the "
+                 f"demonstrations ({time.perf_counter() - started:.2f} s)")
+        # Before the vocabulary: an executor that draws a skill's path has it when the first skill comes.
+        self.markers_publisher = self.create_publisher(MarkerArray, "/skill_vocabulary/markers", LATCHED_QOS)
+        self.markers_publisher.publish(vocabulary_markers(paths))
         self.publisher = self.create_publisher(String, "/skill_vocabulary", LATCHED_QOS)
         self.publisher.publish(String(data=vocab.to_json()))
         self.finished: Future | None = None

@@ -215,6 +215,53 @@ def test_an_antmaze_bridge_takes_the_mazes_cells_and_d4rls_observation(log_dir) 
     assert "cells [3, 1] -> [1, 1], 700 steps per episode, obs dim 31," in bridge.log()
 
 
+def test_viewer_topics_come_at_their_rates_and_the_maze_is_latched(log_dir) -> None:  # noqa: ANN001
+    """odom and path at most at their rates whatever the step rate, task/episode once per episode,
+    and maze/markers (the maze map's walls) for a subscriber that joins late."""
+    from nav_msgs.msg import Odometry, Path
+    from std_msgs.msg import Int32MultiArray
+    from visualization_msgs.msg import MarkerArray
+
+    from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS
+
+    params = {"max_episode_steps": 20, "wait_for_subscribers": 1, "state_batch": False, "odom_rate_hz": 20.0,
+              "path_rate_hz": 5.0}
+    bridge = NodeProcess("sim_bridge", log_dir, params=params)
+    got: dict[str, list] = {"odom": [], "path": [], "episode": [], "maze": []}
+    with test_node() as node, node_processes(bridge):
+        for topic, kind, key in (("odom", Odometry, "odom"), ("path", Path, "path"),
+                                 ("task/episode", Int32MultiArray, "episode")):
+            node.create_subscription(kind, topic, lambda m, key=key: got[key].append((time.monotonic(), m)), STREAM_QOS)
+        ctl = Controller(node)
+        ctl.wait_first()
+        started = time.monotonic()
+        for _ in range(50):  # 2.5 episodes, as fast as the round trips go
+            ctl.step([1.0, 1.0])
+        spin_for(node, 0.2)
+        seconds = time.monotonic() - started
+        node.create_subscription(MarkerArray, "maze/markers", lambda m: got["maze"].append(m), LATCHED_QOS)
+        spin_until(node, lambda: got["maze"], 10.0, "the latched maze/markers")
+    assert [list(m.data) for _, m in got["episode"]] == [[0, 20, 0, 1], [1, 20, 0, 1]]
+    for key, rate in (("odom", 20.0), ("path", 5.0)):
+        stamps = [t for t, _ in got[key]]
+        assert 1 <= len(stamps) <= seconds * rate + 2, (key, len(stamps), seconds)
+        assert all(b - a > 0.5 / rate for a, b in zip(stamps, stamps[1:])), key  # DDS may bunch two a little
+    for _, odom in got["odom"]:  # the pose of a state at its sim time (a reset shares its episode end's)
+        assert (odom.header.frame_id, odom.child_frame_id) == ("map", "base_link")
+        steps = round((odom.header.stamp.sec * 1e9 + odom.header.stamp.nanosec) / 1e7)  # dt 0.01 s
+        xy = [odom.pose.pose.position.x, odom.pose.pose.position.y]
+        at = [s.observation[-4:-2] for s in ctl.states if 20 * s.episode + s.step == steps]
+        assert any(np.allclose(xy, a, atol=1e-12) for a in at), (steps, xy, at)
+    assert len(got["path"][-1][1].poses) <= 21
+    env = make_env(MazeTask())
+    maze = env.unwrapped.maze
+    expected = sorted(tuple(maze.cell_rowcol_to_xy(np.array([r, c])).round(6)) for r, row in enumerate(maze.maze_map)
+                      for c, wall in enumerate(row) if wall == 1)
+    env.close()
+    walls = {m.ns: m for m in got["maze"][-1].markers}["walls"]
+    assert sorted((round(p.x, 6), round(p.y, 6)) for p in walls.points) == expected
+
+
 @pytest.mark.parametrize(("params", "message"), [
     ({"start_cell": [0, 0]}, "start_cell [0, 0] is a wall or outside the PointMaze_Medium-v3 maze"),
     ({"mode": "fast"}, "mode must be 'lockstep' or 'realtime', got 'fast'"),

@@ -140,6 +140,34 @@ def test_every_skill_streams_exactly_its_actions(log_dir, vocab_file) -> None:  
         assert bridge.alive() and executor.alive()
 
 
+def test_the_skill_in_progress_is_a_marker_from_where_it_started(log_dir, vocab_file) -> None:  # noqa: ANN001
+    """skill/markers: the running skill's id and step, and the straight displacement its q predicts
+    (a vocabulary file: no builder's mean paths) drawn from the position it started at."""
+    from visualization_msgs.msg import MarkerArray
+
+    from sas_ros.nodes.common import STREAM_QOS
+    from sas_ros.skills.paths import predicted_displacement
+
+    vocab = Vocabulary.load(vocab_file)
+    a = int(np.argmax([s.length for s in vocab.skills]))
+    markers: list = []
+    with test_node() as node, node_processes(*_graph(log_dir, vocab_file, {"marker_rate_hz": 1000.0})):
+        node.create_subscription(MarkerArray, "skill/markers", markers.append, STREAM_QOS)
+        policy = Policy(node)
+        policy.ready()
+        start = policy.states[-1].observation
+        policy.run(a)
+        spin_until(node, lambda: markers, 5.0, "a skill marker")
+    by_ns = {m.ns: m for m in markers[-1].markers}
+    label, line = by_ns["skill_label"], by_ns["skill_path"]
+    skill, progress = re.fullmatch(r"skill (\d+) (\d+/\d+)", label.text).groups()
+    assert int(skill) == a and progress.endswith(f"/{vocab.skills[a].length}")
+    assert (label.pose.position.x, label.pose.position.y) == tuple(start[-4:-2])
+    end = start[-4:-2] + predicted_displacement(vocab.skills[a], vocab.obs_dims, len(start))
+    np.testing.assert_allclose([(p.x, p.y) for p in line.points], [start[-4:-2], end])
+    assert line.header.frame_id == "map"
+
+
 @pytest.mark.parametrize("on_new_skill", ["preempt", "queue"])
 def test_a_new_id_mid_skill_preempts_or_queues(log_dir, vocab_file, on_new_skill) -> None:  # noqa: ANN001
     skills = _skills(vocab_file)
