@@ -25,6 +25,13 @@ bringup:
           - /transitions:std_msgs/msg/Float64MultiArray
           - /task/goal            # latched: typed by discovery, recorded with its durability
           - /skill_vocabulary     # latched
+          # what config/foxglove_layout.json shows (docs/interfaces.md, "Viewer topics")
+          - /task/episode:std_msgs/msg/Int32MultiArray
+          - /odom:nav_msgs/msg/Odometry
+          - /path:nav_msgs/msg/Path  # sim_bridge path_rate_hz > 0 only
+          - /skill/markers:visualization_msgs/msg/MarkerArray
+          - /maze/markers               # latched
+          - /skill_vocabulary/markers   # latched
     - executable: vocab_builder
       params_file: vocab_builder.yaml
       parameters:

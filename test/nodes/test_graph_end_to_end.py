@@ -1,4 +1,5 @@
-"""The whole graph through bringup: separate processes over DDS, recorded to a bag."""
+"""The whole graph through bringup: separate processes over DDS, recorded to a bag, and the bag as a
+viewer sees it (config/foxglove_layout.json, drawn with matplotlib)."""
 
 from __future__ import annotations
 
@@ -15,12 +16,24 @@ from sas_ros.data.bag import bag_topics, read_messages
 from sas_ros.data.demos import Demonstrations
 from sas_ros.data.reader import load_demonstrations, read_task_states
 from sas_ros.data.run_summary import summarize_run
+from sas_ros.data.viewer import POSE_RGB, VIEWER_TOPICS, WALL_RGB, layout_topics, load_layout, read_viewer_topics, render
 from sas_ros.rl import SacDiscrete
 from sas_ros.ros_env import apply_network_defaults
+from sas_ros.sim.mazes import MazeTask, make_env
 from sas_ros.skills import Vocabulary
 
 REPO = Path(__file__).resolve().parents[2]
 CONFIG = REPO / "config"
+LAYOUT = CONFIG / "foxglove_layout.json"
+DOCS_PICTURE = REPO / "docs" / "viewer.png"
+"""The README's picture: written by test_a_recorded_run_draws_the_maze_and_the_path with SAS_ROS_UPDATE_DOCS=1."""
+
+
+def bringup_viewer_topics() -> list[str]:
+    """The recorder entries of config/bringup.yaml that config/foxglove_layout.json's topics need."""
+    graph = yaml.safe_load((CONFIG / "bringup.yaml").read_text())
+    (recorder,) = (n for n in graph["bringup"]["nodes"] if n["executable"] == "recorder")
+    return [t for t in recorder["parameters"]["topics"] if t.partition(":")[0] in VIEWER_TOPICS]
 
 
 def small_graph(tmp_path: Path, *, batch: bool = False) -> Path:
@@ -46,6 +59,7 @@ def small_graph(tmp_path: Path, *, batch: bool = False) -> Path:
                         "/skill_status:std_msgs/msg/Int32MultiArray",
                         "/transitions:std_msgs/msg/Float64MultiArray",
                         "/skill_vocabulary",
+                        *(bringup_viewer_topics() if batch else []),
                     ],
                 ),
                 node(
@@ -64,7 +78,8 @@ def small_graph(tmp_path: Path, *, batch: bool = False) -> Path:
                     publish_period_s=0.5,
                     checkpoint=str(tmp_path / "learner.ckpt"),
                 ),
-                node("sim_bridge", max_episode_steps=100, wait_for_subscribers=3, state_batch=batch),
+                node("sim_bridge", max_episode_steps=100, wait_for_subscribers=3, state_batch=batch,
+                     path_rate_hz=2.0 if batch else 0.0),
                 node("skill_executor", lockstep_batch=batch),
                 node("policy", progress_period_episodes=1, wait_for_subscribers=2, wait_for_transition_subscribers=2,
                      updates_per_decision=2.0, pace_after_decisions=16),  # paced as config/bringup.yaml
@@ -152,11 +167,18 @@ def test_graph_runs_learns_and_records(tmp_path: Path) -> None:
     assert agent.num_updates >= 2 * (decisions - 1 - 16)
 
 
+@pytest.fixture(scope="module")
+def batch_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
+    """The bag folder and output of one run of the batch-mode graph (shared: it takes ~25 s)."""
+    tmp_path = tmp_path_factory.mktemp("batch_run")
+    return tmp_path, run_graph(small_graph(tmp_path, batch=True), duration_s=15)
+
+
 @pytest.mark.slow
-def test_a_batch_mode_run_reads_back_as_demonstrations(tmp_path: Path) -> None:
+def test_a_batch_mode_run_reads_back_as_demonstrations(batch_run: tuple[Path, str]) -> None:
     """lockstep_batch + state_batch, recorded as /command_batch and /task/state_batch: the bag reads
     back by episode and step, every executed step once, each action with the state it was sent in."""
-    output = run_graph(small_graph(tmp_path, batch=True), duration_s=15)
+    tmp_path, output = batch_run
     counts = {topic: n for topic, (_, n) in bag_topics(tmp_path / "bag").items()}
     assert counts.get("/command_batch", 0) > 0 and counts.get("/task/state_batch", 0) > 0, counts
     assert "/command" not in counts and "/task/state" not in counts
@@ -170,3 +192,71 @@ def test_a_batch_mode_run_reads_back_as_demonstrations(tmp_path: Path) -> None:
     assert_paired_with_the_states_sent_in(tmp_path / "bag", demos)
     # Each status waits for the next command_batch (or 5 ms): none is lost, not even at the shutdown.
     assert 0 <= counts["/skill_id"] - counts["/skill_status"] <= 1
+
+
+def test_the_demo_records_every_topic_of_the_foxglove_layout() -> None:
+    named = layout_topics(load_layout(LAYOUT))
+    assert named == set(VIEWER_TOPICS)
+    recorded = {t.partition(":")[0] for t in bringup_viewer_topics()} | {"/skill_id"}
+    assert named <= recorded
+
+
+@pytest.mark.slow
+def test_every_topic_of_the_foxglove_layout_is_in_a_recorded_run(batch_run: tuple[Path, str]) -> None:
+    topics = bag_topics(batch_run[0] / "bag")
+    for topic in sorted(layout_topics(load_layout(LAYOUT))):
+        assert topic in topics, f"{topic} not recorded: {sorted(topics)}"
+        msgtype, count = topics[topic]
+        assert (msgtype, count > 0) == (VIEWER_TOPICS[topic], True), topic
+    # The skill in progress follows the mean path vocab_builder published for its vocabulary.
+    (vocab_msg,) = (m.message for m in read_messages(batch_run[0] / "bag", ["/skill_vocabulary/markers"]))
+    mean = {m.id: [(p.x, p.y) for p in m.points] for m in vocab_msg.markers if m.ns == "skill_path"}
+    followed = []
+    for item in read_messages(batch_run[0] / "bag", ["/skill/markers"]):
+        by_ns = {m.ns: m for m in item.message.markers}
+        skill = int(by_ns["skill_label"].text.split()[1])
+        points = np.array([(p.x, p.y) for p in by_ns["skill_path"].points])
+        if skill in mean and len(points):
+            followed.append(points.shape == np.shape(mean[skill]) and np.allclose(points - points[0], mean[skill]))
+    # (the first ones may come before the mean paths reached the executor: then q's straight line)
+    assert followed and all(followed[followed.index(True):]), followed
+
+
+@pytest.mark.slow
+def test_a_recorded_run_draws_the_maze_and_the_path(batch_run: tuple[Path, str], tmp_path: Path) -> None:
+    """The bag's maze, poses and path read back with rosbags and drawn: the walls where the maze's
+    own cell map has them, every pose and path point in a free cell, and the pixels to match."""
+    import matplotlib.pyplot as plt
+
+    rec = read_viewer_topics(batch_run[0] / "bag")
+    env = make_env(MazeTask())
+    maze = env.unwrapped.maze
+    env.close()
+    grid = np.asarray(maze.maze_map)
+    walls = {tuple(np.round(maze.cell_rowcol_to_xy(rc), 6)) for rc in np.argwhere(grid == 1)}
+    free = [maze.cell_rowcol_to_xy(rc) for rc in np.argwhere(grid != 1)]
+    assert {tuple(np.round(c[:2], 6)) for c in rec.wall_centers} == walls
+    assert len(rec.poses) > 3 and rec.path is not None and len(rec.path) > 1
+    for xy in (*rec.poses, *rec.path):
+        row, col = maze.cell_xy_to_rowcol(xy)
+        assert grid[row, col] != 1, f"{xy} is in the wall cell {row, col}"
+    assert rec.goal_xy is not None and tuple(maze.cell_xy_to_rowcol(rec.goal_xy)) == MazeTask().goal_cell
+
+    png = tmp_path / "viewer.png"
+    extent = render(rec, png)
+    image = plt.imread(png)[:, :, :3]
+    assert image.shape[:2] == (extent.height, extent.width) == (grid.shape[0] * 40, grid.shape[1] * 40)
+
+    def colour_at(xy: np.ndarray) -> np.ndarray:
+        return image[extent.pixel(xy)]
+
+    for xy in walls:
+        np.testing.assert_allclose(colour_at(np.array(xy)), WALL_RGB, atol=0.01, err_msg=f"wall at {xy}")
+    for xy in free:
+        assert not np.allclose(colour_at(xy), WALL_RGB, atol=0.05), f"free cell at {xy} drawn as a wall"
+    for xy in rec.poses:  # a dot of ~4 pixels: its centre may fall between pixels
+        row, col = extent.pixel(xy)
+        around = image[max(row - 1, 0) : row + 2, max(col - 1, 0) : col + 2].reshape(-1, 3)
+        assert np.abs(around - POSE_RGB).max(axis=1).min() < 0.05, f"no pose drawn at {xy}"
+    if os.environ.get("SAS_ROS_UPDATE_DOCS"):
+        DOCS_PICTURE.write_bytes(png.read_bytes())
