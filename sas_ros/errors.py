@@ -23,9 +23,5 @@ class SkillVocabError(SasError, ValueError):
     """A skill vocabulary is malformed, of the wrong version, or unusable."""
 
 
-class NotFittedError(SasError, RuntimeError):
-    """A model is used before it was trained or loaded."""
-
-
 class CheckpointError(SasError):
     """A checkpoint or weight blob is malformed or incompatible."""

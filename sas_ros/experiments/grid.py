@@ -16,9 +16,6 @@ from sas_ros.errors import ConfigError
 METHODS = ("sas-dist", "sas-freq", "sac-discrete", "sac")
 """SaS with the distance / frequency criterion, SAC-discrete on the k-means primitives, SB3 SAC."""
 
-GROUPS = ("main", "ablation", "demos", "transfer", "budget")
-
-
 @dataclass(frozen=True)
 class TaskSpec:
     """One sparse maze task and the budget every method gets on it."""

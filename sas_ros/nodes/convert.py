@@ -16,7 +16,6 @@ from sas_ros.data.layout import (
     Fields,
     SkillTransition,
     TaskState,
-    fields_of,
     pack_state_batch,
     unpack_state_batch,
 )
@@ -40,12 +39,6 @@ def to_float64_array(data: FloatArray, fields: Fields) -> Float64MultiArray:
 
 def fields_from(msg: Float64MultiArray) -> tuple[FloatArray, Fields]:
     return np.asarray(msg.data, dtype=np.float64), [(d.label, int(d.size)) for d in msg.layout.dim]
-
-
-def action_msg(action: FloatArray) -> Float64MultiArray:
-    """A forward-command-controller style command (``layout.dim`` = [("action", A)])."""
-    data, fields = fields_of({"action": action})
-    return to_float64_array(data, fields)
 
 
 def action_from(msg: Float64MultiArray) -> FloatArray:
@@ -79,10 +72,6 @@ def task_states_from(msg: Float64MultiArray) -> list[TaskState]:
 
 def transition_msg(transition: SkillTransition) -> Float64MultiArray:
     return to_float64_array(*transition.pack())
-
-
-def transition_from(msg: Float64MultiArray) -> SkillTransition:
-    return SkillTransition.unpack(*fields_from(msg))
 
 
 def joint_state_msg(

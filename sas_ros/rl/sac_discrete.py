@@ -167,12 +167,6 @@ class SacConfig:
 # ---------------------------------------------------------------------------------------------
 # Networks
 # ---------------------------------------------------------------------------------------------
-def _uniform(gen: torch.Generator, shape: tuple[int, ...], fan_in: int) -> nn.Parameter:
-    # nn.Linear's default init (kaiming_uniform with a=√5 gives this bound), from an explicit generator.
-    bound = 1.0 / math.sqrt(fan_in)
-    return nn.Parameter((torch.rand(shape, generator=gen) * 2.0 - 1.0) * bound)
-
-
 _COMPUTE_FLAT = ("compute_flat", 0, 0)
 
 
