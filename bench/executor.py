@@ -19,7 +19,10 @@ headless only, about 2 minutes). The last line printed is one JSON object. Every
    own ``task/state``): ``lockstep_command_batch_steps_per_s``; and the per-step protocol, a command
    and a state per primitive step (``lockstep_batch: false`` too, as for another simulator):
    ``lockstep_per_step_steps_per_s``. For each, the CPU time each node process used per
-   primitive step over the window (``*_cpu_us_per_step``). The ``skill_status`` monitor in this
+   primitive step over the window (``*_cpu_us_per_step``). The monitor also subscribes to the viewer
+   topics (``odom``, ``maze/markers``, ``skill/markers``, as a recorder would), which every variant
+   publishes at their default rates but ``lockstep_no_viewer`` (their rates 0, off):
+   ``lockstep_no_viewer_over_lockstep``. The ``skill_status`` monitor in this
    process spins in the EventsExecutor, as the nodes do (``--monitor-executor single`` for the
    figures before 2026-12-13 06:00: a SingleThreadedExecutor monitor took ~10 % off the graph).
 2. Real time: ``sim_bridge`` in ``realtime`` mode (physics at 100 Hz holding the last command) and
@@ -168,6 +171,7 @@ LOCKSTEP_VARIANTS: dict[str, tuple[dict[str, bool], dict[str, bool], dict[str, t
     "lockstep_pinned": ({}, {}, PINNED_CPUS),
     "lockstep_command_batch": ({}, {"state_batch": False}, {}),
     "lockstep_per_step": ({"lockstep_batch": False}, {"state_batch": False}, {}),
+    "lockstep_no_viewer": ({"marker_rate_hz": 0.0}, {"maze_rate_hz": 0.0, "odom_rate_hz": 0.0}, {}),
 }
 """Result key prefix: (skill_executor parameters, sim_bridge parameters, CPUs per node) on top of the defaults
 (since 2026-12-17 11:54 UTC lockstep_batch and state_batch; the keys before: ``lockstep`` was the per-step
@@ -177,10 +181,12 @@ protocol, now ``lockstep_per_step``, and ``lockstep_state_batch`` the batched on
 def lockstep(vocab_path: Path, log_dir: Path, window_s: float, warmup_s: float = 5.0, *,
              variant: str = "lockstep", monitor_executor: str = "events") -> dict[str, float]:
     import psutil
+    from nav_msgs.msg import Odometry
     from std_msgs.msg import Int32MultiArray
+    from visualization_msgs.msg import MarkerArray
 
     from ros_harness import NodeProcess, node_processes, spin_for, spin_until, test_node
-    from sas_ros.nodes.common import STREAM_QOS
+    from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS
 
     executor, bridge, cpus = LOCKSTEP_VARIANTS[variant]
     tag = variant.removeprefix("lockstep")
@@ -189,6 +195,10 @@ def lockstep(vocab_path: Path, log_dir: Path, window_s: float, warmup_s: float =
         node.create_subscription(
             Int32MultiArray, "skill_status", lambda m: statuses.append((time.monotonic(), int(m.data[1]))), STREAM_QOS,
         )
+        viewer: list[float] = []  # delivered as to a recorder: the viewer topics' cost counts
+        for kind, topic, qos in ((Odometry, "odom", STREAM_QOS), (MarkerArray, "maze/markers", LATCHED_QOS),
+                                 (MarkerArray, "skill/markers", STREAM_QOS)):
+            node.create_subscription(kind, topic, lambda _m: viewer.append(time.monotonic()), qos)
         vocab = str(vocab_path)
         with node_processes(
             NodeProcess("sim_bridge", log_dir, params={"wait_for_subscribers": 2, **bridge}, name=f"sim_bridge{tag}",
@@ -210,8 +220,10 @@ def lockstep(vocab_path: Path, log_dir: Path, window_s: float, warmup_s: float =
                 assert proc.alive(), proc.log()
         steps = sum(n for t, n in statuses if t0 <= t < t1)
         skills = sum(1 for t, _ in statuses if t0 <= t < t1)
+        viewer_msgs = sum(1 for t in viewer if t0 <= t < t1)
     cpu = {proc.executable: round((b - a) / max(steps, 1) * 1e6, 1) for proc, a, b in zip(procs, cpu0, cpu1, strict=True)}
-    return {"steps_per_s": steps / (t1 - t0), "skills_per_s": skills / (t1 - t0), "cpu_us_per_step": cpu}
+    return {"steps_per_s": steps / (t1 - t0), "skills_per_s": skills / (t1 - t0), "cpu_us_per_step": cpu,
+            "viewer_msgs_per_s": viewer_msgs / (t1 - t0)}
 
 
 RING_SIZE = 3
@@ -600,6 +612,7 @@ def main() -> None:
             if name != "lockstep" and "lockstep_steps_per_s" in result:
                 result[f"{name}_over_lockstep"] = round(lock["steps_per_s"] / result["lockstep_steps_per_s"], 2)  # type: ignore[operator]
             result[f"{name}_cpu_us_per_step"] = lock["cpu_us_per_step"]
+            result[f"{name}_viewer_msgs_per_s"] = round(lock["viewer_msgs_per_s"], 1)
         result["headless_steps_per_s"] = round(float(np.median([h["steps_per_s"] for h in heads])))
         result["headless_runs_steps_per_s"] = [round(h["steps_per_s"]) for h in heads]
         if not args.skip_rt:
