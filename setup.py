@@ -30,7 +30,7 @@ TOOLS = {
 DATA_FILES = [
     ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
     (f"share/{PACKAGE}", ["package.xml"]),
-    (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
+    (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml") + glob("config/*.json"))),
 ]
 # colcon puts console scripts in lib/<pkg> through setup.cfg; a wheel (pip
 # install, editable or not) always puts them in bin/, so wheels also carry

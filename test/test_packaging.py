@@ -23,7 +23,7 @@ def check_layout(prefix: Path) -> None:
         assert os.access(path, os.X_OK), f"{path} is not executable"
     assert (prefix / "share" / "ament_index" / "resource_index" / "packages" / "sas_ros").is_file()
     assert (prefix / "share" / "sas_ros" / "package.xml").is_file()
-    for config in (REPO / "config").glob("*.yaml"):
+    for config in [*(REPO / "config").glob("*.yaml"), *(REPO / "config").glob("*.json")]:
         assert (prefix / "share" / "sas_ros" / "config" / config.name).is_file(), f"{config.name} not installed"
     # sas_ros/ros_env.py points Fast DDS at the profile next to itself
     assert list(prefix.glob("lib/python3*/site-packages/sas_ros/fastdds_discovery.xml")), "discovery profile not installed"
