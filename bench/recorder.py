@@ -24,7 +24,8 @@ Three processes over DDS, all with the stream QoS (reliable, volatile, keep last
 
 Per trial: published, the rate achieved, and the messages the recorder and the anchor lost (indexes
 that never arrived). A configuration's highest loss-free rate is the highest achieved rate of its
-trials before the first one that lost a message (``publisher_limited``: none lost, even unpaced). The
+trials before the first one that lost a message (``..._none_lost``: no trial lost any, so the limit
+lies above what was tried: with ``max`` in the ladder, above what the publisher reaches). The
 recorder's own count of what it lost (the bag's metadata, from gaps in the publishers' sequence
 numbers) is set against what the bag lacks, per topic. ``--rate R --duration S`` runs one trial of one
 topic instead (the sustained 1 kHz x 60 s check).
@@ -220,7 +221,7 @@ def _last_json(process: subprocess.Popen[str], role: str, timeout: float, log_di
 
 def loss_free(trials: list[dict[str, object]], who: str) -> tuple[float | None, bool]:
     """The highest achieved rate before the first trial in which ``who`` lost a message, and whether
-    no trial lost one (then the publisher, not ``who``, set the limit)."""
+    no trial lost one (then the limit lies above the rates tried)."""
     best = None
     for trial in trials:
         if trial[f"{who}_lost"]:
@@ -319,11 +320,11 @@ def main() -> None:  # noqa: PLR0915 - one benchmark, read top to bottom
     configurations = {}
     for n in sorted({int(t["topics"]) for t in plan}):
         mine = [t for t in trials if t["topics"] == n]
-        recorder_best, recorder_unlimited = loss_free(mine, "recorder")
-        anchor_best, anchor_unlimited = loss_free(mine, "anchor")
+        recorder_best, recorder_none_lost = loss_free(mine, "recorder")
+        anchor_best, anchor_none_lost = loss_free(mine, "anchor")
         configurations[f"{n}_topic{'s' if n > 1 else ''}"] = {
-            "recorder_loss_free_hz": recorder_best, "recorder_publisher_limited": recorder_unlimited,
-            "anchor_loss_free_hz": anchor_best, "anchor_publisher_limited": anchor_unlimited,
+            "recorder_loss_free_hz": recorder_best, "recorder_none_lost": recorder_none_lost,
+            "anchor_loss_free_hz": anchor_best, "anchor_none_lost": anchor_none_lost,
         }
     reported_lost = {t: (entry or {}).get("lost") for t, entry in reported.items()}
     result.update({
@@ -346,7 +347,7 @@ def main() -> None:  # noqa: PLR0915 - one benchmark, read top to bottom
             flush=True,
         )
     for name, conf in configurations.items():
-        limit = " (publisher-limited)" if conf["recorder_publisher_limited"] else ""
+        limit = " (none lost: the limit is above the rates tried)" if conf["recorder_none_lost"] else ""
         print(f"{name}: recorder loss-free up to {conf['recorder_loss_free_hz']} msg/s{limit}, anchor up to "  # noqa: T201
               f"{conf['anchor_loss_free_hz']} msg/s", flush=True)
     print(f"recorder reported {result['recorder_reported_lost']} lost; the bag lacks {result['bag_lacks']}",  # noqa: T201
