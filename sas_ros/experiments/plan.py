@@ -227,6 +227,14 @@ def run_state(run: RunSpec, out: Path) -> tuple[str, int]:
 
 
 def _progress_step(folder: Path) -> int:
+    """Steps as of the last checkpoint (the pipelined trainer's checkpoint.json), else of the last
+    evaluation."""
+    summary = folder / "checkpoint.json"
+    if summary.exists():
+        try:
+            return int(json.loads(summary.read_text())["step"])
+        except (ValueError, KeyError, TypeError):
+            pass
     path = folder / "progress.csv"
     if not path.exists():
         return 0

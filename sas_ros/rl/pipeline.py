@@ -23,6 +23,7 @@ actions are uniformly random while fewer than ``learning_starts`` transitions ar
 
 from __future__ import annotations
 
+import json
 import multiprocessing as mp
 import os
 import time
@@ -602,6 +603,11 @@ class PipelineTrainer:
         self.state["wall_s"] = self._wall_s(start)
         snap = self.actor.call("snapshot")
         self.agent.save(self.checkpoint_path, replay=self.buffer, extra={"trainer": dict(self.state), "actor": snap})
+        # where the run stands, readable without loading the checkpoint (experiments status)
+        summary = {k: self.state[k] for k in ("step", "episodes", "wall_s")}
+        tmp = self.checkpoint_path.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps({**summary, "updates": self.agent.num_updates, "transitions": self.buffer.added}))
+        tmp.replace(self.checkpoint_path.with_suffix(".json"))
 
     def close(self) -> None:
         self.logger.close()

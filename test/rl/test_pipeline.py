@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -164,3 +165,4 @@ def test_a_wall_time_budget_ends_the_run_with_a_final_evaluation(tmp_path: Path)
     assert 0 < trainer.state["step"] < cfg.total_steps
     assert rows[-1]["step"] == trainer.state["step"] and rows[-1]["wall_s"] >= 1.5  # noqa: PLR2004
     assert (tmp_path / "checkpoint.pt").exists()
+    assert json.loads((tmp_path / "checkpoint.json").read_text())["step"] == trainer.state["step"]
