@@ -1,14 +1,17 @@
 """Learning benchmark (issue 6, item 6): update rate, env-steps/s with learning, decision latency.
 
-Run: ``.venv/bin/python bench/learning.py`` (about 1.5 minutes on 2 cores). All figures come from one
-run on one machine; rates are medians over interleaved rounds so that background load hits both
-sides of each comparison alike. The last line printed is one JSON object.
+Run: ``.venv/bin/python bench/learning.py`` (1-2 minutes on 2 cores; every measurement is a time
+window, so a slow or loaded CPU does not stretch the run past ~3 minutes). All figures come from
+one run on one machine; rates are medians over interleaved rounds so that background load hits both
+sides of each comparison alike. The last line printed is one JSON object, with the CPU model.
 
 1. SAC-discrete updates/s, 4×256 MLPs, batch 256: ``sas_ros.rl.SacDiscrete`` against a plain PyTorch
    implementation written the obvious way (one ``nn.Sequential`` per critic and target, autograd,
    ``torch.optim.Adam`` defaults, a second no-grad critic pass for the actor loss, Polyak by loop).
    Also both in bfloat16: ``SacConfig(matmul_dtype="bfloat16")`` against the plain one under
-   ``torch.autocast(dtype=bfloat16)`` (AMX on Sapphire Rapids).
+   ``torch.autocast(dtype=bfloat16)`` (AMX on Sapphire Rapids). Only on a CPU with native bfloat16
+   (``amx_bf16`` or ``avx512_bf16``): elsewhere torch emulates it ~10-40x slower, the bfloat16 keys
+   are null and ``"bf16"`` says why.
 2. Headless env-steps/s including learning on sparse PointMaze-Medium: SaS (skills of 8–16 steps,
    one update per skill) against SB3 SAC (one update per primitive step), same network size.
 3. Policy decision latency at batch 1 (``SkillPolicy.act``, deterministic), p50/p99.
@@ -24,6 +27,7 @@ import statistics
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -31,17 +35,29 @@ import torch
 from torch import nn
 from torch.nn import functional as F  # noqa: N812
 
-from host import machine  # bench/host.py, next to this file
+from host import cpu_model, machine  # bench/host.py, next to this file
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from sas_ros.rl.replay import Batch  # noqa: E402
 from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete, SkillEnv, SkillPolicy, smdp_return  # noqa: E402
 from sas_ros.rl.baselines import make_flat_env, make_sb3_sac  # noqa: E402
+from sas_ros.rl.sac_discrete import NATIVE_BF16_CPU_FLAGS, bfloat16_emulated  # noqa: E402
 from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options  # noqa: E402
 
 OBS_DIM = 8
 N_SKILLS = 64
+UPDATE_KEYS = ("updates_per_s", "plain_updates_per_s", "bf16_updates_per_s", "plain_bf16_updates_per_s",
+               "updates_per_s_max", "plain_updates_per_s_max", "bf16_updates_per_s_max",
+               "plain_bf16_updates_per_s_max", "speedup", "speedup_bf16", "bf16_over_plain_fp32")
+
+
+def bf16_skip_reason(cpuinfo: str | None = None) -> str | None:
+    """Why the bfloat16 rows are skipped on this CPU (``cpuinfo``: /proc/cpuinfo's text, read when
+    None), or None where it has native bfloat16."""
+    if bfloat16_emulated("cpu", cpuinfo):
+        return f"skipped: emulated on this CPU (no {'/'.join(NATIVE_BF16_CPU_FLAGS)})"
+    return None
 
 
 # ------------------------------------------------------------------ the plain reference implementation
@@ -113,39 +129,48 @@ class PlainSacDiscrete:
 
 
 # ------------------------------------------------------------------ 1. updates/s
-def bench_updates(rounds: int, per_round: int) -> dict[str, float]:
-    """float32 (the headline) and bfloat16 matmuls, each against the plain implementation in the same precision."""
+def bench_updates(rounds: int, window_s: float, *, bf16: bool) -> dict[str, float | None]:
+    """float32 (the headline) and, with ``bf16``, bfloat16 matmuls, each against the plain implementation
+    in the same precision: each variant updates for ``window_s`` per round."""
     cfg = SacConfig()
     rng = np.random.default_rng(0)
     buf = ReplayBuffer(OBS_DIM, 100_000, seed=0)
     for _ in range(20_000):
         buf.add(rng.normal(size=OBS_DIM), int(rng.integers(N_SKILLS)), float(rng.random() < 0.01),
                 0.99 ** int(rng.integers(1, 16)), rng.normal(size=OBS_DIM))
-    bf16 = dataclasses.replace(cfg, matmul_dtype="bfloat16")
     variants: dict[str, Callable[[Batch], object]] = {
         "updates_per_s": SacDiscrete(OBS_DIM, N_SKILLS, cfg, seed=0).update,
         "plain_updates_per_s": _unpacked(PlainSacDiscrete(OBS_DIM, N_SKILLS, cfg).update),
-        "bf16_updates_per_s": SacDiscrete(OBS_DIM, N_SKILLS, bf16, seed=0).update,
-        "plain_bf16_updates_per_s": _unpacked(PlainSacDiscrete(OBS_DIM, N_SKILLS, cfg, autocast_bf16=True).update),
     }
+    if bf16:
+        variants |= {
+            "bf16_updates_per_s": SacDiscrete(OBS_DIM, N_SKILLS, dataclasses.replace(cfg, matmul_dtype="bfloat16"),
+                                              seed=0).update,
+            "plain_bf16_updates_per_s": _unpacked(PlainSacDiscrete(OBS_DIM, N_SKILLS, cfg, autocast_bf16=True).update),
+        }
     torch.manual_seed(0)
-    batches = [buf.sample(cfg.batch_size) for _ in range(per_round)]
-    for update in variants.values():  # warm-up
+    batches = [buf.sample(cfg.batch_size) for _ in range(64)]
+    for update in variants.values():  # warm-up: 10 updates or one window, so a slow CPU is not held up here
+        t = time.perf_counter()
         for b in batches[:10]:
             update(b)
+            if time.perf_counter() - t >= window_s:
+                break
     rates: dict[str, list[float]] = {name: [] for name in variants}
     for _ in range(rounds):  # interleaved, so background load hits every variant alike
         for name, update in variants.items():
-            t = time.perf_counter()
-            for b in batches:
-                update(b)
-            rates[name].append(per_round / (time.perf_counter() - t))
+            n, t = 0, time.perf_counter()
+            while (elapsed := time.perf_counter() - t) < window_s:
+                update(batches[n % len(batches)])
+                n += 1
+            rates[name].append(n / elapsed)
     out = {name: statistics.median(r) for name, r in rates.items()}
     out |= {f"{name.removesuffix('_per_s')}_per_s_max": max(r) for name, r in rates.items()}
     out["speedup"] = out["updates_per_s"] / out["plain_updates_per_s"]
-    out["speedup_bf16"] = out["bf16_updates_per_s"] / out["plain_bf16_updates_per_s"]
-    out["bf16_over_plain_fp32"] = out["bf16_updates_per_s"] / out["plain_updates_per_s"]
-    return out
+    if bf16:
+        out["speedup_bf16"] = out["bf16_updates_per_s"] / out["plain_bf16_updates_per_s"]
+        out["bf16_over_plain_fp32"] = out["bf16_updates_per_s"] / out["plain_updates_per_s"]
+    return {key: out.get(key) for key in UPDATE_KEYS}  # the bfloat16 keys stay, null, where skipped
 
 
 def _unpacked(update: Callable[..., object]) -> Callable[[Batch], object]:
@@ -158,7 +183,8 @@ def _bench_skills(rng: np.random.Generator) -> list[np.ndarray]:
     return [np.repeat(directions[rng.integers(8, size=2)], rng.integers(4, 9), axis=0) for _ in range(N_SKILLS)]
 
 
-def bench_sas_env_steps(steps: int, learning_starts: int) -> dict[str, float]:
+def bench_sas_env_steps(window_s: float, learning_starts: int) -> dict[str, float]:
+    """SaS's env-steps/s over ``window_s`` of learning (the random-skill fill before it is not timed)."""
     task = MazeTask()  # sparse PointMaze-Medium
     cfg = SacConfig(learning_starts=learning_starts, buffer_size=100_000)
     env = SkillEnv(make_env(task), _bench_skills(np.random.default_rng(0)), obs_fn=flatten_observation)
@@ -168,7 +194,7 @@ def bench_sas_env_steps(steps: int, learning_starts: int) -> dict[str, float]:
     obs, _ = env.reset(seed=0, options=opts)
     done_steps, t0, timed_from = 0, 0.0, None
     rng = np.random.default_rng(1)
-    while done_steps < steps:
+    while timed_from is None or time.perf_counter() - t0 < window_s:
         if len(buf) >= learning_starts and timed_from is None:
             timed_from, t0 = done_steps, time.perf_counter()  # time the learning phase only
         skill = int(rng.integers(N_SKILLS)) if len(buf) < learning_starts else int(agent.predict(obs))
@@ -180,20 +206,31 @@ def bench_sas_env_steps(steps: int, learning_starts: int) -> dict[str, float]:
             agent.update(buf.sample(cfg.batch_size))
         obs = env.reset(options=opts)[0] if term or trunc else nobs
     elapsed = time.perf_counter() - t0
-    assert timed_from is not None  # noqa: S101
     env.close()
     return {"sas_env_steps_per_s": (done_steps - timed_from) / elapsed, "sas_updates": float(agent.num_updates),
             "sas_mean_skill_length": float(np.mean([len(s) for s in env.skills]))}
 
 
-def bench_sb3_env_steps(steps: int, learning_starts: int) -> dict[str, float]:
+def bench_sb3_env_steps(window_s: float, learning_starts: int) -> dict[str, float]:
+    """SB3 SAC's env-steps/s over ``window_s`` of learning (one update per env step)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class StopAfter(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.start = time.perf_counter()
+
+        def _on_step(self) -> bool:
+            return time.perf_counter() - self.start < window_s
+
     task = MazeTask()
     cfg = SacConfig(learning_starts=learning_starts, buffer_size=100_000)
     model = make_sb3_sac(make_flat_env(task), cfg, seed=0)
-    model.learn(total_timesteps=learning_starts + 50)  # fill and warm up, not timed
-    t = time.perf_counter()
-    model.learn(total_timesteps=steps, reset_num_timesteps=False)
-    return {"sb3_sac_env_steps_per_s": steps / (time.perf_counter() - t)}
+    model.learn(total_timesteps=learning_starts + 10)  # fill and warm up, not timed
+    before, t = model.num_timesteps, time.perf_counter()
+    # total_timesteps only caps the window: the callback ends it
+    model.learn(total_timesteps=10_000_000, reset_num_timesteps=False, callback=StopAfter())
+    return {"sb3_sac_env_steps_per_s": (model.num_timesteps - before) / (time.perf_counter() - t)}
 
 
 # ------------------------------------------------------------------ 3. decision latency
@@ -212,28 +249,60 @@ def bench_decision(n: int) -> dict[str, float]:
             "decision_p99_ms": float(np.percentile(times, 99) * 1e3)}
 
 
+@dataclass(frozen=True)
+class Section:
+    """One benchmark of the run: ``run(quick)`` measures and returns its keys of the last line."""
+
+    title: str
+    run: Callable[[bool], dict[str, object]]
+
+
+def _updates(quick: bool) -> dict[str, object]:
+    return bench_updates(rounds=3 if quick else 7, window_s=0.3 if quick else 1.5, bf16=bf16_skip_reason() is None)
+
+
+def _sas_vs_sb3(quick: bool) -> dict[str, object]:
+    out: dict[str, object] = bench_sas_env_steps(window_s=3 if quick else 20, learning_starts=256)
+    print("SB3 SAC env-steps/s ...", file=sys.stderr)
+    out |= bench_sb3_env_steps(window_s=3 if quick else 20, learning_starts=256)
+    out["sas_vs_sb3"] = out["sas_env_steps_per_s"] / out["sb3_sac_env_steps_per_s"]  # type: ignore[operator]
+    return out
+
+
+def _decision(quick: bool) -> dict[str, object]:
+    return bench_decision(2_000 if quick else 20_000)
+
+
+# Run in this order; each is time-bounded so that the whole run stays within ~3 minutes on any CPU.
+SECTIONS = (
+    Section("updates/s", _updates),
+    Section("env-steps/s: SaS, then SB3 SAC", _sas_vs_sb3),
+    Section("decision latency", _decision),
+)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--threads", type=int, default=2, help="torch CPU threads (default 2)")
     parser.add_argument("--quick", action="store_true", help="short run for smoke-testing the script")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    q = args.quick
+    t_start = time.perf_counter()
     result: dict[str, object] = {
-        "date": time.strftime("%Y-%m-%d", time.gmtime()), "machine": machine(),
+        "date": time.strftime("%Y-%m-%d", time.gmtime()), "machine": machine(), "cpu_model": cpu_model(),
         "torch_threads": args.threads,
         "torch": torch.__version__, "loadavg_1m_at_start": os.getloadavg()[0],
+        "bf16": bf16_skip_reason() or "native",
     }
-    print("updates/s ...", file=sys.stderr)
-    result.update(bench_updates(rounds=3 if q else 7, per_round=20 if q else 60))
-    print("SaS env-steps/s ...", file=sys.stderr)
-    result.update(bench_sas_env_steps(steps=5_000 if q else 30_000, learning_starts=256))
-    print("SB3 SAC env-steps/s ...", file=sys.stderr)
-    result.update(bench_sb3_env_steps(steps=200 if q else 1_500, learning_starts=256))
-    result["sas_vs_sb3"] = result["sas_env_steps_per_s"] / result["sb3_sac_env_steps_per_s"]  # type: ignore[operator]
-    print("decision latency ...", file=sys.stderr)
-    result.update(bench_decision(2_000 if q else 20_000))
+    section_s: dict[str, float] = {}
+    for section in SECTIONS:
+        print(f"{section.title} ...", file=sys.stderr)
+        t = time.perf_counter()
+        result.update(section.run(args.quick))
+        section_s[section.title] = round(time.perf_counter() - t, 1)
     result["loadavg_1m_at_end"] = os.getloadavg()[0]
+    result["section_s"] = section_s
+    result["wall_s"] = time.perf_counter() - t_start
     for key, value in result.items():
         print(f"{key:28s} {value:.3f}" if isinstance(value, float) else f"{key:28s} {value}")
     print(json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in result.items()}))
