@@ -15,6 +15,11 @@ sides of each comparison alike. The last line printed is one JSON object, with t
 2. Headless env-steps/s including learning on sparse PointMaze-Medium: SaS (skills of 8–16 steps,
    one update per skill) against SB3 SAC (one update per primitive step), same network size.
 3. Policy decision latency at batch 1 (``SkillPolicy.act``, deterministic), p50/p99.
+4. Headless SaS env-steps/s including learning on sparse AntMaze-UMaze at the paper's update ratio (one
+   update per decision, batch 256, replay 1M): the pipelined loop (``sas_ros.rl.pipeline``, simulator and
+   learner on the two cores) with 2 × 256 and 4 × 256 against the serial trainer (``--loop serial``) with
+   the authors' 4 × 256 (``sas_antmaze_env_steps_per_s`` is the first, ``sas_antmaze_speedup`` its ratio to
+   the serial one).
 """
 
 from __future__ import annotations
@@ -233,6 +238,59 @@ def bench_sb3_env_steps(window_s: float, learning_starts: int) -> dict[str, floa
     return {"sb3_sac_env_steps_per_s": (model.num_timesteps - before) / (time.perf_counter() - t)}
 
 
+# ------------------------------------------------------------------ 4. AntMaze: the pipelined loop against the serial one
+ANTMAZE_LOOPS = (("serial", (256, 256, 256, 256)), ("pipeline", (256, 256)), ("pipeline", (256, 256, 256, 256)))
+"""The current trainer as ``train --loop serial`` runs it (the authors' 4 x 256), the pipelined loop with the
+agent of the 1M-steps-in-20-minutes target, and with the authors' agent."""
+
+
+def bench_antmaze_loops(window_s: float) -> dict[str, object]:
+    """Headless SaS env-steps/s on sparse AntMaze-UMaze with learning, at the paper's ratio (one update per
+    decision, batch 256, replay 1M), for each of :data:`ANTMAZE_LOOPS` over ``window_s`` of training
+    (the start-up and one final evaluation episode included)."""
+    import tempfile  # noqa: PLC0415
+
+    from sas_ros.data.reader import load_demonstrations  # noqa: PLC0415
+    from sas_ros.experiments.runner import vocabulary_of_mean_length  # noqa: PLC0415
+    from sas_ros.rl.pipeline import MazeSkillEnv, PipelineTrainer  # noqa: PLC0415
+    from sas_ros.rl.trainer import DiscreteTrainer, TrainConfig  # noqa: PLC0415
+    from sas_ros.skills import VocabConfig  # noqa: PLC0415
+
+    bag = Path(__file__).resolve().parents[1] / "bags" / "ant_maze_umaze_diverse"
+    vocab, _ = vocabulary_of_mean_length(load_demonstrations(bag), VocabConfig(method="freq", k=16), 10.0)
+    task = MazeTask(env_id="AntMaze_UMaze-v5")
+    out: dict[str, object] = {"sas_antmaze_mean_skill_length": float(vocab.stats()["length_mean"])}
+    with tempfile.TemporaryDirectory() as tmp:
+        for loop, hidden in ANTMAZE_LOOPS:
+            name = f"{loop}_{'x'.join(map(str, hidden))}"
+            print(f"  {name} ...", file=sys.stderr)
+            sac = SacConfig(hidden=hidden, batch_size=256, buffer_size=1_000_000, learning_starts=64)
+            cfg = TrainConfig(total_steps=10**9, max_wall_s=window_s, eval_every=10**9, eval_episodes=1,
+                              checkpoint_every=0, checkpoint_minutes=0, log_dir=f"{tmp}/{name}",
+                              progress_bar=False, tensorboard=False)
+            threads = torch.get_num_threads()
+            trainer: DiscreteTrainer | PipelineTrainer
+            if loop == "serial":
+                trainer = DiscreteTrainer(lambda: SkillEnv(make_env(task), vocab, obs_fn=flatten_observation), sac,
+                                          cfg, reset_options=reset_options(task))
+            else:
+                trainer = PipelineTrainer(MazeSkillEnv.of(task, vocab), sac, cfg, reset_options=reset_options(task))
+            try:
+                start = time.perf_counter()
+                trainer.run()
+                wall = time.perf_counter() - start
+            finally:
+                trainer.close()
+                torch.set_num_threads(threads)
+            out[f"sas_antmaze_env_steps_per_s_{name}"] = trainer.state["step"] / wall
+            out[f"sas_antmaze_updates_per_s_{name}"] = trainer.agent.num_updates / wall
+    new, current = out["sas_antmaze_env_steps_per_s_pipeline_256x256"], out["sas_antmaze_env_steps_per_s_serial_256x256x256x256"]
+    out["sas_antmaze_env_steps_per_s"] = new
+    out["sas_antmaze_speedup"] = new / current  # type: ignore[operator]
+    out["sas_antmaze_minutes_per_1m_steps"] = 1e6 / new / 60.0  # type: ignore[operator]
+    return out
+
+
 # ------------------------------------------------------------------ 3. decision latency
 def bench_decision(n: int) -> dict[str, float]:
     agent = SacDiscrete(OBS_DIM, N_SKILLS, SacConfig(), seed=0)
@@ -273,11 +331,16 @@ def _decision(quick: bool) -> dict[str, object]:
     return bench_decision(2_000 if quick else 20_000)
 
 
+def _antmaze_loops(quick: bool) -> dict[str, object]:
+    return bench_antmaze_loops(window_s=4 if quick else 25)
+
+
 # Run in this order; each is time-bounded so that the whole run stays within ~3 minutes on any CPU.
 SECTIONS = (
     Section("updates/s", _updates),
     Section("env-steps/s: SaS, then SB3 SAC", _sas_vs_sb3),
     Section("decision latency", _decision),
+    Section("AntMaze env-steps/s: the pipelined loop, then the serial one", _antmaze_loops),
 )
 
 
