@@ -86,6 +86,8 @@ class VocabSpec:
     n_max: int = 128
     n_min: int = 16
     demo_fraction: float = 1.0
+    min_occurrences: int = 1
+    """A pair must occur this often to be merged (1: Algorithm 1; more: the robustness deviation)."""
 
     @property
     def name(self) -> str:
@@ -100,6 +102,8 @@ class VocabSpec:
             parts.append(f"nmin{self.n_min}")
         if self.demo_fraction != 1.0:
             parts.append(f"demo{round(self.demo_fraction * 100)}")
+        if self.min_occurrences != 1:
+            parts.append(f"occ{self.min_occurrences}")
         return "-".join(parts)
 
 
@@ -266,7 +270,10 @@ PAPER_TASKS: dict[str, TaskSpec] = {
                                         final_eval_episodes=100),
 }
 """The paper-scale tasks: D4RL-sized demonstrations, budgets of millions of steps."""
-PAPER_SEEDS = {"umaze": 5, "medium": 3, "baselines": 3, "tuned": 3, "agent-size": 3}
+PAPER_SEEDS = {"umaze": 5, "medium": 3, "baselines": 3, "tuned": 3, "agent-size": 3, "robust": 3}
+ROBUST_MIN_OCCURRENCES = 10
+"""The SaS-dist robustness deviation: a subword must occur this often in the demonstrations to be merged,
+where Algorithm 1 merges pairs seen once (every SaS-dist skill of the 150-episode UMaze set occurred once)."""
 BASELINE_STEPS = {"sac-discrete": 200_000, "sac": 300_000}
 """The baselines' fixed budgets: the largest that fit 2 CPU-hours per run (``experiments plan``), at
 least 200k env steps."""
@@ -296,6 +303,15 @@ def _paper_runs() -> list[RunSpec]:
         fixed = replace(umaze, budget=BASELINE_STEPS[method], eval_every=BASELINE_STEPS[method] // 10)
         runs += [RunSpec("baselines", fixed, method, s, vocab, f"{BASELINE_STEPS[method] // 1000}k steps",
                          PAPER_AGENT, rank=3) for s in seeds["baselines"]]
+    # SaS-dist as Algorithm 1 has it against the labelled deviation, on PointMaze-Large (the fast loop's
+    # agent) and AntMaze-UMaze (the paper's agent; its Algorithm-1 row is the paper row above)
+    for occurrences in (1, ROBUST_MIN_OCCURRENCES):
+        vocab = VocabSpec(large.name, n_max=AUTO_N_MAX, min_occurrences=occurrences)
+        runs += [RunSpec("robust", large, "sas-dist", s, vocab, f">= {occurrences} occurrences", FAST_AGENT,
+                         rank=1) for s in seeds["robust"]]
+    vocab = VocabSpec(umaze.name, n_max=AUTO_N_MAX, min_occurrences=ROBUST_MIN_OCCURRENCES)
+    runs += [RunSpec("robust", umaze, "sas-dist", s, vocab, f">= {ROBUST_MIN_OCCURRENCES} occurrences", PAPER_AGENT,
+                     rank=5, **record) for s in seeds["robust"]]
     for method in ("sas-dist", "sas-freq"):
         runs += [RunSpec("tuned", umaze, method, s, VocabSpec(umaze.name, method=method.removeprefix("sas-"),
                                                                 n_max=AUTO_N_MAX), "tuned settings", TUNED_AGENT,

@@ -250,18 +250,11 @@ class Report:
     def directions(self, vocab: VocabSpec) -> str:
         """PointMaze: how many skills push mostly right/up/left/down (direction of the summed forces)."""
         from sas_ros.skills import Vocabulary  # noqa: PLC0415
+        from sas_ros.skills.paths import direction_counts  # noqa: PLC0415
 
         path = vocab_path(self.out, vocab)
-        if not path.exists():
-            return "—"
-        skills = Vocabulary.load(path).skills
-        if skills[0].actions.shape[1] != 2:  # noqa: PLR2004 - only PointMaze's actions are planar forces
-            return "—"
-        counts = [0, 0, 0, 0]
-        for skill in skills:
-            fx, fy = skill.actions.sum(axis=0)
-            counts[int(((math.degrees(math.atan2(fy, fx)) + 45) % 360) // 90)] += 1
-        return " ".join(f"{arrow}{n}" for arrow, n in zip("→↑←↓", counts))
+        counts = direction_counts(Vocabulary.load(path)) if path.exists() else None
+        return "—" if counts is None else " ".join(f"{arrow}{n}" for arrow, n in counts.items())
 
     def table2(self) -> str:
         rows = []

@@ -116,7 +116,7 @@ def ensure_vocab(out: Path, vocab: VocabSpec, tasks: dict[str, TaskSpec]) -> Pat
         demos = Demonstrations(tuple(demos.episodes[i] for i in keep),
                                provenance={**demos.provenance, "demo_fraction": vocab.demo_fraction})
     config = VocabConfig(method=vocab.method, k=vocab.k_per_dof * demos.action_dim, n_max=vocab.n_max or 128,
-                         n_min=vocab.n_min)
+                         n_min=vocab.n_min, min_occurrences=vocab.min_occurrences)
     start = time.perf_counter()
     tried: dict[int, float] = {}
     if vocab.n_max == AUTO_N_MAX:

@@ -108,3 +108,25 @@ def predicted_displacement(skill: Skill, obs_dims: tuple[int, ...], obs_dim: int
         return None
     q = skill.q[[obs_dims.index(d) for d in wanted]]
     return np.asarray(q * (2.0 * length / (length - 1)), dtype=np.float64)
+
+
+DIRECTIONS = "→↑←↓"
+
+
+def direction_counts(vocab: Vocabulary) -> dict[str, int] | None:
+    """How many skills push mostly right, up, left and down (the direction of the summed force), for a
+    vocabulary of planar forces (PointMaze's 2-D actions); None for any other action space.
+
+    >>> from types import SimpleNamespace as S
+    >>> right, down = S(actions=np.array([[1.0, 0.1]])), S(actions=np.array([[0.0, -1.0], [0.1, -1.0]]))
+    >>> direction_counts(S(skills=[right, down]))
+    {'→': 1, '↑': 0, '←': 0, '↓': 1}
+    """
+    skills = vocab.skills
+    if not skills or skills[0].actions.shape[1] != 2:  # noqa: PLR2004 - planar forces only
+        return None
+    counts = dict.fromkeys(DIRECTIONS, 0)
+    for skill in skills:
+        fx, fy = np.asarray(skill.actions, dtype=np.float64).sum(axis=0)
+        counts[DIRECTIONS[int(((np.degrees(np.arctan2(fy, fx)) + 45.0) % 360.0) // 90.0)]] += 1
+    return counts

@@ -18,6 +18,7 @@ import numpy as np
 
 from sas_ros.errors import SasError
 from sas_ros.skills import Vocabulary
+from sas_ros.skills.paths import direction_counts
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -44,6 +45,11 @@ def format_table(vocab: Vocabulary, *, width: int = 40, actions: bool = False) -
         f"(max {stats['length_max']})  primitives kept {stats['n_primitives']}",
         f"source: {prov.get('episodes', '?')} episodes, {prov.get('transitions', '?')} transitions, "
         f"sha256 {str(prov.get('content_sha256', '?'))[:12]}",
+    ]
+    counts = direction_counts(vocab)
+    if counts is not None:
+        lines.append("directions (summed force of each skill): " + "  ".join(f"{a} {n}" for a, n in counts.items()))
+    lines += [
         "",
         f"{'id':>4} {'token':>6} {'len':>4} {'count':>8} {'score':>11} {'|q|':>9}  primitive ids",
     ]

@@ -215,6 +215,9 @@ def test_vocab_show_prints_a_table(vocab, tmp_path, capsys):
     out = capsys.readouterr().out
     assert f"method {vocab.method}" in out
     assert out.count("\n") > len(vocab)
+    # planar (2-D force) skills: a count per direction, over every skill
+    line = next(text for text in out.splitlines() if text.startswith("directions (summed force"))
+    assert sum(int(n) for n in line.split(":", 1)[1].split()[1::2]) == len(vocab)
     bad = tmp_path / "bad.json"
     bad.write_text("{}")
     assert main([str(bad)]) == 2
