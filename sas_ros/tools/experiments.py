@@ -75,9 +75,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"runs: {summary['total']} in grid, {summary['skipped']} skipped, {summary['ran']} ran, "
                   f"{len(summary['failed'])} failed; training took {summary['seconds']:.1f} s", flush=True)
         if args.command == "report" or not args.no_report:
-            from sas_ros.experiments.report import write_report  # noqa: PLC0415
+            if grid_name == "paper":
+                from sas_ros.experiments.paper_report import write_paper_report  # noqa: PLC0415
 
-            written = write_report(grid, args.out, grid_name=grid_name)
+                written = write_paper_report(args.out)
+            else:
+                from sas_ros.experiments.report import write_report  # noqa: PLC0415
+
+                written = write_report(grid, args.out, grid_name=grid_name)
             print(f"report: {len(written)} files under {args.out}", flush=True)
     except SasError as err:
         print(f"experiments: error: {err}", file=sys.stderr)

@@ -89,3 +89,25 @@ def test_n_max_is_chosen_for_a_mean_length_near_the_target() -> None:
     assert tried and built.config.n_max in tried
     best = min(tried.values(), key=lambda length: abs(length - 6.0))
     assert float(built.stats()["length_mean"]) == best
+
+
+def test_the_paper_report_puts_finished_runs_beside_the_paper(tmp_path: Path) -> None:
+    from sas_ros.experiments.paper_report import write_paper_report
+
+    runs = [r for r in build_grid("paper") if r.group == "paper" and r.task.name == "antmaze-umaze-diverse"
+            and r.method == "sas-dist"][:2]
+    for run, success in zip(runs, (1.0, 0.6)):
+        folder = runs_dir(tmp_path) / run.run_id
+        folder.mkdir(parents=True)
+        curve = [{"step": 1_000_000.0, "success_rate": 0.0, "wall_s": 1800.0},
+                 {"step": 2_000_000.0, "success_rate": success, "wall_s": 3600.0}]
+        (folder / "result.json").write_text(json.dumps({"spec": {}, "curve": curve, "final": curve[-1]}))
+        np.save(folder / "positions.npy", np.zeros((10, 2), dtype=np.float32))
+    written = write_paper_report(tmp_path)
+    text = (tmp_path / "paper.md").read_text()
+    assert "| SaS-dist (paper, paper settings) | antmaze-umaze-diverse | 2,000,000 env steps | 0.80 ± 0.20 (n=2), " \
+           "2 of 5 finished | 0.76 ± 0.43 |" in text
+    assert "agrees: ours 0.80 against the paper's 0.76 (so far: 2 of 5 runs)" in text
+    assert "pending: no run finished" in text  # AntMaze-Medium
+    assert {p.name for p in written} >= {"paper.md", "paper_visitation_antmaze-umaze-diverse.png",
+                                          "paper_curves_antmaze-umaze-diverse.png"}

@@ -1,0 +1,191 @@
+"""The paper grid's report: ``results/paper.md`` and its figures, every number from finished runs.
+
+Table 1 and Table 2 analogs beside the paper's numbers, the budgets side by side, state visitation over
+the first 1M env steps, success against env steps and against CPU time, the agent-size check and the
+SaS-dist robustness deviation, and a verdict per claim. A row whose runs have not finished says how
+many of them have; a verdict without its runs is "pending", never guessed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sas_ros.experiments.grid import PAPER_TASKS, RunSpec, VocabSpec, build_grid
+from sas_ros.experiments.report import COLORS, LABELS, Report, _mean_std, _positions, _table
+
+PAPER_SUCCESS = {  # Yunis et al., Table 1 (10M env steps; mean ± std over 5 seeds)
+    ("antmaze-umaze-diverse", "sas-dist"): (0.76, 0.43), ("antmaze-medium-diverse", "sas-dist"): (0.40, 0.55),
+    ("antmaze-umaze-diverse", "sac"): (0.0, 0.0), ("antmaze-umaze-diverse", "sac-discrete"): (0.0, 0.0),
+}
+PAPER_LENGTH = {"antmaze-umaze-diverse": (11.3, 5.6), "antmaze-medium-diverse": (8.5, 5.0)}  # Table 2
+PAPER_BUDGET = 10_000_000
+SUCCESS_MARGIN = 0.2
+"""How far apart two success rates may be and still "agree" (5 seeds of a 0/1-heavy rate are noisy)."""
+
+
+class PaperReport(Report):
+    """The paper grid's tables and figures (the small grids' :class:`Report` helpers reused)."""
+
+    def cell(self, runs: list[RunSpec]) -> tuple[str, list[float]]:
+        finals = self.finals(runs)
+        if not finals:
+            return f"pending (0 of {len(runs)} finished)", finals
+        text = _mean_std(finals)
+        return (text if len(finals) == len(runs) else f"{text}, {len(finals)} of {len(runs)} finished"), finals
+
+    def steps_reached(self, runs: list[RunSpec]) -> str:
+        done = self.done(runs)
+        if not done:
+            return "—"
+        steps = [d["final"]["step"] for d in done]
+        return f"{np.mean(steps):,.0f} env steps reached"
+
+    def table1(self) -> tuple[str, dict[str, Any]]:
+        rows, finals = [], {}
+        for group, task, method, variant in (
+            ("paper", "antmaze-umaze-diverse", "sas-dist", None), ("paper", "antmaze-umaze-diverse", "sas-freq", None),
+            ("paper", "antmaze-medium-diverse", "sas-dist", None),
+            ("baselines", "antmaze-umaze-diverse", "sac-discrete", "equal CPU time"),
+            ("baselines", "antmaze-umaze-diverse", "sac-discrete", None),
+            ("baselines", "antmaze-umaze-diverse", "sac", "equal CPU time"),
+            ("baselines", "antmaze-umaze-diverse", "sac", None),
+            ("tuned", "antmaze-umaze-diverse", "sas-dist", None), ("tuned", "antmaze-umaze-diverse", "sas-freq", None),
+        ):
+            runs = [r for r in self.runs(group, task, method, variant)
+                    if variant is not None or r.equal_time_as is None]
+            if not runs:
+                continue
+            text, values = self.cell(runs)
+            first = runs[0]
+            budget = (self.steps_reached(runs) + " (= SaS-dist's CPU time)" if first.equal_time_as
+                      else f"{first.task.budget:,} env steps")
+            paper = PAPER_SUCCESS.get((task, method))
+            rows.append([f"{LABELS[method]} ({group}, {first.variant})", task, budget, text,
+                         "—" if paper is None or group == "tuned" else f"{paper[0]:.2f} ± {paper[1]:.2f}"])
+            finals[f"{group}/{task}/{method}/{first.variant}"] = (values, len(runs))
+        header = ["method (row, settings)", "task", "budget", "ours: deterministic success (100 episodes per run)",
+                  f"paper ({PAPER_BUDGET // 1_000_000}M env steps)"]
+        return _table(header, rows), finals
+
+    def table2(self) -> str:  # type: ignore[override]
+        rows = []
+        for name, (mean, std) in PAPER_LENGTH.items():
+            row = [name]
+            for method in ("dist", "freq"):
+                stats = self.vocab_stats(VocabSpec(name, method=method, n_max=0))
+                row.append("not built" if stats is None else
+                           f"{stats['length_mean']:.1f} ± {stats['length_std']:.1f} (N_max {stats.get('n_max', '?')})")
+            row.append(f"{mean} ± {std}")
+            rows.append(row)
+        return _table(["task", "SaS-dist subword length", "SaS-freq subword length", "paper (Table 2)"], rows)
+
+    def study(self, group: str) -> str:
+        rows = []
+        for variant in dict.fromkeys(r.variant for r in self.grid if r.group == group):
+            for task in dict.fromkeys(r.task.name for r in self.grid if r.group == group and r.variant == variant):
+                runs = self.runs(group, task, variant=variant)
+                rows.append([variant, task, LABELS[runs[0].method], f"{runs[0].task.budget:,}", self.cell(runs)[0]])
+        return _table(["variant", "task", "method", "budget (env steps)", "deterministic success"], rows)
+
+    def figures_of(self, task: str) -> list[Path]:
+        import matplotlib  # noqa: PLC0415
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt  # noqa: PLC0415
+
+        spec = PAPER_TASKS[task]
+        runs = [r for r in self.grid if r.task.name == task and r.group in ("paper", "baselines")
+                and r.run_id in self.results]
+        if not runs:
+            return []
+        paths = []
+        panels = [(f"{LABELS[r.method]} s{r.seed}" + (" (eq. time)" if r.equal_time_as else ""), r) for r in runs]
+        fig, axes = plt.subplots(1, len(panels), figsize=(2.8 * len(panels), 2.8), squeeze=False)
+        for ax, (title, run) in zip(axes[0], panels):
+            self.geometry(spec).draw(ax, _positions(self.out, run), title)
+        fig.suptitle(f"{task}: state visitation over the first 1M env steps, per run (log density)", fontsize=10)
+        fig.tight_layout()
+        paths.append(self.save(fig, f"paper_visitation_{task}.png"))
+        fig, (by_steps, by_time) = plt.subplots(1, 2, figsize=(10, 3.5))
+        for run in runs:
+            curve = self.results[run.run_id]["curve"]
+            steps = [row["step"] for row in curve]
+            hours = [row["wall_s"] * (1 if run.method == "sac" else 2) / 3600 for row in curve]
+            success = [row["success_rate"] for row in curve]
+            label = f"{LABELS[run.method]} s{run.seed}"
+            by_steps.plot(steps, success, color=COLORS[run.method], alpha=0.7, label=label)
+            by_time.plot(hours, success, color=COLORS[run.method], alpha=0.7, label=label)
+        by_steps.set_xlabel("primitive env steps")
+        by_time.set_xlabel("CPU-hours (cores held x wall time)")
+        for ax in (by_steps, by_time):
+            ax.set_ylabel("deterministic success")
+            ax.set_ylim(-0.05, 1.05)
+        by_time.legend(fontsize=7, ncol=2)
+        fig.suptitle(f"{task}: success against env steps and against CPU time", fontsize=10)
+        fig.tight_layout()
+        paths.append(self.save(fig, f"paper_curves_{task}.png"))
+        return paths
+
+
+def _verdict(ours: list[float], expected_runs: int, *, paper: float) -> str:
+    if not ours:
+        return "pending: no run finished"
+    mean = float(np.mean(ours))
+    word = "agrees" if abs(mean - paper) <= SUCCESS_MARGIN else ("partly" if mean > 0 and paper > 0 else "disagrees")
+    suffix = "" if len(ours) == expected_runs else f" (so far: {len(ours)} of {expected_runs} runs)"
+    return f"{word}: ours {mean:.2f} against the paper's {paper:.2f}{suffix}"
+
+
+def write_paper_report(out: Path) -> list[Path]:
+    """Write ``out/paper.md`` and its figures from the paper grid's finished runs."""
+    grid = build_grid("paper")
+    rep = PaperReport(grid, out, "paper")
+    table1, finals = rep.table1()
+    figures = [p for task in PAPER_TASKS for p in rep.figures_of(task)]
+    none: tuple[list[float], int] = ([], 0)
+    flat = [v for key, (values, _) in finals.items() if key.startswith("baselines/") for v in values]
+    flat_runs = sum(expected for key, (_, expected) in finals.items() if key.startswith("baselines/"))
+    claims = [
+        ("SaS-dist solves sparse AntMaze-UMaze (paper 0.76 ± 0.43)",
+         _verdict(*finals.get("paper/antmaze-umaze-diverse/sas-dist/paper settings", none), paper=0.76)),
+        ("SaS-dist partly solves AntMaze-Medium (paper 0.40 ± 0.55)",
+         _verdict(*finals.get("paper/antmaze-medium-diverse/sas-dist/paper settings", none), paper=0.40)),
+        ("Flat SAC and SAC-discrete score 0 on AntMaze-UMaze (paper 0)", _verdict(flat, flat_runs, paper=0.0)),
+    ]
+    text = "\n".join([
+        "# The paper grid: AntMaze at the paper's scale",
+        "",
+        "Generated by `experiments report --grid paper` from the runs under `runs/`; `experiments status --grid "
+        "paper` says which are finished. Demonstrations: ~1M transitions of diverse scripted-expert episodes per "
+        "maze (D4RL's *-diverse size, `make_demos`), D4RL's 29-value ant observation plus the goal. Paper settings: "
+        "4 × 256, target entropy −log|V|, one update per skill decision, lr 3e-4, replay 1M, k = 2·DoF, N_min 16, "
+        "N_max chosen for a mean subword length of about 10. Each run ends with 100 deterministic episodes.",
+        "",
+        "## Table 1: success, with the budgets side by side",
+        "",
+        table1,
+        f"The paper's runs used {PAPER_BUDGET:,} env steps; ours use the budgets in the table (what these 2-core "
+        "machines afford; `experiments plan --grid paper` has the CPU-hours).",
+        "",
+        "## Verdicts",
+        "",
+        _table(["claim", "verdict (numbers that decide it)"], [[c, v] for c, v in claims]),
+        "## Table 2: subword length",
+        "",
+        rep.table2(),
+        "## Does 2 × 256 learn as well as 4 × 256? (PointMaze-Large, the fast loop's settings)",
+        "",
+        rep.study("agent-size"),
+        "## SaS-dist robustness (a labelled deviation: a minimum occurrence count for merges)",
+        "",
+        rep.study("robust"),
+        "## Figures",
+        "",
+        *(f"![{p.stem}](figures/{p.name})" for p in figures),
+        "",
+    ])
+    rep.write("paper.md", text)
+    return rep.written
