@@ -308,7 +308,7 @@ def _paper_runs() -> list[RunSpec]:
     for occurrences in (1, ROBUST_MIN_OCCURRENCES):
         vocab = VocabSpec(large.name, n_max=AUTO_N_MAX, min_occurrences=occurrences)
         runs += [RunSpec("robust", large, "sas-dist", s, vocab, f">= {occurrences} occurrences", FAST_AGENT,
-                         rank=1) for s in seeds["robust"]]
+                         rank=0) for s in seeds["robust"]]
     vocab = VocabSpec(umaze.name, n_max=AUTO_N_MAX, min_occurrences=ROBUST_MIN_OCCURRENCES)
     runs += [RunSpec("robust", umaze, "sas-dist", s, vocab, f">= {ROBUST_MIN_OCCURRENCES} occurrences", PAPER_AGENT,
                      rank=5, **record) for s in seeds["robust"]]
