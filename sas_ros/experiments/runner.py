@@ -100,16 +100,29 @@ def ensure_demos(out: Path, task: TaskSpec) -> Path:
     return path
 
 
+_loaded: dict[Path, Any] = {}
+
+
+def _load_demos(path: Path) -> Any:  # noqa: ANN401
+    """The demonstrations at ``path``, kept while the next vocabulary comes from the same bag (a 1M-step
+    dataset takes about a minute to read)."""
+    from sas_ros.data.reader import load_demonstrations  # noqa: PLC0415
+
+    if path not in _loaded:
+        _loaded.clear()
+        _loaded[path] = load_demonstrations(path)
+    return _loaded[path]
+
+
 def ensure_vocab(out: Path, vocab: VocabSpec, tasks: dict[str, TaskSpec]) -> Path:
     """Build (once) and save the vocabulary of ``vocab``, with its build timings next to it."""
     path = vocab_path(out, vocab)
     if path.exists():
         return path
     from sas_ros.data.demos import Demonstrations  # noqa: PLC0415
-    from sas_ros.data.reader import load_demonstrations  # noqa: PLC0415
     from sas_ros.skills import VocabConfig, build_vocabulary  # noqa: PLC0415
 
-    demos = load_demonstrations(ensure_demos(out, tasks[vocab.source_task]))
+    demos = _load_demos(ensure_demos(out, tasks[vocab.source_task]))
     if vocab.demo_fraction < 1.0:
         n = len(demos.episodes)
         keep = sorted(np.random.default_rng(0).permutation(n)[: max(1, math.ceil(vocab.demo_fraction * n))])
@@ -136,7 +149,7 @@ def ensure_vocab(out: Path, vocab: VocabSpec, tasks: dict[str, TaskSpec]) -> Pat
     return path
 
 
-N_MAX_CANDIDATES = (32, 64, 128, 256, 512, 1024)
+N_MAX_CANDIDATES = (16, 24, 32, 48, 64, 96, 128, 192, 256, 384, 512, 768, 1024)
 
 
 def vocabulary_of_mean_length(demos: Any, config: Any, target: float) -> tuple[Any, dict[int, float]]:  # noqa: ANN401
@@ -339,8 +352,10 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict
     jobs = jobs or max(1, (os.cpu_count() or 1) // 2)  # a pipelined run holds two cores
     tasks = {**TASKS, **{r.task.name: r.task for r in runs}}
     todo_all = unique_runs(runs)
-    for vocab in {r.vocab.name: r.vocab for r in todo_all if r.vocab is not None}.values():
+    vocabs = {r.vocab.name: r.vocab for r in todo_all if r.vocab is not None}
+    for vocab in sorted(vocabs.values(), key=lambda v: v.source_task):  # one read of each bag
         ensure_vocab(out, vocab, tasks)
+    _loaded.clear()
     todo = [r for r in todo_all if not result_path(out, r).exists()]
     skipped = len(todo_all) - len(todo)
     print(f"{len(todo_all)} runs: {skipped} finished (skipped), {len(todo)} to run on {jobs} process(es)", flush=True)
