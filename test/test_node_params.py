@@ -1,4 +1,4 @@
-"""Every node parameter has its documented default in config/<node>.yaml and a row in the README."""
+"""Every node parameter has its documented default in config/<node>.yaml and a row in docs/parameters.md."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ from sas_ros.nodes.common import defaults_of
 from sas_ros.nodes.params_index import NODE_PARAMS
 
 REPO = Path(__file__).resolve().parents[1]
+PARAMETERS_DOC = REPO / "docs" / "parameters.md"
 
 
 def test_every_node_has_a_parameter_class() -> None:
@@ -34,10 +35,10 @@ def test_every_parameter_is_described(node: str) -> None:
 
 
 @pytest.mark.parametrize("node", sorted(NODE_PARAMS))
-def test_readme_lists_every_parameter(node: str) -> None:
-    readme = (REPO / "README.md").read_text()
+def test_parameters_doc_lists_every_parameter(node: str) -> None:
+    doc = PARAMETERS_DOC.read_text()
     for field in dataclasses.fields(NODE_PARAMS[node]):
-        assert f"`{field.name}`" in readme, f"README.md has no row for {node} parameter {field.name}"
+        assert f"| {node} | `{field.name}` |" in doc, f"docs/parameters.md has no row for {node} parameter {field.name}"
 
 
 def test_bringup_graph_is_valid() -> None:
@@ -59,12 +60,18 @@ def test_shipped_graphs_write_a_folder_per_start() -> None:
         assert [s.parameters for s in first.nodes] != [s.parameters for s in second.nodes], name
 
 
-def test_readme_parameter_table_is_current() -> None:
+def test_parameters_doc_table_is_current() -> None:
     import importlib.util
 
     spec = importlib.util.spec_from_file_location("write_node_configs", REPO / "scripts" / "write_node_configs.py")
     assert spec is not None and spec.loader is not None
     generator = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(generator)
+    doc = PARAMETERS_DOC.read_text()
+    assert generator.doc_with_table(doc) == doc, "run .venv/bin/python scripts/write_node_configs.py"
+
+
+def test_readme_links_the_parameters_and_holds_no_table() -> None:
     readme = (REPO / "README.md").read_text()
-    assert generator.readme_with_table(readme) == readme, "run .venv/bin/python scripts/write_node_configs.py"
+    assert "docs/parameters.md" in readme
+    assert "parameters:start" not in readme, "the generated table lives in docs/parameters.md"
