@@ -1,4 +1,4 @@
-"""Executor benchmark (issue 5, item 4): lockstep throughput through DDS and real-time streaming jitter.
+"""Executor benchmark: lockstep throughput through DDS and real-time streaming jitter.
 
 Run: ``.venv/bin/python bench/executor.py`` (about 8 minutes on 2 cores; ``--quick``: lockstep and
 headless only, about 2 minutes). The last line printed is one JSON object. Every ROS process runs with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and its own
@@ -23,8 +23,8 @@ headless only, about 2 minutes). The last line printed is one JSON object. Every
    topics (``odom``, ``maze/markers``, ``skill/markers``, as a recorder would), which every variant
    publishes at their default rates but ``lockstep_no_viewer`` (their rates 0, off):
    ``lockstep_no_viewer_over_lockstep``. The ``skill_status`` monitor in this
-   process spins in the EventsExecutor, as the nodes do (``--monitor-executor single`` for the
-   figures before 2026-12-13 06:00: a SingleThreadedExecutor monitor took ~10 % off the graph).
+   process spins in the EventsExecutor, as the nodes do (``--monitor-executor single``: a
+   SingleThreadedExecutor monitor, which takes ~10 % off the graph).
 2. Real time: ``sim_bridge`` in ``realtime`` mode (physics at 100 Hz holding the last command) and
    ``skill_executor`` in ``timer`` mode at 100 Hz, then at 500 Hz, for ``--rt-s`` seconds each,
    ``on_new_skill: queue`` kept ``SKILLS_AHEAD`` random skill ids ahead, and the watchdog holding the
@@ -39,8 +39,8 @@ headless only, about 2 minutes). The last line printed is one JSON object. Every
    -1: off, the phase then drawn at each start). Each rate runs once with normal scheduling and once with
    the executor's ``thread_priority`` and the receiving process both under SCHED_FIFO
    (``--priority``), as a robot's controller would run; the node processes themselves start at
-   normal priority (``node_policies``: their scheduling policies, 0 for normal; before 2026-12-17
-   20:58 they inherited the receiver's FIFO, the whole bridge included). Under normal scheduling
+   normal priority (``node_policies``: their scheduling policies, 0 for normal; spawned from the FIFO
+   receiver they would inherit its FIFO, the whole bridge included). Under normal scheduling
    the executor keeps its default ``thread_slice_us`` (100 us EEVDF slices for its ticking threads;
    ``--slice-us`` sets another, 0: the kernel's) and the receiving thread asks for the same
    (``slice_us``). ``bridge_phase_ms``: how long after the
@@ -174,8 +174,7 @@ LOCKSTEP_VARIANTS: dict[str, tuple[dict[str, bool], dict[str, bool], dict[str, t
     "lockstep_no_viewer": ({"marker_rate_hz": 0.0}, {"maze_rate_hz": 0.0, "odom_rate_hz": 0.0}, {}),
 }
 """Result key prefix: (skill_executor parameters, sim_bridge parameters, CPUs per node) on top of the defaults
-(since 2026-12-17 11:54 UTC lockstep_batch and state_batch; the keys before: ``lockstep`` was the per-step
-protocol, now ``lockstep_per_step``, and ``lockstep_state_batch`` the batched one, now ``lockstep``)."""
+(``lockstep`` is the default graph: lockstep_batch and state_batch on)."""
 
 
 def lockstep(vocab_path: Path, log_dir: Path, window_s: float, warmup_s: float = 5.0, *,
@@ -340,8 +339,8 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
     arrivals, sent_ns, received_ns, taken_ns, state_sent_ns = (array.array("q") for _ in range(5))
     if priority:
         # The receiving controller under SCHED_FIFO as well, from before its DDS participant exists
-        # so that DDS's threads inherit it: with only the executor raised, delivery p99 was 0.5-1.0 ms
-        # against 0.14-0.35 ms with both (2026-12-17, six 30 s runs each).
+        # so that DDS's threads inherit it: with only the executor raised, DDS delivery into a
+        # normal-priority receiver has the worse p99 (docs/realtime.md).
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
     with test_node(f"bench_rt{int(rate_hz)}") as node:
         skill_pub = node.create_publisher(Int32, "skill_id", STREAM_QOS)
@@ -382,9 +381,9 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
         params["thread_slice_us"] = slice_us
         name = f"executor_{int(rate_hz)}_{priority}"
         if priority:
-            # The nodes start at normal priority: spawned from this FIFO process they inherited it, the
-            # whole bridge and executor included (until 2026-12-17 20:58). The executor's own
-            # thread_priority raises its spinning thread; DDS's threads here, already started, keep FIFO.
+            # The nodes start at normal priority: spawned from this FIFO process they would inherit it, the
+            # whole bridge and executor included. The executor's own thread_priority raises its
+            # spinning thread; DDS's threads here, already started, keep FIFO.
             os.sched_setscheduler(0, os.SCHED_FIFO | os.SCHED_RESET_ON_FORK, os.sched_param(priority))
         with node_processes(
             NodeProcess("sim_bridge", log_dir, params={"mode": "realtime"}, name=f"bridge_{int(rate_hz)}_{priority}"),
@@ -416,7 +415,7 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
             settle_start = len(arrivals)
             thread.start()
             # The graph's first seconds are still Fast DDS's discovery: a discovery completing
-            # late there held the stream ~330 ms (docs/benchmarks.md, "A discovery race"). That
+            # late there held the stream ~330 ms (docs/realtime.md, "Discovery"). That
             # start-up is measured on its own (startup_*), the window after it.
             time.sleep(settle_s)
             start = len(arrivals)
@@ -524,12 +523,8 @@ def realtime_in_own_process(vocab_path: Path, log_dir: Path, rate_hz: float, sec
                             slice_us: int | None = None) -> dict:
     """:func:`realtime` with a fresh receiving process, as a robot's controller would be.
 
-    Measured 2026-12-17: a receiver in this process, after the lockstep phases' DDS participants
-    had come and gone in it, took one sample in a few minutes ~320 ms late (DDS delivery, sent on
-    time), which held the 31 behind it; fresh receivers showed none in 20 minutes. Later that day
-    fresh receivers met it too: it is a discovery race at start-up (docs/benchmarks.md, "a
-    discovery race behind the ~330 ms stall"), which the discovery profile and the start-up phase
-    now handle. The receiver stays a fresh process because a robot's controller is one.
+    A robot's controller is a fresh process, so the receiver is one: nothing of the lockstep phases'
+    DDS participants, which came and went in this one, can reach it.
     """
     import subprocess
 

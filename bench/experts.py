@@ -16,7 +16,7 @@ with action noise ``--noise``:
    ends: the simulator's own speed, which no collector can beat.
    ``collect_over_plain`` = collect / plain throughput.
 
-Issue 4's targets: PointMaze success ≥ 0.95 and ≥ 10,000 transitions/s collected; AntMaze-Medium
+The targets: PointMaze success ≥ 0.95 and ≥ 10,000 transitions/s collected; AntMaze-Medium
 success ≥ 0.30 and ≥ 3 m travelled in ≥ 80 % of episodes. The JSON holds, per env, every figure
 above and ``targets_met``.
 """

@@ -1,8 +1,7 @@
 """What a benchmark records about the machine it ran on: one description for every bench/ script.
 
-The CPU model is part of it because ratios move with it: with the same code, the headless/lockstep
-ratio of bench/executor.py was 3.2-3.5x on the Intel Sapphire Rapids host of 2026-12-13 and about
-2.1-2.2x on the AMD EPYC host of 2026-12-17 (docs/benchmarks.md).
+The CPU model is part of it because ratios move with it: how fast MuJoCo steps next to a DDS hop differs
+from host to host, and with it the headless/lockstep ratio of bench/executor.py (docs/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -65,7 +64,7 @@ def _kernel_thread_runtimes() -> dict[int, tuple[str, int]]:
 class HostSampler:
     """What the host did to this VM's vCPUs, sampled every ``period_s`` in a thread of its own.
 
-    Scheduler traces of real-time runs here (docs/benchmarks.md, "what holds a tick off") caught
+    Scheduler traces of real-time runs on a 2-core VM (the history of docs/benchmarks.md) caught
     two things outside the measured processes holding the stream's threads off a CPU: steal (the
     hypervisor running others on our vCPUs) and kernel threads at normal priority, chiefly this
     VM's ``kdamond.0`` (DAMON's proactive reclaim), which preempted a normal-priority thread for
@@ -177,10 +176,8 @@ class VcpuProbe:
     wake-up later than ``threshold_ms``.
 
     Nothing of ours can hold such a thread off, normal or FIFO (as cyclictest, it runs above the
-    measured threads: at FIFO 1, under the benchmark's FIFO 50 runs, it was late >1.5 ms ~18 times
-    a second), so a late wake-up is a vCPU the host did not run. This guest's steal counter misses
-    such stalls: in a trace an executor thread was accounted 8.8 ms of a 9 ms run while its CPU
-    took 1 sampling tick of 35 (docs/benchmarks.md, "what holds a tick off"). Without the right to
+    measured threads; below them, the benchmark's FIFO 50 runs would delay it), so a late wake-up is
+    a vCPU the host did not run, which a nested guest's steal counter can miss. Without the right to
     SCHED_FIFO the probe measures nothing (``stalls`` None): at normal priority it would time our
     own threads instead.
     """

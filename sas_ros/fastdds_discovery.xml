@@ -6,7 +6,7 @@
   Why: a participant announces itself 6 times in its first 0.5 s, then every 3 s. A node that
   starts after an older node's first 6 often does not discover it until that node's next
   announcement, ~3 s later; when that late discovery completed, a command stream into the older
-  node was sometimes held ~330 ms (docs/benchmarks.md, "A discovery race"). Announcing 20 times,
+  node was sometimes held ~330 ms (docs/realtime.md, "Discovery"). Announcing 20 times,
   200 ms apart, covers nodes started up to 4 s apart.
 -->
 <dds xmlns="http://www.eprosima.com">

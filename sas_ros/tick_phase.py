@@ -3,7 +3,7 @@
 A timer-mode executor and a real-time simulator (or a robot's state stream) on one clock keep their
 relative phase for as long as they run. When the executor's tick falls just after the simulator's
 physics tick, both wake at once and compete for the same cores: on a 2-core machine the 100 Hz
-command stream's p99 then rose from ~0.4 to ~1.4 ms (docs/benchmarks.md). Placing the tick a fixed
+command stream's p99 then rises by about a millisecond (docs/realtime.md). Placing the tick a fixed
 fraction of a period after the input keeps them apart whatever phase the two processes started with.
 """
 

@@ -510,8 +510,8 @@ def collect(
         out: the rosbag2 directory to create (must not exist).
         progress: called after each episode with the running summary.
         pipeline: simulate in a child process while this one writes the bag (same bag content).
-            Off by default: on the shared 2-core machines here it measured no faster (8.7–13k vs
-            11–15k transitions/s in-process); it can pay off where two cores are really free.
+            Off by default: on shared 2-core machines it is no faster than in-process; it can pay
+            off where two cores are really free.
 
     Returns:
         The summary (episodes, transitions, success rate, throughput).

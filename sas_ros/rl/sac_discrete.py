@@ -62,8 +62,8 @@ log = logging.getLogger(__name__)
 
 def bfloat16_emulated(device: str, cpuinfo: str | None = None) -> bool:
     """True when bfloat16 matmuls on ``device`` would be emulated: a CPU without AMX or AVX512-BF16
-    (``cpuinfo``: the text of /proc/cpuinfo, read when None). Measured 2026-12-17 on an AMD EPYC
-    with AVX2 only: 1.9 bfloat16 updates/s against 73 in float32 (docs/benchmarks.md)."""
+    (``cpuinfo``: the text of /proc/cpuinfo, read when None). Emulated bfloat16 is tens of times
+    slower than float32 (docs/benchmarks.md, "bench/learning.py")."""
     if torch.device(device).type != "cpu":
         return False
     if cpuinfo is None:
