@@ -25,6 +25,7 @@ from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlu
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
 from sas_ros.errors import BagError
+from sas_ros.files import atomic_write
 
 if TYPE_CHECKING:
     from rosbags.interfaces import Connection
@@ -259,9 +260,7 @@ class BagWriter:
         writer.path.rmdir()
         self._parts.append(info)
         merged = {"rosbag2_bagfile_information": _merge_parts(self._parts, self._custom_data)}
-        tmp = self.path / "metadata.yaml.tmp"
-        tmp.write_text(yaml.safe_dump(merged, sort_keys=False))
-        tmp.replace(self.path / "metadata.yaml")
+        atomic_write(self.path / "metadata.yaml", yaml.safe_dump(merged, sort_keys=False))
 
 
 def _merge_parts(parts: list[dict[str, Any]], custom_data: dict[str, str]) -> dict[str, Any]:

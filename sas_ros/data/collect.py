@@ -47,6 +47,7 @@ from sas_ros.data.layout import (
     TaskState,
 )
 from sas_ros.errors import BagError, ConfigError
+from sas_ros.files import atomic_write
 from sas_ros.process import die_with_parent
 from sas_ros.sim.mazes import Cell, MazeTask, control_dt, flatten_observation, make_env, reset_options
 
@@ -919,17 +920,11 @@ class _Dataset:
         }
         merged = {"rosbag2_bagfile_information": _merge_parts([e["part"] for e in entries],
                                                               {METADATA_KEY: json.dumps(meta, sort_keys=True)})}
-        _atomic_write(self.path / "metadata.yaml", yaml.safe_dump(merged, sort_keys=False))
+        atomic_write(self.path / "metadata.yaml", yaml.safe_dump(merged, sort_keys=False))
         provenance = {k: v for k, v in meta.items() if k != "episodes"}
         provenance["dataset"] = {**manifest, "shards": [
             {k: v for k, v in row.items() if k != "part"} | {"files": row["part"]["relative_file_paths"]} for row in rows]}
-        _atomic_write(self.path / PROVENANCE_FILE, json.dumps(provenance, indent=2, sort_keys=True) + "\n")
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
+        atomic_write(self.path / PROVENANCE_FILE, json.dumps(provenance, indent=2, sort_keys=True) + "\n")
 
 
 class _Lock:

@@ -17,6 +17,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from sas_ros.files import atomic_write
 from sas_ros.rl.sac_discrete import SacConfig
 from sas_ros.rl.trainer import RunLogger, TrainConfig, evaluate
 from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options
@@ -125,9 +126,7 @@ def train_sb3_sac(task: MazeTask, sac: SacConfig, config: TrainConfig, *, resume
             if final or overdue or (config.checkpoint_every and rows and rows[-1]["step"] == model.num_timesteps):
                 model.save(ckpt)
                 model.save_replay_buffer(ckpt.with_suffix(".replay.pkl"))
-                tmp = wall_file.with_suffix(".tmp")
-                tmp.write_text(json.dumps({"wall_s": wall(), "step": model.num_timesteps}))
-                tmp.replace(wall_file)
+                atomic_write(wall_file, json.dumps({"wall_s": wall(), "step": model.num_timesteps}))
                 last_checkpoint = time.perf_counter()
     finally:
         logger.close()

@@ -39,6 +39,7 @@ from torch import nn
 
 from sas_ros.config import reject_unknown_keys
 from sas_ros.errors import CheckpointError, ConfigError
+from sas_ros.files import atomic_path, atomic_write
 from sas_ros.integrity import MISMATCH, OK, file_seal_status, seal, seal_file, seal_status
 from sas_ros.rl.replay import Batch, ReplayBuffer
 
@@ -509,14 +510,10 @@ class SacDiscrete:
         state = {"agent": self.state_dict(), "replay": replay.state_dict() if replay is not None else None,
                  "extra": extra or {}}
         path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        torch.save(state, tmp)
-        seal_file(tmp)
-        tmp.replace(path)
-        weights = policy_weights_path(path)
-        tmp = weights.with_name(weights.name + ".tmp")
-        tmp.write_bytes(self.policy_weights())
-        tmp.replace(weights)
+        with atomic_path(path) as tmp:
+            torch.save(state, tmp)
+            seal_file(tmp)
+        atomic_write(policy_weights_path(path), self.policy_weights())
 
     @classmethod
     def load(cls, path: str | os.PathLike[str], *, device: str | None = None) -> tuple[SacDiscrete, ReplayBuffer | None]:

@@ -16,6 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from sas_ros.errors import ConfigError, SkillVocabError
+from sas_ros.files import atomic_write
 from sas_ros.skills.bpe import Merge, ObsPrefix, train_merges
 from sas_ros.skills.config import VocabConfig
 from sas_ros.skills.discretize import discretize
@@ -185,10 +186,7 @@ class Vocabulary:
         """Write :meth:`to_json` to ``path`` (atomically, its folder created); returns the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(self.to_json(), encoding="utf-8")
-        tmp.replace(path)
-        return path
+        return atomic_write(path, self.to_json())
 
     @classmethod
     def load(cls, path: str | Path) -> Vocabulary:
