@@ -58,6 +58,9 @@ class VocabBuilderParams:
         if not self.bag:
             msg = "parameter 'bag' is required (-p bag:=path/to/bag, or a list)"
             raise ConfigError(msg)
+        # Checked now, not after a bag that may take minutes to load.
+        self.vocab_config()
+        self.mapping()
 
     def mapping(self) -> TopicMapping | None:
         if not self.action_field:
