@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import os
+from pathlib import Path
 
 import pytest
 
@@ -32,3 +33,32 @@ def log_dir(tmp_path):  # noqa: ANN001, ANN201
     path = tmp_path / "logs"
     path.mkdir()
     return path
+
+
+# Node tests start DDS participants (node processes, bringup, an in-test rclpy node); so do these
+# tests elsewhere, and these node tests do not.
+_ROS_FOLDERS = ("nodes",)
+_ROS_TESTS = frozenset({"test_ros_env.py::test_nodes_announce_for_longer_with_the_discovery_profile"})
+_DDS_FREE = frozenset({"nodes/test_viewer_msgs.py"})
+# Tests whose assertions hold a wall-clock window (rates, phases, pacing): a loaded host can fail them.
+_TIMING_TESTS = frozenset({
+    "test_ros_env.py::test_nodes_announce_for_longer_with_the_discovery_profile",
+    "nodes/test_skill_executor.py::test_timer_mode_moves_its_tick_off_the_state_stream",
+    "nodes/test_skill_executor.py::test_timer_mode_reset_stops_the_stream_then_the_watchdog_zeroes",
+    "nodes/test_skill_executor.py::test_timer_mode_on_sim_time_ticks_with_clock",
+    "nodes/test_sim_bridge.py::test_realtime_mode_holds_the_command_and_publishes_sim_time",
+    "nodes/test_sim_bridge.py::test_viewer_topics_come_at_their_rates_and_the_maze_is_latched",
+    "nodes/test_learner_policy.py::test_policy_paced_to_the_learner_waits_for_weights_of_enough_updates",
+})
+_TEST_ROOT = Path(__file__).resolve().parent
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Mark the DDS tests ``ros`` and the wall-clock window tests ``timing`` (pytest.ini declares both)."""
+    for item in items:
+        module = Path(item.path).resolve().relative_to(_TEST_ROOT).as_posix()
+        test = f"{module}::{getattr(item, 'originalname', item.name)}"
+        if (module.split("/")[0] in _ROS_FOLDERS and module not in _DDS_FREE) or test in _ROS_TESTS:
+            item.add_marker(pytest.mark.ros)
+        if test in _TIMING_TESTS:
+            item.add_marker(pytest.mark.timing)
