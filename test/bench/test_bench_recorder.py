@@ -10,7 +10,7 @@ import numpy as np
 
 from sas_ros.data.bag import typestore
 
-BENCH = Path(__file__).resolve().parents[1] / "bench" / "recorder.py"
+BENCH = Path(__file__).resolve().parents[2] / "bench" / "recorder.py"
 
 
 def _bench():  # noqa: ANN202 - the module
