@@ -49,7 +49,15 @@ from sas_ros.data.layout import (
 from sas_ros.errors import BagError, ConfigError
 from sas_ros.files import atomic_write
 from sas_ros.process import die_with_parent
-from sas_ros.sim.mazes import Cell, MazeTask, control_dt, flatten_observation, make_env, reset_options
+from sas_ros.sim.mazes import (
+    Cell,
+    MazeTask,
+    control_dt,
+    flatten_observation,
+    make_env,
+    maze_defaults,
+    reset_options,
+)
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -552,20 +560,14 @@ def collect(
     return summary
 
 
-_FIXED_CELLS: dict[str, tuple[Cell, Cell]] = {
-    "UMaze": ((3, 1), (1, 1)),
-    "Medium": ((6, 1), (1, 6)),
-    "Large": ((7, 1), (1, 10)),
-}
-
-
 def _fixed_cells(env_id: str) -> tuple[Cell, Cell]:
-    """The sparse task's start and goal cells (bottom-left to top-right; UMaze: around the U)."""
-    for size, cells in _FIXED_CELLS.items():
-        if f"_{size}" in env_id and "Diverse" not in env_id and "Open" not in env_id:
-            return cells
-    msg = f"no fixed start/goal cells for {env_id}; use mode 'diverse'"
-    raise ConfigError(msg)
+    """The sparse task's start and goal cells (config/maze_tasks.yaml: bottom-left to top-right; UMaze: around the U)."""
+    try:
+        start, goal, _ = maze_defaults(env_id)
+    except ConfigError as err:
+        msg = f"no fixed start/goal cells for {env_id}; use mode 'diverse' ({err})"
+        raise ConfigError(msg) from None
+    return start, goal
 
 
 # ---------------------------------------------------------------------------
