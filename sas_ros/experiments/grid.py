@@ -274,9 +274,10 @@ PAPER_SEEDS = {"umaze": 5, "medium": 3, "baselines": 3, "tuned": 3, "agent-size"
 ROBUST_MIN_OCCURRENCES = 10
 """The SaS-dist robustness deviation: a subword must occur this often in the demonstrations to be merged,
 where Algorithm 1 merges pairs seen once (every SaS-dist skill of the 150-episode UMaze set occurred once)."""
-BASELINE_STEPS = {"sac-discrete": 200_000, "sac": 300_000}
-"""The baselines' fixed budgets: the largest that fit 2 CPU-hours per run (``experiments plan``), at
-least 200k env steps."""
+BASELINE_STEPS = {"sac-discrete": 200_000, "sac": 200_000}
+"""The baselines' fixed budgets: 500k env steps, or the largest that fits 2 CPU-hours per run, at least
+200k. On the 2-core AMD EPYC machines (``experiments plan``: SB3 SAC ~25 env steps/s, SAC-discrete ~47
+updates/s with 4 x 256) 2 CPU-hours fit less than 200k for both, so both get 200k."""
 
 
 def _paper_runs() -> list[RunSpec]:

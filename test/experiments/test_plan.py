@@ -31,17 +31,17 @@ def test_the_paper_grid_has_the_issue_rows_with_distinct_ids() -> None:
     grid = build_grid("paper")
     assert len({r.run_id for r in grid}) == len(grid)
     umaze = [r for r in grid if r.group == "paper" and r.task.name == "antmaze-umaze-diverse"]
-    assert {r.method for r in umaze} == {"sas-dist", "sas-freq"} and len(umaze) == 10  # noqa: PLR2004
+    assert {r.method for r in umaze} == {"sas-dist", "sas-freq"} and len(umaze) == 10
     assert all(r.agent == PAPER_AGENT and r.task.budget >= 2_000_000 and r.task.final_eval_episodes == 100
                for r in umaze)
-    assert PAPER_AGENT.hidden == (256,) * 4 and PAPER_AGENT.updates_per_transition == 1  # noqa: PLR2004
+    assert PAPER_AGENT.hidden == (256,) * 4 and PAPER_AGENT.updates_per_transition == 1
     assert PAPER_AGENT.target_entropy_scale == -1.0
     medium = [r for r in grid if r.group == "paper" and r.task.name == "antmaze-medium-diverse"]
-    assert {r.method for r in medium} == {"sas-dist"} and len(medium) >= 3  # noqa: PLR2004
+    assert {r.method for r in medium} == {"sas-dist"} and len(medium) >= 3
     baselines = [r for r in grid if r.group == "baselines"]
     assert {(r.method, r.equal_time_as is not None) for r in baselines} == {
         ("sac", True), ("sac", False), ("sac-discrete", True), ("sac-discrete", False)}
-    assert all(r.task.budget >= 200_000 for r in baselines)  # noqa: PLR2004
+    assert all(r.task.budget >= 200_000 for r in baselines)
     # every run that borrows a wall time runs after the runs it borrows it from
     for run in baselines:
         if run.equal_time_as:
@@ -55,9 +55,9 @@ def test_estimates_follow_the_rates(tmp_path: Path) -> None:
     sas = estimate(_run("paper", "sas-dist"), CAL, tmp_path)
     # learner-bound: 2M steps / L 10 = 200k updates at 50/s = 4000 s, x 1.1, plus 20 x 10 + 100 evaluation
     # episodes of 700 steps at 2000 steps/s
-    assert sas.cores == 2 and sas.wall_s == pytest.approx(4000 * 1.1 + 300 * 700 / 2000)  # noqa: PLR2004
-    fixed = estimate(_run("baselines", "sac", "300k steps"), CAL, tmp_path)
-    assert fixed.cores == 1 and fixed.wall_s == pytest.approx(300_000 / 40 + (10 * 10 + 100) * 700 / 2000)
+    assert sas.cores == 2 and sas.wall_s == pytest.approx(4000 * 1.1 + 300 * 700 / 2000)
+    fixed = estimate(_run("baselines", "sac", "200k steps"), CAL, tmp_path)
+    assert fixed.cores == 1 and fixed.wall_s == pytest.approx(200_000 / 40 + (10 * 10 + 100) * 700 / 2000)
     equal = estimate(_run("baselines", "sac-discrete", "equal CPU time"), CAL, tmp_path, grid)
     assert equal.wall_s == sas.wall_s
 
