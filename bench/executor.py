@@ -75,10 +75,15 @@ headless only, about 2 minutes). The last line printed is one JSON object. Every
 from __future__ import annotations
 
 import argparse
+import array
 import json
 import os
+import re
+import signal
+import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -126,8 +131,8 @@ def _args() -> argparse.Namespace:
 
 
 def build_vocab(path: Path) -> int:
-    from sas_ros.data.reader import load_demonstrations
-    from sas_ros.skills import VocabConfig, build_vocabulary
+    from sas_ros.data.reader import load_demonstrations  # noqa: PLC0415
+    from sas_ros.skills import VocabConfig, build_vocabulary  # noqa: PLC0415
 
     vocab = build_vocabulary(load_demonstrations(REPO / "bags/point_maze_medium_diverse"), VocabConfig(method="freq"))
     vocab.save(path)
@@ -136,9 +141,9 @@ def build_vocab(path: Path) -> int:
 
 def headless(vocab_path: Path, steps: int, seed: int = 0) -> dict[str, float]:
     """The lockstep rollout without ROS: plain env + SkillEnv, uniform random skills."""
-    from sas_ros.rl import SkillEnv
-    from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options
-    from sas_ros.skills import Vocabulary
+    from sas_ros.rl import SkillEnv  # noqa: PLC0415
+    from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options  # noqa: PLC0415
+    from sas_ros.skills import Vocabulary  # noqa: PLC0415
 
     task = MazeTask()
     vocab = Vocabulary.load(vocab_path)
@@ -179,13 +184,13 @@ LOCKSTEP_VARIANTS: dict[str, tuple[dict[str, bool], dict[str, bool], dict[str, t
 
 def lockstep(vocab_path: Path, log_dir: Path, window_s: float, warmup_s: float = 5.0, *,
              variant: str = "lockstep", monitor_executor: str = "events") -> dict[str, float]:
-    import psutil
-    from nav_msgs.msg import Odometry
-    from std_msgs.msg import Int32MultiArray
-    from visualization_msgs.msg import MarkerArray
+    import psutil  # noqa: PLC0415
+    from nav_msgs.msg import Odometry  # noqa: PLC0415
+    from std_msgs.msg import Int32MultiArray  # noqa: PLC0415
+    from visualization_msgs.msg import MarkerArray  # noqa: PLC0415
 
-    from ros_harness import NodeProcess, node_processes, spin_for, spin_until, test_node
-    from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS
+    from ros_harness import NodeProcess, node_processes, spin_for, spin_until, test_node  # noqa: PLC0415
+    from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS  # noqa: PLC0415
 
     executor, bridge, cpus = LOCKSTEP_VARIANTS[variant]
     tag = variant.removeprefix("lockstep")
@@ -216,7 +221,7 @@ def lockstep(vocab_path: Path, log_dir: Path, window_s: float, warmup_s: float =
             t1 = time.monotonic()
             cpu1 = [sum(h.cpu_times()[:2]) for h in handles]
             for proc in procs:
-                assert proc.alive(), proc.log()
+                assert proc.alive(), proc.log()  # noqa: S101
         steps = sum(n for t, n in statuses if t0 <= t < t1)
         skills = sum(1 for t, _ in statuses if t0 <= t < t1)
         viewer_msgs = sum(1 for t in viewer if t0 <= t < t1)
@@ -231,10 +236,10 @@ RING_SIZE = 3
 
 def ring_relay(index: int) -> None:
     """One relay of :func:`dds_ring`, in its own process: republish every Int32 from ring<i> on ring<i+1>."""
-    from rclpy.node import Node
-    from std_msgs.msg import Int32
+    from rclpy.node import Node  # noqa: PLC0415
+    from std_msgs.msg import Int32  # noqa: PLC0415
 
-    from sas_ros.nodes.common import STREAM_QOS, run_node
+    from sas_ros.nodes.common import STREAM_QOS, run_node  # noqa: PLC0415
 
     def relay() -> Node:
         node = Node(f"bench_ring_relay{index}")
@@ -248,14 +253,12 @@ def ring_relay(index: int) -> None:
 def dds_ring(round_trips: int, warmup: int = 200) -> dict[str, float]:
     """The floor of the lockstep graph: an Int32 passed around three processes (this one and two
     relays), each spinning the nodes' EventsExecutor and doing nothing else; µs per round trip."""
-    import signal
-    import subprocess
 
-    from std_msgs.msg import Int32
+    from std_msgs.msg import Int32  # noqa: PLC0415
 
-    from ros_harness import spin_until, test_node
-    from sas_ros.nodes.common import STREAM_QOS
-    from sas_ros.ros_env import apply_network_defaults
+    from ros_harness import spin_until, test_node  # noqa: PLC0415
+    from sas_ros.nodes.common import STREAM_QOS  # noqa: PLC0415
+    from sas_ros.ros_env import apply_network_defaults  # noqa: PLC0415
 
     env = apply_network_defaults(dict(os.environ))
     relays = [subprocess.Popen([sys.executable, __file__, "--relay", str(i)], env=env)  # noqa: S603
@@ -318,18 +321,16 @@ SKILLS_AHEAD = 3  # skill ids the real-time stream is kept ahead by: one running
 def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, priority: int = 0,
              tick_phase: float | None = None, settle_s: float = 0.0,
              slice_us: int | None = None) -> dict[str, float]:
-    import array
-    import threading
 
-    import rclpy
-    from rclpy.subscription import MessageInfo
-    from std_msgs.msg import Float64MultiArray, Int32, Int32MultiArray
+    import rclpy  # noqa: PLC0415
+    from rclpy.subscription import MessageInfo  # noqa: PLC0415
+    from std_msgs.msg import Float64MultiArray, Int32, Int32MultiArray  # noqa: PLC0415
 
-    from ros_harness import NodeProcess, node_processes, spin_until, test_node
-    from sas_ros.nodes.common import STREAM_QOS
-    from sas_ros.nodes.skill_executor import SkillExecutorParams
-    from sas_ros.process import GcPauses, request_time_slice_for_process
-    from sas_ros.skills import Vocabulary
+    from ros_harness import NodeProcess, node_processes, spin_until, test_node  # noqa: PLC0415
+    from sas_ros.nodes.common import STREAM_QOS  # noqa: PLC0415
+    from sas_ros.nodes.skill_executor import SkillExecutorParams  # noqa: PLC0415
+    from sas_ros.process import GcPauses, request_time_slice_for_process  # noqa: PLC0415
+    from sas_ros.skills import Vocabulary  # noqa: PLC0415
 
     n_skills = len(Vocabulary.load(vocab_path))
     rng = np.random.default_rng(1)
@@ -432,10 +433,9 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
                                                               for a in (arrivals, sent_ns, received_ns))
             states = np.asarray(state_sent_ns, dtype=np.int64)
             for proc in procs:
-                assert proc.alive(), proc.log()
+                assert proc.alive(), proc.log()  # noqa: S101
         executor_log = procs[1].log_path
     # The executor's own view of its timer (steady clock, whole run), logged at close.
-    import re
 
     found = re.search(r"period error p50 ([\d.]+) ms p99 ([\d.]+) ms max ([\d.]+) ms, (\d+) missed; "
                       r"(\d+) GC pauses, longest ([\d.]+) ms; (\d+) tick moves", executor_log.read_text())
@@ -526,7 +526,6 @@ def realtime_in_own_process(vocab_path: Path, log_dir: Path, rate_hz: float, sec
     A robot's controller is a fresh process, so the receiver is one: nothing of the lockstep phases'
     DDS participants, which came and went in this one, can reach it.
     """
-    import subprocess
 
     command = [sys.executable, __file__, "--rt-worker", str(rate_hz), str(priority), str(vocab_path), str(log_dir),
                "--rt-s", str(seconds), "--rt-settle-s", str(settle_s)]
@@ -551,7 +550,7 @@ def main() -> None:
         ring_relay(args.relay)
         return
     if args.rt_worker is not None:  # one real-time run: its domain comes from the parent
-        from sas_ros.ros_env import apply_network_defaults
+        from sas_ros.ros_env import apply_network_defaults  # noqa: PLC0415
 
         apply_network_defaults()
         rate, priority, vocab, log_dir = args.rt_worker
@@ -560,7 +559,7 @@ def main() -> None:
         return
     os.environ["ROS_DOMAIN_ID"] = str(args.domain)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    from sas_ros.ros_env import apply_network_defaults
+    from sas_ros.ros_env import apply_network_defaults  # noqa: PLC0415
 
     apply_network_defaults()
     result: dict[str, object] = {

@@ -120,7 +120,7 @@ def main() -> int:
     ns = parser.parse_args()
 
     results: dict[str, Any] = {}
-    print(f"{'env':22} {'episodes':>8} {'success':>8} {'>=3 m':>6} {'expert/s':>9} {'collect/s':>9} "
+    print(f"{'env':22} {'episodes':>8} {'success':>8} {'>=3 m':>6} {'expert/s':>9} {'collect/s':>9} "  # noqa: T201
           f"{'plain/s':>9} {'ratio':>6}")
     for env_id in ns.envs:
         episodes = ENVS[env_id][1 if ns.quick else 0]
@@ -131,7 +131,7 @@ def main() -> int:
         row["collect_over_plain"] = row["collect_transitions_per_s"] / row["plain_steps_per_s"]
         row["targets_met"] = targets_met(env_id, row)
         results[env_id] = row
-        print(f"{env_id:22} {row['episodes']:8d} {row['success']:8.2f} {row['travelled_3m_share']:6.2f} "
+        print(f"{env_id:22} {row['episodes']:8d} {row['success']:8.2f} {row['travelled_3m_share']:6.2f} "  # noqa: T201
               f"{row['expert_transitions_per_s']:9,.0f} {row['collect_transitions_per_s']:9,.0f} "
               f"{row['plain_steps_per_s']:9,.0f} {row['collect_over_plain']:6.2f}", flush=True)
     out = {
@@ -142,7 +142,7 @@ def main() -> int:
         "quick": ns.quick,
         "envs": results,
     }
-    print(json.dumps(out))
+    print(json.dumps(out))  # noqa: T201
     return 0
 
 

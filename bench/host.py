@@ -7,8 +7,12 @@ from host to host, and with it the headless/lockstep ratio of bench/executor.py 
 from __future__ import annotations
 
 import bisect
+import json
 import os
 import platform
+import subprocess
+import sys
+import threading
 import time
 from pathlib import Path
 
@@ -77,8 +81,6 @@ class HostSampler:
     """
 
     def __init__(self, period_s: float = 0.02, rescan_s: float = 5.0, busy_ms: float = 1.0) -> None:
-        import threading
-
         self.period_s, self.rescan_s, self.busy_ns = period_s, rescan_s, busy_ms * 1e6
         self.times: list[int] = []  # monotonic ns of each sample
         self.samples: list[tuple[float, dict[int, int]]] = []  # (steal ms, {pid: CPU ns}) of each sample
@@ -187,17 +189,12 @@ class VcpuProbe:
         self.stalls: dict[int, list[tuple[int, int]]] | None = None  # cpu -> [(due ns, late ns)]
 
     def __enter__(self) -> VcpuProbe:
-        import subprocess
-        import sys
-
         self._process = subprocess.Popen(  # noqa: S603 - this interpreter, our own code
             [sys.executable, "-c", _PROBE, str(round(self.period_ms * 1e6)), str(round(self.threshold_ms * 1e6))],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         return self
 
     def __exit__(self, *_exc: object) -> None:
-        import json
-
         out, _err = self._process.communicate(timeout=30)
         found = json.loads(out)
         if found["fifo"]:

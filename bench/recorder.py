@@ -99,19 +99,19 @@ def seq_and_trial(data: bytes) -> tuple[int, int]:
 
 
 def publisher(args: argparse.Namespace) -> None:
-    import rclpy
-    from rclpy.duration import Duration
-    from rclpy.serialization import serialize_message
-    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+    import rclpy  # noqa: PLC0415
+    from rclpy.duration import Duration  # noqa: PLC0415
+    from rclpy.serialization import serialize_message  # noqa: PLC0415
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension  # noqa: PLC0415
 
-    from sas_ros.nodes.common import STREAM_QOS
+    from sas_ros.nodes.common import STREAM_QOS  # noqa: PLC0415
 
     plan = json.loads(args.plan)
     rclpy.init()
     node = rclpy.create_node("bench_publisher")
     pubs = [node.create_publisher(Float64MultiArray, topic, STREAM_QOS) for topic in TOPICS]
     deadline = time.monotonic() + 60.0
-    while any(pub.get_subscription_count() < 2 for pub in pubs):  # the recorder and the anchor
+    while any(pub.get_subscription_count() < 2 for pub in pubs):  # noqa: PLR2004 - the recorder and the anchor
         if time.monotonic() > deadline:
             counts = [pub.get_subscription_count() for pub in pubs]
             raise SystemExit(f"publisher: the recorder and the anchor did not both subscribe within 60 s: {counts}")
@@ -162,12 +162,12 @@ def publisher(args: argparse.Namespace) -> None:
 
 
 def anchor(_args: argparse.Namespace) -> None:
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
-    from std_msgs.msg import Float64MultiArray
+    import rclpy  # noqa: PLC0415
+    from rclpy.executors import SingleThreadedExecutor  # noqa: PLC0415
+    from rclpy.signals import SignalHandlerOptions  # noqa: PLC0415
+    from std_msgs.msg import Float64MultiArray  # noqa: PLC0415
 
-    from sas_ros.nodes.common import STREAM_QOS
+    from sas_ros.nodes.common import STREAM_QOS  # noqa: PLC0415
 
     stop = False
 
@@ -230,11 +230,11 @@ def loss_free(trials: list[dict[str, object]], who: str) -> tuple[float | None, 
     return best, True
 
 
-def main() -> None:  # noqa: PLR0915 - one benchmark, read top to bottom
+def main() -> None:  # one benchmark, read top to bottom
     args = _args()
     os.environ["ROS_DOMAIN_ID"] = str(args.domain)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    from sas_ros.ros_env import apply_network_defaults
+    from sas_ros.ros_env import apply_network_defaults  # noqa: PLC0415
 
     apply_network_defaults()
     plan = json.loads(args.plan) if args.role != "main" else plan_of(args)
@@ -245,9 +245,9 @@ def main() -> None:  # noqa: PLR0915 - one benchmark, read top to bottom
         anchor(args)
         return
 
-    from host import cpu_model, cpu_pressure, machine  # bench/host.py, next to this file
-    from ros_harness import NodeProcess
-    from sas_ros.data.bag import read_metadata, read_raw_messages
+    from host import cpu_model, cpu_pressure, machine  # noqa: PLC0415 - bench/host.py, next to this file
+    from ros_harness import NodeProcess  # noqa: PLC0415
+    from sas_ros.data.bag import read_metadata, read_raw_messages  # noqa: PLC0415
 
     planned_s = sum(float(t["seconds"]) + args.settle_s for t in plan)
     if args.rate is None and planned_s > BUDGET_S - 30:

@@ -153,7 +153,7 @@ def worker(ns: argparse.Namespace) -> None:
     result["all_totals_s"] = [round(r["total_s"], 3) for r in runs]
     result.update(variant=ns.worker, data=ns.data, transitions=demos.num_transitions, episodes=len(demos.episodes))
     result.update(data_rss_mb=data_rss, peak_rss_mb=peak_rss_mb())
-    print(json.dumps(result))
+    print(json.dumps(result))  # noqa: T201
 
 
 def spawn(variant: str, data: str, ns: argparse.Namespace) -> dict[str, Any]:
@@ -161,7 +161,7 @@ def spawn(variant: str, data: str, ns: argparse.Namespace) -> dict[str, Any]:
     for name in ("transitions", "episode_steps", "action_dim", "obs_dim", "k", "n_max", "n_min", "seed", "subword_len",
                  "repeat"):
         cmd += [f"--{name.replace('_', '-')}", str(getattr(ns, name))]
-    done = subprocess.run(cmd, check=True, capture_output=True, text=True, env=os.environ.copy())
+    done = subprocess.run(cmd, check=True, capture_output=True, text=True, env=os.environ.copy())  # noqa: S603
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
@@ -196,7 +196,7 @@ def main() -> None:
         worker(ns)
         return
 
-    print(
+    print(  # noqa: T201
         f"# {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, {machine()}",
         flush=True,
     )
@@ -204,7 +204,7 @@ def main() -> None:
     results: dict[str, dict[str, Any]] = {}
     for variant in variants:
         results[variant] = spawn(variant, "synthetic", ns)
-        print(describe(results[variant]), flush=True)
+        print(describe(results[variant]), flush=True)  # noqa: T201
     bag_results = []
     if not ns.skip_bags:
         for bag in BAGS:
@@ -212,7 +212,7 @@ def main() -> None:
                 for variant in variants:
                     r = spawn(variant, bag, ns)
                     bag_results.append(r)
-                    print(describe(r), flush=True)
+                    print(describe(r), flush=True)  # noqa: T201
     summary: dict[str, Any] = {
         "transitions": results["freq"]["transitions"],
         "freq_s": round(results["freq"]["total_s"], 3),
@@ -228,7 +228,7 @@ def main() -> None:
     summary["bags"] = [
         {"data": r["data"], "variant": r["variant"], "total_s": round(r["total_s"], 3)} for r in bag_results
     ]
-    print(json.dumps(summary))
+    print(json.dumps(summary))  # noqa: T201
 
 
 if __name__ == "__main__":

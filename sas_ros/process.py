@@ -42,8 +42,7 @@ def check_cpus(cpus: object, what: str) -> tuple[int, ...]:
     Raises:
         ConfigError: not a list of integers, or one not among :func:`allowed_cpus`.
     """
-    numbers = isinstance(cpus, list | tuple) and all(isinstance(c, int) and not isinstance(c, bool) for c in cpus)
-    if not numbers:
+    if not isinstance(cpus, list | tuple) or not all(isinstance(c, int) and not isinstance(c, bool) for c in cpus):
         msg = f"{what}: cpus must be a list of CPU numbers, got {cpus!r}"
         raise ConfigError(msg)
     outside = sorted(set(cpus) - allowed_cpus())

@@ -37,11 +37,11 @@ def log_dir(tmp_path):  # noqa: ANN001, ANN201
 
 # Node tests start DDS participants (node processes, bringup, an in-test rclpy node); so do these
 # tests elsewhere, and these node tests do not.
-_ROS_FOLDERS = ("nodes",)
-_ROS_TESTS = frozenset({"test_ros_env.py::test_nodes_announce_for_longer_with_the_discovery_profile"})
-_DDS_FREE = frozenset({"nodes/test_viewer_msgs.py"})
+ROS_FOLDERS = ("nodes",)
+ROS_TESTS = frozenset({"test_ros_env.py::test_nodes_announce_for_longer_with_the_discovery_profile"})
+DDS_FREE = frozenset({"nodes/test_viewer_msgs.py"})
 # Tests whose assertions hold a wall-clock window (rates, phases, pacing): a loaded host can fail them.
-_TIMING_TESTS = frozenset({
+TIMING_TESTS = frozenset({
     "test_ros_env.py::test_nodes_announce_for_longer_with_the_discovery_profile",
     "nodes/test_skill_executor.py::test_timer_mode_moves_its_tick_off_the_state_stream",
     "nodes/test_skill_executor.py::test_timer_mode_reset_stops_the_stream_then_the_watchdog_zeroes",
@@ -58,7 +58,7 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         module = Path(item.path).resolve().relative_to(_TEST_ROOT).as_posix()
         test = f"{module}::{getattr(item, 'originalname', item.name)}"
-        if (module.split("/")[0] in _ROS_FOLDERS and module not in _DDS_FREE) or test in _ROS_TESTS:
+        if (module.split("/")[0] in ROS_FOLDERS and module not in DDS_FREE) or test in ROS_TESTS:
             item.add_marker(pytest.mark.ros)
-        if test in _TIMING_TESTS:
+        if test in TIMING_TESTS:
             item.add_marker(pytest.mark.timing)

@@ -27,5 +27,5 @@ def test_pure_modules_import_with_ros_blocked() -> None:
     blocked = "; ".join(f"sys.modules[{p!r}] = None" for p in ROS_PACKAGES)
     imports = "; ".join(f"importlib.import_module({m!r})" for m in ros_free_modules())
     code = f"import importlib, sys; {blocked}; {imports}"
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=180, check=False)
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=180, check=False)  # noqa: S603
     assert result.returncode == 0, result.stderr[-3000:]

@@ -33,7 +33,7 @@ def check_finds_maze_tasks(prefix: Path, env: dict[str, str], cwd: Path) -> None
     """The installed sas_ros reads the installed config/maze_tasks.yaml (MazeTask's defaults)."""
     site = next((prefix / "lib").glob("python3*/site-packages"))
     code = "import sas_ros.sim.mazes as m; print(m.__file__); print(m.maze_tasks_path())"
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,  # noqa: S603
                             env=dict(env, PYTHONPATH=str(site)), cwd=cwd, check=False)
     assert result.returncode == 0, result.stderr[-3000:]
     module, found = result.stdout.split()
@@ -57,7 +57,7 @@ def test_pip_install_gives_the_ros2_run_layout(tmp_path: Path) -> None:
     # --ignore-installed: without it pip uninstalls the venv's own (editable) sas_ros first.
     source = copy_source(tmp_path)
     prefix = tmp_path / "prefix"
-    subprocess.run(
+    subprocess.run(  # noqa: S603
         [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation", "--ignore-installed", "--prefix", str(prefix), str(source)],
         check=True,
         capture_output=True,
@@ -65,7 +65,7 @@ def test_pip_install_gives_the_ros2_run_layout(tmp_path: Path) -> None:
     )
     check_layout(prefix)
     check_finds_maze_tasks(prefix, dict(os.environ), tmp_path)
-    result = subprocess.run([prefix / "lib" / "sas_ros" / "bringup", "--help"], capture_output=True, text=True, timeout=60, check=False)
+    result = subprocess.run([prefix / "lib" / "sas_ros" / "bringup", "--help"], capture_output=True, text=True, timeout=60, check=False)  # noqa: S603
     assert result.returncode == 0, result.stderr
     assert "graph" in result.stdout
 
@@ -76,7 +76,7 @@ def test_colcon_build_gives_the_ros2_run_layout(tmp_path: Path) -> None:
     assert colcon.is_file(), "colcon-core is part of requirements.txt"
     source = copy_source(tmp_path)
     env = dict(os.environ, PATH=f"{colcon.parent}{os.pathsep}{os.environ['PATH']}")
-    result = subprocess.run(
+    result = subprocess.run(  # noqa: S603
         [str(colcon), "--log-base", str(tmp_path / "log"), "build", "--base-paths", str(source.parent),
          "--build-base", str(tmp_path / "build"), "--install-base", str(tmp_path / "install")],
         capture_output=True, text=True, timeout=300, env=env, check=False, cwd=tmp_path,
@@ -87,5 +87,5 @@ def test_colcon_build_gives_the_ros2_run_layout(tmp_path: Path) -> None:
     check_finds_maze_tasks(prefix, env, tmp_path)
     site = next((prefix / "lib").glob("python3*/site-packages"))
     run_env = dict(env, PYTHONPATH=str(site))
-    result = subprocess.run([prefix / "lib" / "sas_ros" / "bringup", "--help"], capture_output=True, text=True, timeout=60, env=run_env, check=False)
+    result = subprocess.run([prefix / "lib" / "sas_ros" / "bringup", "--help"], capture_output=True, text=True, timeout=60, env=run_env, check=False)  # noqa: S603
     assert result.returncode == 0, result.stderr

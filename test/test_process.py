@@ -21,7 +21,7 @@ time.sleep(60)
 
 
 def test_a_child_dies_with_its_killed_parent() -> None:
-    parent = subprocess.Popen([sys.executable, "-c", PARENT], stdout=subprocess.PIPE, text=True)
+    parent = subprocess.Popen([sys.executable, "-c", PARENT], stdout=subprocess.PIPE, text=True)  # noqa: S603
     assert parent.stdout is not None
     child_pid = int(parent.stdout.readline())
     parent.send_signal(signal.SIGKILL)
@@ -49,7 +49,7 @@ def test_child_setup_pins_the_child_before_it_runs() -> None:
     output = subprocess.run(
         [sys.executable, "-c", "import os, threading; t = threading.Thread(target=lambda: None); t.start(); "
                                "print(sorted(os.sched_getaffinity(0)))"],
-        preexec_fn=child_setup((cpu,)), capture_output=True, text=True, check=True,  # noqa: PLW1509
+        preexec_fn=child_setup((cpu,)), capture_output=True, text=True, check=True,
     ).stdout
     assert output.strip() == f"[{cpu}]"
 
@@ -161,7 +161,7 @@ release.set(); early.join()
 
 
 def test_a_time_slice_for_the_process_is_every_threads_before_and_after() -> None:
-    done = subprocess.run([sys.executable, "-c", PROCESS_SLICES], capture_output=True, text=True, timeout=60, check=True)
+    done = subprocess.run([sys.executable, "-c", PROCESS_SLICES], capture_output=True, text=True, timeout=60, check=True)  # noqa: S603
     why_not, slices = done.stdout.splitlines()
     if not _kernel_has_custom_slices():
         assert why_not == "this kernel ignores a requested slice (it needs Linux 6.12 or later)"

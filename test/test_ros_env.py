@@ -100,7 +100,7 @@ def test_importing_nodes_sets_the_default_before_rclpy() -> None:
         "import os, sys; import sas_ros.nodes; "
         "print(os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'])"
     )
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)  # noqa: S603
     assert out.stdout.strip() == "LOCALHOST"
 
 

@@ -112,7 +112,7 @@ def test_a_move_budget_gives_a_burst_then_one_move_per_refill() -> None:
     budget.spend(21 * 10**9)
     assert not budget.can_move(40 * 10**9) and budget.can_move(41 * 10**9)  # one at a time, not two
     budget.reset()  # a new input stream
-    assert budget.left == 2 and budget.can_move(41 * 10**9)  # noqa: PLR2004
+    assert budget.left == 2 and budget.can_move(41 * 10**9)
 
 
 def _lags_under_drift(ppm: float, budget: MoveBudget, seconds: float = 300.0) -> tuple[list[float], int]:
@@ -142,9 +142,9 @@ def test_a_drifting_input_is_followed_and_never_meets_the_tick(ppm: float) -> No
     """A sim on another machine whose clock runs off ours by up to 100 ppm: the tick stays within
     tolerance (and the move's rounding) of half a period after it, with one move per drift of 0.2."""
     lags, moves = _lags_under_drift(ppm, MoveBudget(2, refill_ns=20 * 10**9))
-    assert all(0.28 <= lag <= 0.72 for lag in lags), (min(lags), max(lags))  # noqa: PLR2004
+    assert all(0.28 <= lag <= 0.72 for lag in lags), (min(lags), max(lags))
     drift_periods = abs(ppm) * 1e-6 * 300 * 100  # over the 300 s
     assert moves <= 2 + drift_periods / 0.2 + 1, moves
     # with a fixed number of moves, as before, the same drift brings the two ticks together
     stuck, _ = _lags_under_drift(ppm, MoveBudget(2, refill_ns=10**18))
-    assert min(min(lag, 1 - lag) for lag in stuck) < 0.1  # noqa: PLR2004
+    assert min(min(lag, 1 - lag) for lag in stuck) < 0.1

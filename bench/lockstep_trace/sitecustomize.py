@@ -25,8 +25,8 @@ if os.environ.get("SAS_TRACE_DIR"):
     _now = time.monotonic_ns
 
     def _install() -> None:
-        import rclpy.node
-        import rclpy.publisher
+        import rclpy.node  # noqa: PLC0415
+        import rclpy.publisher  # noqa: PLC0415
 
         publish = rclpy.publisher.Publisher.publish
 
@@ -53,7 +53,7 @@ if os.environ.get("SAS_TRACE_DIR"):
 
         done = False
 
-        def find_spec(self, name, path, target=None):  # noqa: ANN001, ANN201, ARG002
+        def find_spec(self, name, path, target=None) -> None:  # noqa: ANN001, ARG002 - finds nothing, it only watches
             if name == "sas_ros.nodes.common" and not self.done:
                 type(self).done = True
                 _install()

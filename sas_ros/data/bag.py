@@ -15,7 +15,7 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
 import yaml
@@ -32,7 +32,7 @@ if TYPE_CHECKING:
     from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
     from rosbags.typesys.store import Typestore
 
-BAG_VERSION = 9
+BAG_VERSION: Literal[8, 9] = 9
 METADATA_KEY = "sas_ros"
 """Key of the bag's custom data holding sas_ros metadata as JSON."""
 
@@ -180,7 +180,7 @@ class BagWriter:
         if self.split and self._part_messages and self._part_full(timestamp_ns, size):
             self._close_part()
             self._open_part()
-            assert self._writer is not None
+            assert self._writer is not None  # noqa: S101
         self._writer.write(self._connections[topic], timestamp_ns, data)
         self.message_counts[topic] += 1
         if not self._part_messages:
@@ -248,7 +248,7 @@ class BagWriter:
     def _close_part(self) -> None:
         """Close the storage file; split: move it into the bag directory and rewrite metadata.yaml."""
         writer, self._writer = self._writer, None
-        assert writer is not None
+        assert writer is not None  # noqa: S101
         writer.close()
         if not self.split:
             return
@@ -338,7 +338,7 @@ def read_messages(path: Path | str, topics: Iterable[str] | None = None) -> Iter
     arrays = MultiArrayDecoder()
     for message in read_raw_messages(path, topics):
         try:
-            decoded = None
+            decoded: object = None
             if message.msgtype in _MULTIARRAY_DTYPES:
                 decoded = arrays.decode(message.message, message.msgtype, message.topic)
             if decoded is None:

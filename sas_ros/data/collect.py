@@ -14,6 +14,7 @@ from __future__ import annotations
 import itertools
 import json
 import logging
+import multiprocessing
 import os
 import platform
 import re
@@ -145,9 +146,9 @@ def default_task(env_id: str, max_episode_steps: int | None = None, *, contact_f
     """The task of ``env_id`` with the env's own step limit unless given (cells drawn per episode)."""
     steps = max_episode_steps
     if steps is None:
-        from gymnasium import spec
+        from gymnasium import spec  # noqa: PLC0415
 
-        from sas_ros.sim.mazes import register_envs
+        from sas_ros.sim.mazes import register_envs  # noqa: PLC0415
 
         register_envs()
         steps = spec(env_id).max_episode_steps or 1000
@@ -172,7 +173,7 @@ class CdrTemplate:
 
     _STAMP = struct.Struct("<iI")
 
-    def __init__(self, message: Any, msgtype: str, arrays: tuple[str, ...], *, stamped: bool) -> None:
+    def __init__(self, message: Any, msgtype: str, arrays: tuple[str, ...], *, stamped: bool) -> None:  # noqa: ANN401
         store = typestore()
         self.msgtype = msgtype
         self.stamped = stamped
@@ -212,7 +213,7 @@ class _Messages:
         self.joint_names = joint_names
         self._dims: dict[tuple[tuple[str, int], ...], Any] = {}
 
-    def multiarray(self, data: FloatArray, fields: Fields) -> Any:
+    def multiarray(self, data: FloatArray, fields: Fields) -> Any:  # noqa: ANN401
         key = tuple(fields)
         layout = self._dims.get(key)
         if layout is None:
@@ -224,13 +225,13 @@ class _Messages:
             self._dims[key] = layout
         return self.types["std_msgs/msg/Float64MultiArray"](layout=layout, data=np.asarray(data, dtype=np.float64))
 
-    def stamp(self, t_ns: int) -> Any:
+    def stamp(self, t_ns: int) -> Any:  # noqa: ANN401
         return self.types["builtin_interfaces/msg/Time"](sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
 
-    def header(self, t_ns: int, frame_id: str = "") -> Any:
+    def header(self, t_ns: int, frame_id: str = "") -> Any:  # noqa: ANN401
         return self.types["std_msgs/msg/Header"](stamp=self.stamp(t_ns), frame_id=frame_id)
 
-    def joint_state(self, t_ns: int, position: FloatArray, velocity: FloatArray, effort: FloatArray) -> Any:
+    def joint_state(self, t_ns: int, position: FloatArray, velocity: FloatArray, effort: FloatArray) -> Any:  # noqa: ANN401
         return self.types["sensor_msgs/msg/JointState"](
             header=self.header(t_ns),
             name=self.joint_names,
@@ -239,20 +240,20 @@ class _Messages:
             effort=np.asarray(effort, dtype=np.float64),
         )
 
-    def goal(self, t_ns: int, xy: FloatArray) -> Any:
+    def goal(self, t_ns: int, xy: FloatArray) -> Any:  # noqa: ANN401
         point = self.types["geometry_msgs/msg/Point"](x=float(xy[0]), y=float(xy[1]), z=0.0)
         return self.types["geometry_msgs/msg/PointStamped"](header=self.header(t_ns, "world"), point=point)
 
-    def clock(self, t_ns: int) -> Any:
+    def clock(self, t_ns: int) -> Any:  # noqa: ANN401
         return self.types["rosgraph_msgs/msg/Clock"](clock=self.stamp(t_ns))
 
 
-def joint_layout(env: Any) -> tuple[list[str], Callable[[], tuple[FloatArray, FloatArray]]]:
+def joint_layout(env: Any) -> tuple[list[str], Callable[[], tuple[FloatArray, FloatArray]]]:  # noqa: ANN401
     """Joint names of ``/joint_states`` and a function reading (position, velocity) from the sim."""
     unwrapped = env.unwrapped
     if hasattr(unwrapped, "ant_env"):
         model, data = unwrapped.ant_env.model, unwrapped.ant_env.data
-        names = [model.joint(j).name for j in range(model.njnt) if model.jnt_type[j] == 3]  # mjJNT_HINGE
+        names = [model.joint(j).name for j in range(model.njnt) if model.jnt_type[j] == 3]  # noqa: PLR2004 - mjJNT_HINGE
         return names, lambda: (data.qpos[7:15].copy(), data.qvel[6:14].copy())
     data = unwrapped.point_env.data
     return ["ball_x", "ball_y"], lambda: (data.qpos[:2].copy(), data.qvel[:2].copy())
@@ -317,7 +318,7 @@ class ExpertRunner:
         self.env = make_env(task)
         self._rng, noise_rng, self._reset_seed = shard_seeds(config.seed, shard)
         self.expert = make_expert(self.env, noise=config.noise, rng=noise_rng)
-        self._cells = free_cells(self.env.unwrapped.maze.maze_map)
+        self._cells = free_cells(self.env.unwrapped.maze.maze_map)  # type: ignore[attr-defined]
         names, self._read_joints = joint_layout(self.env)
         spaces = self.env.observation_space.spaces  # type: ignore[attr-defined]
         self.info = RunInfo(
@@ -437,7 +438,7 @@ class EpisodeBagWriter:
         self.total_steps += record.steps
 
 
-def _worker(config: CollectConfig, queue: Any) -> None:
+def _worker(config: CollectConfig, queue: Any) -> None:  # noqa: ANN401
     """Pipeline child: simulate and hand episodes to the writing parent."""
     try:
         runner = ExpertRunner(config)
@@ -450,16 +451,20 @@ def _worker(config: CollectConfig, queue: Any) -> None:
         queue.put(err)
 
 
-def _pipelined(config: CollectConfig) -> tuple[RunInfo, Iterator[EpisodeRecord], Callable[[], None]]:
-    import multiprocessing
+def _process_context() -> multiprocessing.context.ForkContext | multiprocessing.context.SpawnContext:
+    """fork where there is one (a child starts without re-importing), spawn elsewhere."""
+    if "fork" in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("fork")
+    return multiprocessing.get_context("spawn")
 
-    methods = multiprocessing.get_all_start_methods()
-    context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+
+def _pipelined(config: CollectConfig) -> tuple[RunInfo, Iterator[EpisodeRecord], Callable[[], None]]:
+    context = _process_context()
     queue = context.Queue(maxsize=32)
     process = context.Process(target=_worker, args=(config, queue), daemon=True)
     process.start()
 
-    def receive() -> Any:
+    def receive() -> Any:  # noqa: ANN401
         item = queue.get()
         if isinstance(item, BaseException):
             raise item
@@ -685,7 +690,7 @@ def _collect_shard(
             "seconds": time.perf_counter() - started}
 
 
-def _shard_worker(config: CollectConfig, work_dir: Path, tasks: Any, events: Any) -> None:
+def _shard_worker(config: CollectConfig, work_dir: Path, tasks: Any, events: Any) -> None:  # noqa: ANN401
     """Worker process: collect the shards it takes from ``tasks`` until a None, reporting on ``events``."""
     die_with_parent()
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the parent stops workers with SIGTERM, whatever it inherited
@@ -712,15 +717,13 @@ def _run_shards(
         for plan in plans:
             on_shard(_collect_shard(config, plan, work_dir, on_episode))
         return
-    import multiprocessing
-    import queue as queues
+    import queue as queues  # noqa: PLC0415
 
-    methods = multiprocessing.get_all_start_methods()
-    context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+    context = _process_context()
     tasks, events = context.Queue(), context.Queue()
     count = min(workers, len(plans))
-    for plan in [*plans, *[None] * count]:
-        tasks.put(plan)
+    for task in [*plans, *[None] * count]:
+        tasks.put(task)
     processes = [
         context.Process(target=_shard_worker, args=(config, work_dir, tasks, events), daemon=True,
                         name=f"make_demos-worker-{i}")
@@ -761,11 +764,11 @@ def _git_state() -> tuple[str | None, list[str] | None]:
     """(commit, the uncommitted changes under sas_ros/) of the checkout this module runs from, if any."""
     here = Path(__file__).resolve()
     try:
-        top = subprocess.run(["git", "-C", str(here.parent), "rev-parse", "--show-toplevel", "HEAD"],
+        top = subprocess.run(["git", "-C", str(here.parent), "rev-parse", "--show-toplevel", "HEAD"],  # noqa: S603
                              capture_output=True, text=True, timeout=10, check=True).stdout.split()
         if len(top) != 2 or (Path(top[0]) / "sas_ros" / "data" / here.name).resolve() != here:  # noqa: PLR2004
             return None, None  # installed, not run from a checkout
-        status = subprocess.run(["git", "-C", top[0], "status", "--porcelain", "--", "sas_ros"],
+        status = subprocess.run(["git", "-C", top[0], "status", "--porcelain", "--", "sas_ros"],  # noqa: S603
                                 capture_output=True, text=True, timeout=30, check=True).stdout
     except (OSError, subprocess.SubprocessError):
         return None, None
@@ -773,7 +776,7 @@ def _git_state() -> tuple[str | None, list[str] | None]:
 
 
 def _software() -> dict[str, str | None]:
-    from importlib import metadata
+    from importlib import metadata  # noqa: PLC0415
 
     versions: dict[str, str | None] = {"python": platform.python_version()}
     for name in ("sas_ros", "numpy", "gymnasium", "gymnasium-robotics", "mujoco", "rosbags"):
@@ -939,7 +942,7 @@ class _Lock:
         self.file: Any = None
 
     def __enter__(self) -> _Lock:
-        import fcntl
+        import fcntl  # noqa: PLC0415
 
         self.file = self.path.open("w")
         deadline = time.monotonic() + self.wait_s
@@ -1024,7 +1027,7 @@ def collect_dataset(
             logger.warning("%s: dropping %s, which this collection's plan has not", out, what)
         missing = [plan for plan in plans if plan.index not in dataset.shards]
         commit, changes = _git_state()
-        session = {"started": started_at, "workers": min(workers, max(1, len(missing))), "git_commit": commit,
+        session: dict[str, Any] = {"started": started_at, "workers": min(workers, max(1, len(missing))), "git_commit": commit,
                    "git_uncommitted": changes, "cpu": _cpu_model(), "software": _software(), "shards": 0, "wall_seconds": 0.0}
         counts, before = dataset.counts(), dataset.wall_seconds()
         summary = DatasetSummary(path=out, shards=counts["shards"], shards_total=len(plans),

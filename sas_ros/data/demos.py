@@ -88,7 +88,7 @@ def validate_episodes(episodes: tuple[Episode, ...] | list[Episode]) -> None:
     action_dim = obs_dim = None
     for index, episode in enumerate(episodes):
         actions, observations = episode.actions, episode.observations
-        if actions.ndim != 2 or observations.ndim != 2:
+        if actions.ndim != 2 or observations.ndim != 2:  # noqa: PLR2004
             msg = (
                 f"episode {index}: actions and observations must be 2-D, got shapes "
                 f"{actions.shape} and {observations.shape}"
@@ -97,7 +97,7 @@ def validate_episodes(episodes: tuple[Episode, ...] | list[Episode]) -> None:
         if len(actions) != len(observations):
             msg = f"episode {index}: {len(actions)} actions but {len(observations)} observations"
             raise DemonstrationError(msg)
-        if len(actions) < 2:
+        if len(actions) < 2:  # noqa: PLR2004
             msg = f"episode {index}: {len(actions)} step(s); an episode needs at least 2"
             raise DemonstrationError(msg)
         action_dim = actions.shape[1] if action_dim is None else action_dim

@@ -95,8 +95,8 @@ class _Maze(Protocol):
     maze_map: list[list[Any]]
     maze_size_scaling: float
 
-    def cell_rowcol_to_xy(self, rowcol_pos: Any) -> Any: ...  # noqa: D102
-    def cell_xy_to_rowcol(self, xy_pos: Any) -> Any: ...  # noqa: D102
+    def cell_rowcol_to_xy(self, rowcol_pos: Any) -> Any: ...  # noqa: ANN401
+    def cell_xy_to_rowcol(self, xy_pos: Any) -> Any: ...  # noqa: ANN401
 
 
 def plan_waypoints(maze: _Maze, position: FloatArray, goal: FloatArray) -> FloatArray:
@@ -127,9 +127,9 @@ def _cell_of(maze: _Maze, xy: FloatArray) -> Cell:
 class Expert(Protocol):
     """What the collector drives: reset with the first observation, then act."""
 
-    def reset(self, obs: dict[str, Any]) -> None: ...  # noqa: D102
-    def act(self, obs: dict[str, Any]) -> FloatArray: ...  # noqa: D102
-    def params(self) -> dict[str, Any]: ...  # noqa: D102
+    def reset(self, obs: dict[str, Any]) -> None: ...
+    def act(self, obs: dict[str, Any]) -> FloatArray: ...
+    def params(self) -> dict[str, Any]: ...
 
 
 @dataclass(frozen=True)
@@ -260,7 +260,7 @@ class AntMazeExpert:
         self._time = 0.0
 
     @classmethod
-    def for_env(cls, env: Any, config: AntExpertConfig | None = None, *, rng: np.random.Generator) -> AntMazeExpert:
+    def for_env(cls, env: Any, config: AntExpertConfig | None = None, *, rng: np.random.Generator) -> AntMazeExpert:  # noqa: ANN401
         """Build for a gymnasium AntMaze env, reading the actuator→joint map from its MuJoCo model."""
         unwrapped = env.unwrapped
         model = unwrapped.ant_env.model
@@ -319,7 +319,7 @@ class AntMazeExpert:
         return np.clip(action, -1.0, 1.0)
 
 
-def make_expert(env: Any, *, noise: float = 0.0, rng: np.random.Generator) -> PointMazeExpert | AntMazeExpert:
+def make_expert(env: Any, *, noise: float = 0.0, rng: np.random.Generator) -> PointMazeExpert | AntMazeExpert:  # noqa: ANN401
     """The expert for a gymnasium PointMaze_* or AntMaze_* env, with default gains."""
     unwrapped = env.unwrapped
     if hasattr(unwrapped, "ant_env"):

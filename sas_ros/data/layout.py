@@ -119,7 +119,7 @@ class TaskState(NamedTuple):
 
 
 HEADER_SIZE = len(TASK_STATE_HEADER)
-assert TaskState._fields[:HEADER_SIZE] == TASK_STATE_HEADER  # a state's first fields are its header, in order
+assert TaskState._fields[:HEADER_SIZE] == TASK_STATE_HEADER  # noqa: S101 - a state's first fields are its header, in order
 
 
 def pack_state_batch(states: list[TaskState]) -> tuple[FloatArray, Fields]:

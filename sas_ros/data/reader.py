@@ -182,7 +182,7 @@ class TopicMapping:
 # ---------------------------------------------------------------------------
 
 
-def extract_field(message: Any, msgtype: str, field: str | None) -> FloatArray:
+def extract_field(message: Any, msgtype: str, field: str | None) -> FloatArray:  # noqa: ANN401
     """The numbers of ``field`` (see :class:`FieldSpec`) of a deserialized rosbags message.
 
     Raises:
@@ -214,7 +214,7 @@ def extract_field(message: Any, msgtype: str, field: str | None) -> FloatArray:
     return numbers
 
 
-def _flatten(value: Any) -> FloatArray | None:
+def _flatten(value: Any) -> FloatArray | None:  # noqa: ANN401
     if isinstance(value, np.ndarray):
         return value.astype(np.float64).ravel() if value.dtype.kind in "biuf" else None
     if isinstance(value, bool | int | float):
@@ -228,7 +228,7 @@ def _flatten(value: Any) -> FloatArray | None:
     return None
 
 
-def message_time(message: Any, bag_time_ns: int, *, use_header: bool = True) -> int:
+def message_time(message: Any, bag_time_ns: int, *, use_header: bool = True) -> int:  # noqa: ANN401
     """``header.stamp`` in ns where the message has a non-zero one, else the bag time."""
     header = getattr(message, "header", None) if use_header else None
     if header is not None:
@@ -256,8 +256,8 @@ class _Series:
             if len(value) != dim:
                 issues[row] = f"{len(value)} values where the first message had {dim}"
         back = np.nonzero(np.diff(times) < 0)[0] + 1 if len(times) > 1 else np.zeros(0, dtype=np.int64)
-        for row in back:
-            issues.setdefault(int(row), f"time goes backwards ({times[row - 1] / 1e9:.6f} s before it)")
+        for back_row in back:
+            issues.setdefault(int(back_row), f"time goes backwards ({times[back_row - 1] / 1e9:.6f} s before it)")
         matrix = np.full((len(self.values), dim), np.nan)
         for row, value in enumerate(self.values):
             if len(value) == dim:
@@ -283,7 +283,9 @@ def is_sas_bag(path: Path | str) -> bool:
     return commands and (TASK_STATE_TOPIC in topics or TASK_STATE_BATCH_TOPIC in topics)
 
 
-def load_bag(path: Path | str, mapping: TopicMapping | None = None, *, drop_invalid: bool = False) -> Demonstrations:
+def load_bag(  # noqa: C901, PLR0912, PLR0915 - every layout and mapping of a bag, top to bottom
+    path: Path | str, mapping: TopicMapping | None = None, *, drop_invalid: bool = False,
+) -> Demonstrations:
     """Read a rosbag2 bag (directory or bare ``.mcap``/``.db3``) into demonstrations; see the module doc."""
     path = Path(path)
     available = bag_topics(path)
@@ -400,8 +402,8 @@ def load_bag(path: Path | str, mapping: TopicMapping | None = None, *, drop_inva
         if problem is None and len(sel) < 2:  # noqa: PLR2004
             problem = (mapping.action.topic, int(sel[0]), f"{len(sel)} step(s); an episode needs at least 2")
         if problem is not None:
-            topic, row, why = problem
-            msg = f"bag {path}: topic {topic}, episode {number}, t={act_times[row] / 1e9:.6f} s: {why}"
+            topic, bad_row, why = problem
+            msg = f"bag {path}: topic {topic}, episode {number}, t={act_times[bad_row] / 1e9:.6f} s: {why}"
             if not drop_invalid:
                 raise DemonstrationError(msg)
             logger.warning("dropping invalid episode: %s", msg)
@@ -580,7 +582,7 @@ def _warn_mixed_clocks(path: Path, offsets: dict[str, int | None]) -> None:
     stamped = {t: o for t, o in offsets.items() if o is not None}
     if stamped and len(stamped) < len(offsets):
         worst = max(stamped, key=lambda t: abs(stamped[t] or 0))
-        if abs(stamped[worst] or 0) > 1_000_000_000:
+        if abs(stamped[worst] or 0) > 1_000_000_000:  # noqa: PLR2004
             logger.warning(
                 "bag %s: %s is timed by header stamps %.3f s away from its bag time, while %s use bag time; "
                 "pairing may be wrong (use_header_stamp=False times every topic by bag time)",
@@ -630,8 +632,8 @@ def _obs_keys(keys: Sequence[str]) -> list[str]:
     return first + sorted(k for k in keys if k not in first)
 
 
-def _hdf5_observations(node: Any, where: str) -> FloatArray:
-    import h5py
+def _hdf5_observations(node: Any, where: str) -> FloatArray:  # noqa: ANN401
+    import h5py  # noqa: PLC0415
 
     if isinstance(node, h5py.Dataset):
         values = np.asarray(node[()], dtype=np.float64)
@@ -653,7 +655,7 @@ def find_minari_file(path: Path) -> Path | None:
 
 def load_hdf5(path: Path | str, *, drop_invalid: bool = False) -> Demonstrations:
     """Read a Minari dataset (dir or ``main_data.hdf5``) or a flat D4RL-style HDF5 file."""
-    import h5py
+    import h5py  # noqa: PLC0415
 
     path = Path(path)
     file_path = find_minari_file(path) if path.is_dir() else path
@@ -774,7 +776,7 @@ def _from_flat_arrays(
     return _finish(episodes, {"source": source, "path": str(path)}, drop_invalid)
 
 
-def _finish(episodes: list[tuple[str, Episode]], provenance: dict[str, Any], drop_invalid: bool) -> Demonstrations:
+def _finish(episodes: list[tuple[str, Episode]], provenance: dict[str, Any], drop_invalid: bool) -> Demonstrations:  # noqa: FBT001
     """Validate each episode alone (error naming it), optionally dropping the invalid ones."""
     kept: list[Episode] = []
     for where, episode in episodes:

@@ -21,7 +21,7 @@ from collections.abc import Iterator
 from contextlib import ExitStack, closing
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, BinaryIO, NamedTuple
+from typing import IO, TYPE_CHECKING, BinaryIO, NamedTuple, cast
 
 from mcap.exceptions import EndOfFile, InvalidMagic, McapError
 from mcap.records import Channel, Chunk, Footer, Message, Schema
@@ -283,7 +283,7 @@ def _read_mcap(stream: BinaryIO, file: Path, report: FileRecovery) -> Iterator[_
     schemas: dict[int, Schema] = {}
     topics: dict[int, str] = {}
     try:
-        for record in StreamReader(source, emit_chunks=True).records:
+        for record in StreamReader(cast("IO[bytes]", source), emit_chunks=True).records:  # it only calls read()
             # A chunk is parsed whole before any of its messages is passed on: all or nothing.
             for item in breakup_chunk(record, validate_crc=True) if isinstance(record, Chunk) else [record]:
                 if isinstance(item, Schema):

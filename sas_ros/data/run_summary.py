@@ -73,10 +73,10 @@ def summarize_run(bag: Path | str) -> RunSummary:
 
 def plot_run(summary: RunSummary, path: Path | str, title: str = "") -> Path:
     """Visited positions per episode (later episodes darker) and the success rate over episodes."""
-    import matplotlib as mpl
+    import matplotlib as mpl  # noqa: PLC0415
 
     mpl.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # noqa: PLC0415
 
     fig, (ax_xy, ax_success) = plt.subplots(1, 2, figsize=(11, 4.8))
     cmap = plt.get_cmap("viridis")

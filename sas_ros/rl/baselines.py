@@ -32,10 +32,11 @@ class FlatObservation(gym.ObservationWrapper[np.ndarray, Any, Any]):
 
     def __init__(self, env: gym.Env[Any, Any]) -> None:
         super().__init__(env)
-        dim = int(sum(int(np.prod(s.shape)) for s in env.observation_space.spaces.values()))  # type: ignore[attr-defined]
+        sizes = [int(np.prod(s.shape)) for s in env.observation_space.spaces.values()]  # type: ignore[attr-defined]
+        dim = sum(sizes)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (dim,), dtype=np.float64)
 
-    def observation(self, observation: Any) -> np.ndarray:
+    def observation(self, observation: Any) -> np.ndarray:  # noqa: ANN401
         return flatten_observation(observation)
 
 
@@ -55,9 +56,9 @@ def make_flat_env(task: MazeTask) -> gym.Env[Any, Any]:
     return FixedResetOptions(FlatObservation(make_env(task)), reset_options(task))
 
 
-def make_sb3_sac(env: gym.Env[Any, Any], sac: SacConfig, seed: int, tensorboard_log: str | None = None) -> Any:
+def make_sb3_sac(env: gym.Env[Any, Any], sac: SacConfig, seed: int, tensorboard_log: str | None = None) -> Any:  # noqa: ANN401
     """An SB3 ``SAC`` with the network size and hyperparameters of ``sac``."""
-    from stable_baselines3 import SAC  # lazy: SB3 is only needed for this baseline
+    from stable_baselines3 import SAC  # noqa: PLC0415 - lazy: SB3 is only needed for this baseline
 
     return SAC(
         "MlpPolicy", env, learning_rate=sac.lr, buffer_size=sac.buffer_size, learning_starts=sac.learning_starts,
@@ -67,7 +68,7 @@ def make_sb3_sac(env: gym.Env[Any, Any], sac: SacConfig, seed: int, tensorboard_
     )
 
 
-def evaluate_sb3(model: Any, env: gym.Env[Any, Any], episodes: int, seed: int) -> dict[str, float]:
+def evaluate_sb3(model: Any, env: gym.Env[Any, Any], episodes: int, seed: int) -> dict[str, float]:  # noqa: ANN401
     """Deterministic success rate, mean return and mean length over ``episodes`` episodes."""
     return evaluate(env, lambda obs: model.predict(obs, deterministic=True)[0], episodes, seed)
 
@@ -79,7 +80,7 @@ def train_sb3_sac(task: MazeTask, sac: SacConfig, config: TrainConfig, *, resume
     chunks of ``learn`` sized from the measured rate. A resumed run continues from its last checkpoint,
     though not bit for bit (SB3 keeps no RNG or environment state in its files), and the interrupted
     episode starts again."""
-    from stable_baselines3 import SAC
+    from stable_baselines3 import SAC  # noqa: PLC0415
 
     log_dir = Path(config.log_dir)
     ckpt = log_dir / SB3_CHECKPOINT

@@ -268,7 +268,7 @@ class StackedMLP(nn.Module):
 
     def _forward(self, x: torch.Tensor, *, reuse: bool) -> tuple[torch.Tensor, list[torch.Tensor]]:
         with torch.no_grad():
-            flat = self.flat
+            flat: torch.Tensor = self.flat
             if reuse and self.compute_dtype != flat.dtype:
                 # one cast for all layers, into a kept buffer (so its layer views stay cached)
                 flat = self._buffer("compute_flat", 0, tuple(flat.shape), flat, self.compute_dtype).copy_(flat)
@@ -551,7 +551,7 @@ class SacDiscrete:
             raise CheckpointError(msg)
         try:
             state = torch.load(path, map_location="cpu", weights_only=True)
-        except Exception as err:  # noqa: BLE001 - torch/pickle/zip raise many kinds for corrupt files
+        except Exception as err:  # torch/pickle/zip raise many kinds for corrupt files
             msg = f"{path} is not a readable sas_ros checkpoint (damaged, or not written by sas_ros): {_load_failure(err)}"
             raise CheckpointError(msg) from err
         try:

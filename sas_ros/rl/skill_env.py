@@ -25,11 +25,13 @@ FloatArray = npt.NDArray[np.float64]
 
 
 class _HasActions(Protocol):
-    actions: Any
+    @property
+    def actions(self) -> npt.ArrayLike: ...
 
 
 class _HasSkills(Protocol):
-    skills: Sequence[_HasActions]
+    @property
+    def skills(self) -> Sequence[_HasActions]: ...
 
 
 SkillsLike = Sequence[npt.ArrayLike] | _HasSkills
@@ -37,7 +39,7 @@ SkillsLike = Sequence[npt.ArrayLike] | _HasSkills
 
 def skill_actions(skills: SkillsLike) -> list[FloatArray]:
     """The (L, action_dim) action arrays of a vocabulary (anything with ``.skills[i].actions``) or a list."""
-    items = [s.actions for s in skills.skills] if hasattr(skills, "skills") else list(skills)  # type: ignore[union-attr]
+    items = [s.actions for s in skills.skills] if hasattr(skills, "skills") else list(skills)
     out = [np.atleast_2d(np.asarray(a, dtype=np.float64)) for a in items]
     if not out:
         msg = "a skill set needs at least one skill"
@@ -84,7 +86,7 @@ class SkillEnv(gym.Wrapper[Any, int, Any, Any]):
             raise ConfigError(msg)
         low, high = space.low.astype(np.float64), space.high.astype(np.float64)
         self._skills = [np.clip(a, low, high).astype(space.dtype).reshape(len(a), *space.shape) for a in self.skills]
-        self.action_space = gym.spaces.Discrete(len(self.skills))
+        self.action_space = gym.spaces.Discrete(len(self.skills))  # type: ignore[assignment]  # ids come as numpy ints
         self.obs_fn = obs_fn
         if obs_fn is not None:
             sample = obs_fn(env.observation_space.sample())
@@ -93,7 +95,7 @@ class SkillEnv(gym.Wrapper[Any, int, Any, Any]):
         self.primitive_steps_total = 0
         self.episode_primitive_steps = 0
 
-    def _obs(self, obs: Any) -> Any:
+    def _obs(self, obs: Any) -> Any:  # noqa: ANN401
         return self.obs_fn(obs) if self.obs_fn is not None else obs
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:

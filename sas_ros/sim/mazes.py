@@ -16,7 +16,7 @@ import functools
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -25,6 +25,9 @@ import yaml
 
 from sas_ros.config import reject_unknown_keys
 from sas_ros.errors import ConfigError
+
+if TYPE_CHECKING:
+    from sas_ros.data.layout import TaskState
 
 FloatArray = npt.NDArray[np.float64]
 Cell = tuple[int, int]
@@ -48,7 +51,7 @@ def maze_tasks_path() -> Path:
         if (folder / MAZE_TASKS_FILE).is_file():
             return folder / MAZE_TASKS_FILE
     try:  # a colcon install elsewhere, found through AMENT_PREFIX_PATH
-        from ament_index_python.packages import get_package_share_directory
+        from ament_index_python.packages import get_package_share_directory  # noqa: PLC0415
 
         folder = Path(get_package_share_directory("sas_ros")) / "config"
         candidates.append(folder)
@@ -108,12 +111,12 @@ def register_envs() -> None:
     global _registered  # noqa: PLW0603 - gymnasium's registry is process-global anyway
     if not _registered:
         try:  # an Adroit-hand notice printed on every import; sas_ros uses no Adroit env
-            import farama_notifications
+            import farama_notifications  # noqa: PLC0415
 
             farama_notifications.notifications.pop("gymnasium_robotics", None)
         except ImportError:
             pass
-        import gymnasium_robotics
+        import gymnasium_robotics  # noqa: PLC0415
 
         gym.register_envs(gymnasium_robotics)
         _registered = True
@@ -147,7 +150,7 @@ class MazeTask:
                 object.__setattr__(self, "goal_cell", goal)
             if self.max_episode_steps is None:
                 object.__setattr__(self, "max_episode_steps", steps)
-        if self.max_episode_steps < 1:
+        if self.max_episode_steps is None or self.max_episode_steps < 1:
             msg = f"max_episode_steps must be >= 1, got {self.max_episode_steps}"
             raise ConfigError(msg)
 
@@ -166,14 +169,14 @@ class MazeTask:
         return cls(**kwargs)
 
 
-def _as_cell(name: str, value: Any) -> Cell | None:
+def _as_cell(name: str, value: Any) -> Cell | None:  # noqa: ANN401
     if value is None or (hasattr(value, "__len__") and len(value) == 0):
         return None
     cell = tuple(int(v) for v in value)
     if len(cell) != 2:  # noqa: PLR2004 - (row, col)
         msg = f"{name} must be [row, col], got {value!r}"
         raise ConfigError(msg)
-    return cell  # type: ignore[return-value]
+    return cell
 
 
 def make_env(task: MazeTask) -> gym.Env[Any, Any]:
@@ -256,7 +259,7 @@ class MazeSim:
     """
 
     def __init__(self, task: MazeTask, seed: int = 0) -> None:
-        from sas_ros.data.layout import TaskState  # ROS-free; imported here to keep mazes import-light
+        from sas_ros.data.layout import TaskState  # noqa: PLC0415 - ROS-free; imported here to keep mazes import-light
 
         self._state_cls = TaskState
         self.task = task
@@ -267,9 +270,8 @@ class MazeSim:
         self.action_low = np.asarray(space.low, dtype=np.float64)  # type: ignore[attr-defined]
         self.action_high = np.asarray(space.high, dtype=np.float64)  # type: ignore[attr-defined]
         self.action_dim = int(self.action_low.shape[0])
-        self.observation_dim = int(
-            sum(int(np.prod(space.shape)) for space in self.env.observation_space.spaces.values()),  # type: ignore[attr-defined]
-        )
+        sizes = [int(np.prod(space.shape)) for space in self.env.observation_space.spaces.values()]  # type: ignore[attr-defined]
+        self.observation_dim = sum(sizes)
         self.episode = -1
         self.step_in_episode = 0
         self.total_steps = 0
@@ -277,7 +279,7 @@ class MazeSim:
         self.goal = np.zeros(2)
         self.start_xy = np.zeros(2)
         """The robot's (x, y) at the episode's start."""
-        self.state = None
+        self.state: TaskState | None = None
 
     @property
     def sim_time_ns(self) -> int:
@@ -321,7 +323,7 @@ class MazeSim:
         """Joint positions/velocities of the robot and the last applied action as effort."""
         data = self.env.unwrapped.data  # type: ignore[attr-defined]
         if self.task.is_ant:
-            import mujoco
+            import mujoco  # noqa: PLC0415
 
             model = self.env.unwrapped.model  # type: ignore[attr-defined]
 

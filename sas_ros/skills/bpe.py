@@ -423,7 +423,7 @@ def train_merges(
         )
 
 
-def _train_merges(  # noqa: PLR0913
+def _train_merges(
     labels: IntArray,
     lengths: IntArray | Sequence[int],
     k: int,
@@ -471,7 +471,7 @@ def _train_merges(  # noqa: PLR0913
         if method == "freq":
             best = int(candidates[np.argmax(table.count[candidates])])  # first max = smallest pair
         else:
-            assert table.qsum is not None
+            assert table.qsum is not None  # noqa: S101
             cand_q = table.qsum[candidates] / table.count[candidates, None]
             d = mahalanobis(cand_q, q_mean, q_cov, epsilon)
             top = d.max()
@@ -479,7 +479,7 @@ def _train_merges(  # noqa: PLR0913
             best = int(candidates[np.argmax(d >= top - TIE_TOLERANCE * max(1.0, abs(float(top))))])
         a, b = divmod(best, n_max)
         occ, gone_idx, touched = corpus.merge_plan(a, b)
-        assert len(occ) == table.count[best], (a, b, len(occ), table.count[best])
+        assert len(occ) == table.count[best], (a, b, len(occ), table.count[best])  # noqa: S101
         length = int(corpus.tlen[a] + corpus.tlen[b])
         if method == "freq":
             q = None  # not part of the criterion: computed later for the subwords that survive

@@ -322,7 +322,7 @@ def _tqdm_progress() -> ProgressCallback:
 def build_vocabulary(
     demos: Demonstrations,
     config: VocabConfig,
-    progress: ProgressCallback | bool | None = None,
+    progress: ProgressCallback | bool | None = None,  # noqa: FBT001
 ) -> Vocabulary:
     """Algorithm 1: k-means primitives, merge to ``n_max``, prune to ``n_min``.
 
@@ -386,12 +386,12 @@ def build_vocabulary(
         provenance=provenance,
         progress=progress,
     )
-    assert vocab.stage_seconds is not None
+    assert vocab.stage_seconds is not None  # noqa: S101
     object.__setattr__(vocab, "stage_seconds", {"kmeans": kmeans_seconds, **vocab.stage_seconds})
     return vocab
 
 
-def vocabulary_from_labels(  # noqa: PLR0913 - the stages after k-means, exposed for tests and benchmarks
+def vocabulary_from_labels(  # the stages after k-means, exposed for tests and benchmarks
     labels: npt.NDArray[np.int64],
     lengths: npt.NDArray[np.int64],
     centroids: FloatArray,

@@ -31,9 +31,9 @@ def main(args: list[str] | None = None) -> int:
     try:
         summary = recover_bag(ns.path, ns.output)
     except (SasError, OSError) as err:
-        print(f"bag_recover: error: {err}", file=sys.stderr)
+        print(f"bag_recover: error: {err}", file=sys.stderr)  # noqa: T201
         return 1
-    print(summary.format())
+    print(summary.format())  # noqa: T201
     return 0
 
 

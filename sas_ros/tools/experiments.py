@@ -66,13 +66,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             from sas_ros.experiments.plan import calibrate, plan_text  # noqa: PLC0415
 
             runs = select(grid, args.only)
-            print(plan_text(runs, calibrate(runs, args.out), args.out, status=args.command == "status"))
+            print(plan_text(runs, calibrate(runs, args.out), args.out, status=args.command == "status"))  # noqa: T201
             return 0
         if args.command == "run":
             from sas_ros.experiments.runner import run_grid  # noqa: PLC0415
 
             summary = run_grid(select(grid, args.only), args.out, jobs=args.jobs)
-            print(f"runs: {summary['total']} in grid, {summary['skipped']} skipped, {summary['ran']} ran, "
+            print(f"runs: {summary['total']} in grid, {summary['skipped']} skipped, {summary['ran']} ran, "  # noqa: T201
                   f"{len(summary['failed'])} failed; training took {summary['seconds']:.1f} s", flush=True)
         if args.command == "report" or not args.no_report:
             if grid_name == "paper":
@@ -83,13 +83,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                 from sas_ros.experiments.report import write_report  # noqa: PLC0415
 
                 written = write_report(grid, args.out, grid_name=grid_name)
-            print(f"report: {len(written)} files under {args.out}", flush=True)
+            print(f"report: {len(written)} files under {args.out}", flush=True)  # noqa: T201
     except SasError as err:
-        print(f"experiments: error: {err}", file=sys.stderr)
+        print(f"experiments: error: {err}", file=sys.stderr)  # noqa: T201
         return 2
     except KeyboardInterrupt:
         return 130
-    print(f"total runtime {time.perf_counter() - start:.1f} s")
+    print(f"total runtime {time.perf_counter() - start:.1f} s")  # noqa: T201
     if args.command == "run" and summary["failed"]:
         return 1
     return 0

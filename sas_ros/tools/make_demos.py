@@ -108,17 +108,17 @@ def _run(ns: argparse.Namespace) -> int:
         demos = load_demonstrations(out)
         read_s = time.perf_counter() - started
     except SasError as err:
-        print(f"make_demos: error: {err}", file=sys.stderr)
+        print(f"make_demos: error: {err}", file=sys.stderr)  # noqa: T201
         return 1
     size = sum(f.stat().st_size for f in Path(out).rglob("*") if f.is_file())
-    print(f"wrote {out} ({size / 1e6:.2f} MB, {summary.shards} shards, {summary.collected_shards} this run)")
-    print(
+    print(f"wrote {out} ({size / 1e6:.2f} MB, {summary.shards} shards, {summary.collected_shards} this run)")  # noqa: T201
+    print(  # noqa: T201
         f"  episodes {summary.episodes}, transitions {summary.transitions}, "
         f"success {summary.success_rate:.1%}, {summary.transitions_per_s:,.0f} transitions/s "
         f"({summary.seconds:.1f} s)",
     )
     info = demos.summary()
-    print(
+    print(  # noqa: T201
         f"  read back: {info['episodes']} episodes, {info['transitions']} transitions, "
         f"obs_dim {info['obs_dim']}, action_dim {info['action_dim']} ({read_s:.1f} s)",
     )

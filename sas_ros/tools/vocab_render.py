@@ -142,9 +142,9 @@ def main(args: list[str] | None = None) -> int:
         env_id = ns.env or env_from_provenance(vocab.provenance) or DEFAULT_ENV
         written = render(vocab, ns.out, env_id=env_id, steps=ns.steps, seed=ns.seed)
     except SasError as err:
-        print(f"vocab_render: {err}", file=sys.stderr)
+        print(f"vocab_render: {err}", file=sys.stderr)  # noqa: T201
         return 2
-    print(f"wrote {len(written)} PNGs to {ns.out} ({env_id})")
+    print(f"wrote {len(written)} PNGs to {ns.out} ({env_id})")  # noqa: T201
     return 0
 
 

@@ -92,13 +92,13 @@ def main(args: list[str] | None = None) -> int:
     try:
         vocab = Vocabulary.load(ns.path)
     except SasError as err:
-        print(f"vocab_show: {err}", file=sys.stderr)
+        print(f"vocab_show: {err}", file=sys.stderr)  # noqa: T201
         return 2
     warning = singular_cov_warning(vocab)
     if warning is not None:
-        print(f"vocab_show: {warning}", file=sys.stderr)
+        print(f"vocab_show: {warning}", file=sys.stderr)  # noqa: T201
     try:
-        print(format_table(vocab, width=ns.width, actions=ns.actions))
+        print(format_table(vocab, width=ns.width, actions=ns.actions))  # noqa: T201
         sys.stdout.flush()
     except BrokenPipeError:
         # The reader stopped (`| head`): end quietly, and keep Python's exit-time flush off the pipe.

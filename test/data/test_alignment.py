@@ -45,7 +45,7 @@ def test_latest_observation_at_or_before(obs_times: list[int], action_times: lis
                     bag.write("/obs", t * 1_000_000, _array([float(i)]))
                 else:
                     bag.write("/act", t * 1_000_000, _array([float(t)]))
-        if len(expected) < 2:  # noqa: PLR2004 - too short for an episode: nothing to compare
+        if len(expected) < 2:  # too short for an episode: nothing to compare
             return
         demos = load_demonstrations(path, TopicMapping(FieldSpec("/act"), (FieldSpec("/obs"),)))
     (episode,) = demos.episodes

@@ -177,7 +177,7 @@ def test_old_sqlite3_schema_and_a_type_without_definition(tmp_path: Path) -> Non
 def run_and_kill(code: str) -> None:
     """Run ``code`` in a Python process that SIGKILLs itself at the end (no close, no metadata.yaml)."""
     script = textwrap.dedent(code) + "\nimport os, signal\nos.kill(os.getpid(), signal.SIGKILL)\n"
-    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=False)
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=False)  # noqa: S603
     assert result.returncode == -9, result.stderr
 
 

@@ -29,7 +29,7 @@ T = typestore().types
 ARRAY = "std_msgs/msg/Float64MultiArray"
 
 
-def record(data: Any, fields: Fields) -> Any:
+def record(data: Any, fields: Fields) -> Any:  # noqa: ANN401
     dim = T["std_msgs/msg/MultiArrayDimension"]
     layout = T["std_msgs/msg/MultiArrayLayout"](dim=[dim(label=n, size=s, stride=s) for n, s in fields], data_offset=0)
     return T[ARRAY](layout=layout, data=np.asarray(data, dtype=np.float64))
@@ -65,7 +65,7 @@ def write_step_bag(path: Path, run: list[tuple[CommandBatch, list[TaskState]]], 
     t = 0
     state_topic = TASK_STATE_BATCH_TOPIC if state_batch else TASK_STATE_TOPIC
 
-    def state_record(state: TaskState) -> Any:
+    def state_record(state: TaskState) -> Any:  # noqa: ANN401
         return record(*pack_state_batch([state])) if state_batch else record(*state.pack())
 
     with BagWriter(path) as bag:
@@ -111,7 +111,7 @@ def write_batch_bag(path: Path, run: list[tuple[CommandBatch, list[TaskState]]],
     return path
 
 
-def same_episodes(a: Any, b: Any) -> None:
+def same_episodes(a: Any, b: Any) -> None:  # noqa: ANN401
     assert len(a.episodes) == len(b.episodes)
     for x, y in zip(a.episodes, b.episodes, strict=True):
         np.testing.assert_array_equal(x.actions, y.actions)
@@ -187,7 +187,7 @@ def test_per_step_commands_with_one_state_batches_read_as_with_task_state(tmp_pa
     """A state_batch bridge (the default) under an executor without lockstep_batch: one state per record."""
     plain = load_demonstrations(write_step_bag(tmp_path / "steps", run))
     batched = load_demonstrations(write_step_bag(tmp_path / "batched_states", run, state_batch=True))
-    assert len(plain.episodes) >= 2  # noqa: PLR2004 - the run crosses an episode boundary
+    assert len(plain.episodes) >= 2  # the run crosses an episode boundary
     same_episodes(batched, plain)
 
 

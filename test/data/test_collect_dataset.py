@@ -79,7 +79,7 @@ def test_an_interrupted_collection_resumes_where_it_stopped(
     path = tmp_path / "resumed"
 
     def interrupt(summary: DatasetSummary) -> None:
-        if summary.shards >= 2:  # noqa: PLR2004
+        if summary.shards >= 2:
             raise Stop
 
     with pytest.raises(Stop):
@@ -87,7 +87,7 @@ def test_an_interrupted_collection_resumes_where_it_stopped(
     manifest = read_metadata(path)["dataset"]
     assert not manifest["complete"]
     done = [s["index"] for s in manifest["shards"]]
-    assert 2 <= len(done) < 4  # noqa: PLR2004
+    assert 2 <= len(done) < 4
     assert not (path / ".incomplete").exists()
     assert load_demonstrations(path).num_transitions == manifest["counts"]["transitions"]  # readable meanwhile
 
@@ -111,7 +111,7 @@ def test_a_killed_make_demos_resumes(tmp_path: Path, reference: tuple[Path, Data
     args = ["--env", UMAZE.env_id, "--transitions", "600", "--shard-size", str(SHARD), "--noise", "0.1",
             "--seed", "4", "--workers", "2", "--out", str(out)]
     code = f"import sys; from sas_ros.tools.make_demos import main; sys.exit(main({args!r}))"
-    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # noqa: S603
     deadline = time.monotonic() + 60
     while not (out / "metadata.yaml").exists() and child.poll() is None and time.monotonic() < deadline:
         time.sleep(0.01)
@@ -127,9 +127,9 @@ def test_a_killed_make_demos_resumes(tmp_path: Path, reference: tuple[Path, Data
 def test_a_new_amount_keeps_the_shards_both_plans_share(tmp_path: Path, reference: tuple[Path, DatasetSummary]) -> None:
     path = tmp_path / "grown"
     first = collect_dataset(CollectConfig(**{**vars(UMAZE), "transitions": 300}), path, workers=1, shard_size=SHARD)
-    assert first.shards == 2  # noqa: PLR2004
+    assert first.shards == 2
     grown = collect_dataset(UMAZE, path, workers=1, shard_size=SHARD)
-    assert grown.collected_shards == 2  # noqa: PLR2004
+    assert grown.collected_shards == 2
     assert content(path) == content(reference[0])
     # a smaller last shard is another shard: collected again
     small = collect_dataset(CollectConfig(**{**vars(UMAZE), "transitions": 500}), path, workers=1, shard_size=SHARD)
@@ -160,7 +160,7 @@ def test_provenance(reference: tuple[Path, DatasetSummary]) -> None:
                                  "successes": summary.successes, "success_rate": summary.success_rate}
     assert dataset["wall_seconds"] == pytest.approx(summary.seconds, abs=0.01) and summary.seconds > 0
     (session,) = dataset["sessions"]
-    assert len(session["git_commit"]) == 40 and isinstance(session["git_uncommitted"], list)  # noqa: PLR2004
+    assert len(session["git_commit"]) == 40 and isinstance(session["git_uncommitted"], list)
     assert session["software"]["gymnasium"] and session["software"]["mujoco"]
     assert session["cpu"] and session["workers"] == 1
     assert [s["git_commit"] for s in dataset["shards"]] == [session["git_commit"]] * 4
@@ -175,8 +175,8 @@ def test_shard_zero_is_what_a_single_bag_collection_draws(tmp_path: Path) -> Non
 
 def test_plans_keep_time_and_episode_numbers_apart() -> None:
     plans = plan_shards(CollectConfig(transitions=1_000_001), 50_000, 700)
-    assert len(plans) == 21 and (plans[-1].kind, plans[-1].quota) == ("transitions", 1)  # noqa: PLR2004
-    assert plans[1].first_step == 50_700 and plans[1].first_episode == 50_000  # noqa: PLR2004
+    assert len(plans) == 21 and (plans[-1].kind, plans[-1].quota) == ("transitions", 1)
+    assert plans[1].first_step == 50_700 and plans[1].first_episode == 50_000
     plans = plan_shards(CollectConfig(episodes=250), 100, 600)
     assert [(p.quota, p.first_step, p.first_episode) for p in plans] == [(100, 0, 0), (100, 60_001, 100),
                                                                         (50, 120_002, 200)]
@@ -216,9 +216,9 @@ def test_default_folder(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None
 def test_ant_observation_is_d4rls_unless_asked(tmp_path: Path) -> None:
     assert CollectConfig().contact_forces is False
     ant = CollectConfig(env_id="AntMaze_UMaze-v5", episodes=1, max_episode_steps=5)
-    assert load_demonstrations(collect(ant, tmp_path / "d4rl").path).obs_dim == 31  # noqa: PLR2004
+    assert load_demonstrations(collect(ant, tmp_path / "d4rl").path).obs_dim == 31
     with_forces = CollectConfig(**{**vars(ant), "contact_forces": True})
-    assert load_demonstrations(collect(with_forces, tmp_path / "cfrc").path).obs_dim == 109  # noqa: PLR2004
+    assert load_demonstrations(collect(with_forces, tmp_path / "cfrc").path).obs_dim == 109
 
 
 def test_make_demos_transitions_cli(

@@ -21,15 +21,15 @@ STORAGES = [("mcap", None), ("mcap", "zstd"), ("sqlite3", None), ("sqlite3", "zs
 T = typestore().types
 
 
-def stamp(t_ns: int) -> Any:
+def stamp(t_ns: int) -> Any:  # noqa: ANN401
     return T["builtin_interfaces/msg/Time"](sec=t_ns // 10**9, nanosec=t_ns % 10**9)
 
 
-def header(t_ns: int) -> Any:
+def header(t_ns: int) -> Any:  # noqa: ANN401
     return T["std_msgs/msg/Header"](stamp=stamp(t_ns), frame_id="base")
 
 
-def multiarray(values: Any, kind: str = "Float64", labels: list[tuple[str, int]] | None = None) -> Any:
+def multiarray(values: Any, kind: str = "Float64", labels: list[tuple[str, int]] | None = None) -> Any:  # noqa: ANN401
     dim = T["std_msgs/msg/MultiArrayDimension"]
     layout = T["std_msgs/msg/MultiArrayLayout"](
         dim=[dim(label=n, size=s, stride=s) for n, s in (labels or [])], data_offset=0,
@@ -38,7 +38,7 @@ def multiarray(values: Any, kind: str = "Float64", labels: list[tuple[str, int]]
     return T[f"std_msgs/msg/{kind}MultiArray"](layout=layout, data=np.asarray(values, dtype=dtype))
 
 
-def joint_state(t_ns: int, position: Any, velocity: Any, effort: Any) -> Any:
+def joint_state(t_ns: int, position: Any, velocity: Any, effort: Any) -> Any:  # noqa: ANN401
     return T["sensor_msgs/msg/JointState"](
         header=header(t_ns),
         name=[f"j{i}" for i in range(len(position))],
@@ -48,11 +48,11 @@ def joint_state(t_ns: int, position: Any, velocity: Any, effort: Any) -> Any:
     )
 
 
-def vector3(x: float, y: float, z: float) -> Any:
+def vector3(x: float, y: float, z: float) -> Any:  # noqa: ANN401
     return T["geometry_msgs/msg/Vector3"](x=x, y=y, z=z)
 
 
-def twist(values: Any) -> Any:
+def twist(values: Any) -> Any:  # noqa: ANN401
     return T["geometry_msgs/msg/Twist"](linear=vector3(*values[:3]), angular=vector3(*values[3:]))
 
 

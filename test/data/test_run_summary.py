@@ -39,7 +39,7 @@ def _write(bag: Path, topic: str, records: list[tuple[np.ndarray, list[tuple[str
 
 
 @pytest.mark.parametrize("batched", [False, True])
-def test_state_and_state_batch_recordings_summarize_alike(tmp_path: Path, batched: bool) -> None:  # noqa: FBT001
+def test_state_and_state_batch_recordings_summarize_alike(tmp_path: Path, batched: bool) -> None:
     states = _episode_states()
     if batched:  # as a state_batch bridge sends them: the first reset alone, then per command batch
         groups = [states[:1], states[1:5], states[5:6], states[6:]]

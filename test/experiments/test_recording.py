@@ -16,7 +16,7 @@ def test_position_log_keeps_the_first_steps_and_cuts_back_to_a_resumed_checkpoin
     log(xy[:5])
     log(xy[5:9])  # killed here: the run's checkpoint was at step 5
     resumed = PositionLog(path, limit=12, resume_step=5)
-    assert resumed.n == 5  # noqa: PLR2004
+    assert resumed.n == 5
     resumed(xy[5:9])  # the resumed run repeats steps 5.. exactly
     resumed(xy[9:20])
     assert resumed.done and not resumed.raw.exists()

@@ -27,7 +27,7 @@ class ChainEnv(gym.Env[np.ndarray, np.ndarray]):
     def _obs(self) -> np.ndarray:
         return np.array([self.pos / (self.n - 1), self.t / self.max_steps])
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:  # noqa: ARG002 - gymnasium's signature
         super().reset(seed=seed)
         self.pos, self.t = 0, 0
         return self._obs(), {}

@@ -12,5 +12,5 @@ import sas_ros.rl.trainer, sas_ros.rl.baselines, sas_ros.tools.train
 
 
 def test_rl_modules_import_without_rclpy() -> None:
-    result = subprocess.run([sys.executable, "-c", CODE], capture_output=True, text=True, timeout=120, check=False)
+    result = subprocess.run([sys.executable, "-c", CODE], capture_output=True, text=True, timeout=120, check=False)  # noqa: S603
     assert result.returncode == 0, result.stderr

@@ -83,10 +83,10 @@ def test_actor_process_and_inline_actor_give_the_same_run(tmp_path: Path) -> Non
     # one (x, y) per primitive step, inside the UMaze (cells of 1 m around the origin)
     xy = np.concatenate(positions)
     assert xy.shape == (spawned["state"]["step"], 2)
-    assert np.abs(xy).max() < 2.5  # noqa: PLR2004
+    assert np.abs(xy).max() < 2.5
 
 
-class _Interrupted(Exception):
+class _Interrupted(Exception):  # noqa: N818 - a stop signal the test raises, not an error
     pass
 
 
@@ -99,7 +99,7 @@ def test_a_run_killed_after_a_checkpoint_resumes_bit_for_bit(tmp_path: Path, mon
     def save_then_die(self: PipelineTrainer, start: float) -> None:
         real_save(self, start)
         saved.append(self.state["step"])
-        if len(saved) == 2:  # noqa: PLR2004 - the second periodic checkpoint, mid-episode
+        if len(saved) == 2:  # the second periodic checkpoint, mid-episode
             raise _Interrupted
 
     monkeypatch.setattr(PipelineTrainer, "save_checkpoint", save_then_die)
@@ -163,6 +163,6 @@ def test_a_wall_time_budget_ends_the_run_with_a_final_evaluation(tmp_path: Path)
     finally:
         trainer.close()
     assert 0 < trainer.state["step"] < cfg.total_steps
-    assert rows[-1]["step"] == trainer.state["step"] and rows[-1]["wall_s"] >= 1.5  # noqa: PLR2004
+    assert rows[-1]["step"] == trainer.state["step"] and rows[-1]["wall_s"] >= 1.5
     assert (tmp_path / "checkpoint.pt").exists()
     assert json.loads((tmp_path / "checkpoint.json").read_text())["step"] == trainer.state["step"]

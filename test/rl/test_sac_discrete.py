@@ -278,14 +278,14 @@ def test_files_from_before_checksums_load_with_a_warning(tmp_path: Path, caplog:
     state["agent"]["format"] = "sas_ros.sac_discrete/v2"
     torch.save(state, tmp_path / "v2.pt")
     agent, _ = SacDiscrete.load(tmp_path / "v2.pt")
-    assert agent.n_actions == 3  # noqa: PLR2004
+    assert agent.n_actions == 3
     assert "v2.pt: a sas_ros.sac_discrete/v2 checkpoint, written before checkpoints carried a checksum" in caplog.text
     arrays = dict(np.load(io.BytesIO(agent.policy_weights())))
     out = io.BytesIO()
     np.savez(out, **{**arrays, "format": np.array(1, dtype=np.int64)})  # type: ignore[arg-type]
     (tmp_path / "v1.npz").write_bytes(out.getvalue())
     policy = SkillPolicy.from_file(tmp_path / "v1.npz")
-    assert not policy.checksummed and policy.n_actions == 3  # noqa: PLR2004
+    assert not policy.checksummed and policy.n_actions == 3
     assert "v1.npz: policy weights of format 1, written before weights carried a checksum" in caplog.text
     assert SkillPolicy.from_weights(agent.policy_weights()).checksummed
 
@@ -326,7 +326,7 @@ def test_v1_checkpoint_loads_into_the_one_optimizer() -> None:
     before = agent.actor.flat.clone()
     agent.update(_filled_buffer(4, 3).sample(8))
     assert not torch.equal(agent.actor.flat, before)
-    assert float(agent.optimizer.state_dict()["state"][2]["step"]) == 6  # noqa: PLR2004 - the temperature stepped too
+    assert float(agent.optimizer.state_dict()["state"][2]["step"]) == 6  # the temperature stepped too
 
 
 def test_checkpoint_without_replay(tmp_path: Path) -> None:

@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
+import numpy.typing as npt
 
 from sas_ros.skills.bpe import get_stats, merge
 
 
-def reference_merges(episodes, k, n_max, *, method="freq", obs=None, epsilon=1e-6, min_occurrences=1, max_length=None):
+def reference_merges(episodes: Sequence[Sequence[int]], k: int, n_max: int, *, method: str = "freq",
+                     obs: Sequence[npt.NDArray[np.float64]] | None = None, epsilon: float = 1e-6,
+                     min_occurrences: int = 1, max_length: int | None = None) -> list[tuple[Any, ...]]:
     """Returns [(left, right, new_id, count, length, q, score)] computed naively.
 
     ``episodes``: list of lists of labels; ``obs``: list of (T, D) arrays or None.
@@ -53,7 +59,7 @@ def reference_merges(episodes, k, n_max, *, method="freq", obs=None, epsilon=1e-
                 m, c = np.zeros(dims), np.eye(dims)
             prec = np.linalg.inv(c + epsilon * np.eye(dims))
 
-            def dist(p):
+            def dist(p: tuple[int, int]) -> float:
                 diff = np.mean(qs[p], axis=0) - m
                 return float(diff @ prec @ diff)
 
@@ -69,7 +75,7 @@ def reference_merges(episodes, k, n_max, *, method="freq", obs=None, epsilon=1e-
             merged_q.append(q)
         length[z] = L
         for e in range(len(seqs)):
-            ids, st = seqs[e], starts[e]
+            ids = seqs[e]
             new_ids = merge(ids, best, z)
             # recompute starts from lengths
             new_st, t = [], 0
@@ -80,18 +86,18 @@ def reference_merges(episodes, k, n_max, *, method="freq", obs=None, epsilon=1e-
     return out
 
 
-def _contains(inner, outer):
+def _contains(inner: Sequence[int], outer: Sequence[int]) -> bool:
     """Contiguous containment via string search on a separator-joined encoding."""
     enc = lambda seq: "," + ",".join(map(str, seq)) + ","  # noqa: E731
     return enc(inner) in enc(outer)
 
 
-def reference_prune_freq(entries, n_min):
+def reference_prune_freq(entries: Sequence[tuple[int, Sequence[int], int]], n_min: int) -> list[int]:
     """entries: list of (token_id, primitive_ids, count). Same rule as docs/algorithm.md, written naively."""
     alive = [e for e in entries]
     visited = set()
 
-    def value(e):  # least valuable sorts first
+    def value(e: tuple[int, Sequence[int], int]) -> tuple[int, int, int]:  # least valuable sorts first
         return (len(e[1]), e[2], -e[0])
 
     while len(alive) > n_min:
@@ -109,7 +115,7 @@ def reference_prune_freq(entries, n_min):
     return sorted(e[0] for e in alive)
 
 
-def reference_prune_dist(entries, n_min, epsilon):
+def reference_prune_dist(entries: Sequence[tuple[int, int, Any]], n_min: int, epsilon: float) -> list[int]:
     """entries: list of (token_id, count, q). Recompute mean and covariance from scratch each round."""
     alive = list(entries)
     while len(alive) > n_min:

@@ -30,12 +30,12 @@ from sas_ros.skills import VocabConfig
         ({"threads": 0}, "threads must be"),
     ],
 )
-def test_invalid_config_raises(kwargs, match):
+def test_invalid_config_raises(kwargs: dict[str, object], match: str) -> None:
     with pytest.raises(ConfigError, match=match):
         VocabConfig(**kwargs)
 
 
-def test_defaults_and_round_trip():
+def test_defaults_and_round_trip() -> None:
     cfg = VocabConfig(obs_dims=[0, 1])  # lists are accepted and frozen to tuples
     assert cfg.obs_dims == (0, 1)
     assert cfg.resolved_k(2) == 4

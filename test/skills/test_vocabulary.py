@@ -6,6 +6,9 @@ import json
 import logging
 import subprocess
 import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -18,7 +21,8 @@ from sas_ros.errors import ConfigError, SkillVocabError
 from sas_ros.skills import FORMAT_VERSION, Skill, VocabConfig, Vocabulary, build_vocabulary, vocabulary_from_labels
 
 
-def _demos(n_episodes=6, steps=60, action_dim=2, obs_dim=3, seed=0, scale=1.0):
+def _demos(n_episodes: int = 6, steps: int = 60, action_dim: int = 2, obs_dim: int = 3, seed: int = 0,
+           scale: float = 1.0) -> Demonstrations:
     rng = np.random.default_rng(seed)
     episodes = []
     for _ in range(n_episodes):
@@ -29,16 +33,16 @@ def _demos(n_episodes=6, steps=60, action_dim=2, obs_dim=3, seed=0, scale=1.0):
 
 
 @pytest.fixture(scope="module")
-def demos():
+def demos() -> Demonstrations:
     return _demos()
 
 
 @pytest.fixture(scope="module", params=["freq", "dist"])
-def vocab(request, demos):
+def vocab(request: pytest.FixtureRequest, demos: Demonstrations) -> Vocabulary:
     return build_vocabulary(demos, VocabConfig(method=request.param, n_max=20, n_min=8))
 
 
-def test_vocabulary_shape_and_contents(vocab, demos):
+def test_vocabulary_shape_and_contents(vocab: Vocabulary, demos: Demonstrations) -> None:
     assert len(vocab) == 8
     assert vocab.k == 4 == 2 * demos.action_dim
     assert vocab.action_dim == 2
@@ -61,7 +65,7 @@ def test_vocabulary_shape_and_contents(vocab, demos):
     np.testing.assert_array_equal(vocab.decode([0, 1]), np.concatenate([vocab[0].actions, vocab[1].actions]))
 
 
-def test_json_round_trip_is_exact(vocab, tmp_path):
+def test_json_round_trip_is_exact(vocab: Vocabulary, tmp_path: Path) -> None:
     text = vocab.to_json()
     again = Vocabulary.from_json(text)
     assert again == vocab
@@ -82,19 +86,19 @@ def test_json_round_trip_is_exact(vocab, tmp_path):
     assert "pickle" not in text
 
 
-def test_same_input_same_file_bit_for_bit(demos):
+def test_same_input_same_file_bit_for_bit(demos: Demonstrations) -> None:
     cfg = VocabConfig(method="dist", n_max=20, n_min=8, seed=3)
     assert build_vocabulary(demos, cfg).to_json() == build_vocabulary(demos, cfg).to_json()
 
 
-def test_progress_callback_sees_every_merge(demos):
+def test_progress_callback_sees_every_merge(demos: Demonstrations) -> None:
     seen = []
     build_vocabulary(demos, VocabConfig(n_max=10, n_min=4), progress=lambda *a: seen.append(a))
     assert seen[-1] == ("merge", 6, 6)
     assert len(seen) == 6
 
 
-def test_standardize_reports_centroids_in_action_units():
+def test_standardize_reports_centroids_in_action_units() -> None:
     demos = _demos(scale=1.0)
     big = Demonstrations(
         tuple(Episode(actions=e.actions * np.array([1000.0, 1.0]), observations=e.observations) for e in demos.episodes)
@@ -104,7 +108,7 @@ def test_standardize_reports_centroids_in_action_units():
     assert np.abs(vocab.centroids[:, 0]).max() <= 1000
 
 
-def test_obs_dims_select_what_feeds_q(demos):
+def test_obs_dims_select_what_feeds_q(demos: Demonstrations) -> None:
     vocab = build_vocabulary(demos, VocabConfig(method="dist", n_max=12, n_min=6, obs_dims=(0, 2)))
     assert vocab.obs_dims == (0, 2)
     assert all(s.q.shape == (2,) for s in vocab.skills)
@@ -112,18 +116,18 @@ def test_obs_dims_select_what_feeds_q(demos):
         build_vocabulary(demos, VocabConfig(obs_dims=(5,)))
 
 
-def test_too_few_distinct_actions_is_a_clear_error():
+def test_too_few_distinct_actions_is_a_clear_error() -> None:
     episodes = tuple(Episode(actions=np.zeros((10, 2)), observations=np.zeros((10, 1))) for _ in range(3))
     with pytest.raises(SkillVocabError, match="distinct clusters"):
         build_vocabulary(Demonstrations(episodes), VocabConfig(n_max=8, n_min=4))
 
 
-def test_k_above_n_max_is_a_config_error(demos):
+def test_k_above_n_max_is_a_config_error(demos: Demonstrations) -> None:
     with pytest.raises(ConfigError, match="exceeds n_max"):
         build_vocabulary(demos, VocabConfig(n_max=3, n_min=2))
 
 
-def test_data_too_small_for_n_max_logs_and_returns(caplog):
+def test_data_too_small_for_n_max_logs_and_returns(caplog: pytest.LogCaptureFixture) -> None:
     demos = _demos(n_episodes=1, steps=6)
     with caplog.at_level(logging.WARNING, logger="sas_ros.skills.vocabulary"):
         vocab = build_vocabulary(demos, VocabConfig(n_max=60, n_min=50, k=2))
@@ -146,14 +150,14 @@ def test_data_too_small_for_n_max_logs_and_returns(caplog):
         (lambda d: d["skills"][0].update(score="high"), "score"),
     ],
 )
-def test_loading_rejects_bad_files(vocab, mutate, match):
+def test_loading_rejects_bad_files(vocab: Vocabulary, mutate: Callable[[dict[str, Any]], object], match: str) -> None:
     data = json.loads(vocab.to_json())
     mutate(data)
     with pytest.raises(SkillVocabError, match=match):
         Vocabulary.from_json(json.dumps(data))
 
 
-def test_loading_rejects_non_json_and_missing_files(tmp_path):
+def test_loading_rejects_non_json_and_missing_files(tmp_path: Path) -> None:
     with pytest.raises(SkillVocabError, match="not valid JSON"):
         Vocabulary.from_json("{nope")
     with pytest.raises(SkillVocabError, match="not a skill vocabulary"):
@@ -171,7 +175,8 @@ def test_loading_rejects_non_json_and_missing_files(tmp_path):
     st.sampled_from(["freq", "dist"]),
     st.integers(0, 2**32 - 1),
 )
-def test_pipeline_after_kmeans_matches_reference(k, episodes, extra, n_min, method, seed):
+def test_pipeline_after_kmeans_matches_reference(k: int, episodes: list[list[int]], extra: int, n_min: int, method: str,
+                                                 seed: int) -> None:
     episodes = [[t % k for t in e] for e in episodes]
     labels = np.concatenate([np.asarray(e, dtype=np.int64) for e in episodes])
     rng = np.random.default_rng(seed)
@@ -198,16 +203,16 @@ def test_pipeline_after_kmeans_matches_reference(k, episodes, extra, n_min, meth
     assert [s.count for s in vocab.skills] == [counts[i] for i in ids]
 
 
-def test_skills_import_without_rclpy():
+def test_skills_import_without_rclpy() -> None:
     code = (
         "import sys; sys.modules['rclpy'] = None; sys.modules['std_msgs'] = None\n"
         "import sas_ros.skills, sas_ros.skills.vocabulary, sas_ros.skills.bpe, sas_ros.skills.prune\n"
         "import sas_ros.tools.vocab_show, sas_ros.tools.vocab_render\n"
     )
-    subprocess.run([sys.executable, "-c", code], check=True)
+    subprocess.run([sys.executable, "-c", code], check=True)  # noqa: S603
 
 
-def test_vocab_show_prints_a_table(vocab, tmp_path, capsys):
+def test_vocab_show_prints_a_table(vocab: Vocabulary, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from sas_ros.tools.vocab_show import main
 
     path = vocab.save(tmp_path / "v.json")
@@ -224,7 +229,7 @@ def test_vocab_show_prints_a_table(vocab, tmp_path, capsys):
     assert "not a skill vocabulary" in capsys.readouterr().err
 
 
-def test_vocab_show_warns_when_sas_dist_merged_too_few_q_vectors(tmp_path, capsys):
+def test_vocab_show_warns_when_sas_dist_merged_too_few_q_vectors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """Merge j is scored with the covariance of j - 1 merged q's (rank <= j - 2): singular up to D + 1 merges."""
     from sas_ros.tools.vocab_show import main, singular_cov_warning
 
@@ -248,7 +253,7 @@ def test_vocab_show_warns_when_sas_dist_merged_too_few_q_vectors(tmp_path, capsy
     assert not warns("freq", 31)  # Σ_q is no part of freq's criterion
 
 
-def test_kmeans_restarts_on_a_subset_find_the_clusters():
+def test_kmeans_restarts_on_a_subset_find_the_clusters() -> None:
     from sas_ros.skills.discretize import discretize
 
     rng = np.random.default_rng(0)
@@ -260,12 +265,12 @@ def test_kmeans_restarts_on_a_subset_find_the_clusters():
     assert np.array_equal(d.labels, again.labels)
 
 
-def test_progress_true_shows_a_tqdm_bar(demos, capsys):
+def test_progress_true_shows_a_tqdm_bar(demos: Demonstrations, capsys: pytest.CaptureFixture[str]) -> None:
     build_vocabulary(demos, VocabConfig(n_max=10, n_min=4), progress=True)
     assert "merge" in capsys.readouterr().err
 
 
-def _bad_files(vocab, tmp_path):
+def _bad_files(vocab: Vocabulary, tmp_path: Path) -> dict[str, tuple[Path, str]]:
     """A binary, a deeply nested and a truncated vocabulary file, and a valid one whose provenance nests deep."""
     text = vocab.to_json()
     deep_provenance = json.loads(text)
@@ -288,7 +293,7 @@ def _bad_files(vocab, tmp_path):
     return paths
 
 
-def test_a_binary_deeply_nested_or_truncated_file_is_refused_in_one_line(vocab, tmp_path):
+def test_a_binary_deeply_nested_or_truncated_file_is_refused_in_one_line(vocab: Vocabulary, tmp_path: Path) -> None:
     for path, match in _bad_files(vocab, tmp_path).values():
         with pytest.raises(SkillVocabError, match=match) as refused:
             Vocabulary.load(path)
@@ -297,7 +302,7 @@ def test_a_binary_deeply_nested_or_truncated_file_is_refused_in_one_line(vocab, 
         Vocabulary.load(tmp_path)
 
 
-def test_every_tool_that_reads_a_vocabulary_exits_2_on_a_bad_file(vocab, tmp_path, capsys):
+def test_every_tool_that_reads_a_vocabulary_exits_2_on_a_bad_file(vocab: Vocabulary, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from sas_ros.tools import train, vocab_render, vocab_show
 
     for path, _ in _bad_files(vocab, tmp_path).values():
@@ -308,7 +313,7 @@ def test_every_tool_that_reads_a_vocabulary_exits_2_on_a_bad_file(vocab, tmp_pat
             assert err.count("\n") == 1 and str(path) in err, (tool, err)
 
 
-def test_vocab_show_into_a_closed_pipe_ends_quietly(tmp_path):
+def test_vocab_show_into_a_closed_pipe_ends_quietly(tmp_path: Path) -> None:
     """`vocab_show FILE | head`: the reader leaves early; no BrokenPipeError traceback, 141 as `cat` gets."""
     centroids = np.array([[1.0, 0.0], [0.0, 1.0]])
     rng = np.random.default_rng(0)
@@ -319,6 +324,6 @@ def test_vocab_show_into_a_closed_pipe_ends_quietly(tmp_path):
     vocab = Vocabulary(tuple(skills), VocabConfig(k=2, n_max=400, n_min=2), centroids, (0,), ())
     path = vocab.save(tmp_path / "big.json")
     script = f"{sys.executable} -m sas_ros.tools.vocab_show {path} --actions | head -n 3; exit ${{PIPESTATUS[0]}}"
-    result = subprocess.run(["bash", "-c", script], capture_output=True, text=True, timeout=60, check=False)
+    result = subprocess.run(["bash", "-c", script], capture_output=True, text=True, timeout=60, check=False)  # noqa: S603
     assert result.stderr == "" and len(result.stdout.splitlines()) == 3
-    assert result.returncode == 141  # noqa: PLR2004 - 128 + SIGPIPE
+    assert result.returncode == 141  # 128 + SIGPIPE

@@ -85,18 +85,18 @@ def test_a_sigkilled_run_resumes_to_the_uninterrupted_result(vocab_path: Path, t
     args = ["--method", "sas", "--vocab", str(vocab_path), *UMAZE, *SMALL, "--eval-every", "1000",
             "--total-steps", "6000", "--checkpoint-every", "1500", "--no-tensorboard"]
     command = [sys.executable, "-m", "sas_ros.tools.train", *args]
-    whole = subprocess.run([*command, "--log-dir", str(tmp_path / "whole")], capture_output=True, text=True,
+    whole = subprocess.run([*command, "--log-dir", str(tmp_path / "whole")], capture_output=True, text=True,  # noqa: S603
                            timeout=240, check=True)
     split = tmp_path / "split"
     checkpoint = split / "checkpoint.pt"
-    proc = subprocess.Popen([*command, "--log-dir", str(split)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen([*command, "--log-dir", str(split)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # noqa: S603
     deadline = time.monotonic() + 240
     while not checkpoint.exists() and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
     assert proc.poll() is None, "the run ended before its first checkpoint"
     proc.send_signal(signal.SIGKILL)
     proc.communicate(timeout=30)
-    resumed = subprocess.run([*command, "--log-dir", str(split), "--resume"], capture_output=True, text=True,
+    resumed = subprocess.run([*command, "--log-dir", str(split), "--resume"], capture_output=True, text=True,  # noqa: S603
                              timeout=240, check=True)
     last = [json.loads(r.stdout.strip().splitlines()[-1]) for r in (whole, resumed)]
     for summary in last:

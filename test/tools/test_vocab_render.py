@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ from sas_ros.skills import Skill, VocabConfig, Vocabulary, vocabulary_from_label
 from sas_ros.tools.vocab_render import env_from_provenance, main, make_render_env, rollout
 
 
-def _vocab(action_dim=2):
+def _vocab(action_dim: int = 2) -> Vocabulary:
     labels = np.array([0, 0, 1, 1, 0, 0, 1, 1, 2, 3, 2, 3], dtype=np.int64)
     centroids = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
     if action_dim != 2:
@@ -22,13 +23,13 @@ def _vocab(action_dim=2):
     )
 
 
-def test_env_is_read_from_provenance():
+def test_env_is_read_from_provenance() -> None:
     assert env_from_provenance({"metadata": {"env_id": "AntMaze_UMaze-v5"}}) == "AntMaze_UMaze-v5"
     assert env_from_provenance({"env_id": "PointMaze_Large-v3"}) == "PointMaze_Large-v3"
     assert env_from_provenance({"metadata": "text"}) is None
 
 
-def test_rollout_moves_the_ball_along_the_skill():
+def test_rollout_moves_the_ball_along_the_skill() -> None:
     skill = Skill(np.array([[1.0, 0.0]] * 20), (0,) * 20, 1, np.zeros(0), None, 0)
     env = make_render_env("PointMaze_UMaze-v3", 20)
     try:
@@ -40,7 +41,7 @@ def test_rollout_moves_the_ball_along_the_skill():
     assert abs(path[-1, 1] - path[0, 1]) < abs(path[-1, 0] - path[0, 0])
 
 
-def test_render_writes_a_png_per_skill(tmp_path, capsys):
+def test_render_writes_a_png_per_skill(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     vocab = _vocab()
     src = vocab.save(tmp_path / "v.json")
     assert main([str(src), "--out", str(tmp_path / "png")]) == 0
@@ -50,7 +51,7 @@ def test_render_writes_a_png_per_skill(tmp_path, capsys):
     assert "PointMaze_UMaze-v3" in capsys.readouterr().out
 
 
-def test_render_rejects_mismatched_action_dims(tmp_path, capsys):
+def test_render_rejects_mismatched_action_dims(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     data = json.loads(_vocab().to_json())
     src = tmp_path / "v.json"
     src.write_text(json.dumps(data))
