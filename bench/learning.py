@@ -44,11 +44,11 @@ from host import cpu_model, machine  # bench/host.py, next to this file
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sas_ros.rl.replay import Batch  # noqa: E402
-from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete, SkillEnv, SkillPolicy, smdp_return  # noqa: E402
-from sas_ros.rl.baselines import make_flat_env, make_sb3_sac  # noqa: E402
-from sas_ros.rl.sac_discrete import NATIVE_BF16_CPU_FLAGS, bfloat16_emulated  # noqa: E402
-from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options  # noqa: E402
+from sas_ros.rl.replay import Batch
+from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete, SkillEnv, SkillPolicy, smdp_return
+from sas_ros.rl.baselines import make_flat_env, make_sb3_sac
+from sas_ros.rl.sac_discrete import NATIVE_BF16_CPU_FLAGS, bfloat16_emulated
+from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options
 
 OBS_DIM = 8
 N_SKILLS = 64
@@ -141,7 +141,7 @@ def bench_updates(rounds: int, window_s: float, *, bf16: bool) -> dict[str, floa
     rng = np.random.default_rng(0)
     buf = ReplayBuffer(OBS_DIM, 100_000, seed=0)
     for _ in range(20_000):
-        buf.add(rng.normal(size=OBS_DIM), int(rng.integers(N_SKILLS)), float(rng.random() < 0.01),
+        buf.add(rng.normal(size=OBS_DIM), int(rng.integers(N_SKILLS)), float(rng.random() < 0.01),  # noqa: PLR2004
                 0.99 ** int(rng.integers(1, 16)), rng.normal(size=OBS_DIM))
     variants: dict[str, Callable[[Batch], object]] = {
         "updates_per_s": SacDiscrete(OBS_DIM, N_SKILLS, cfg, seed=0).update,
@@ -218,7 +218,7 @@ def bench_sas_env_steps(window_s: float, learning_starts: int) -> dict[str, floa
 
 def bench_sb3_env_steps(window_s: float, learning_starts: int) -> dict[str, float]:
     """SB3 SAC's env-steps/s over ``window_s`` of learning (one update per env step)."""
-    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.callbacks import BaseCallback  # noqa: PLC0415
 
     class StopAfter(BaseCallback):
         def __init__(self) -> None:
@@ -263,7 +263,7 @@ def bench_antmaze_loops(window_s: float) -> dict[str, object]:
     with tempfile.TemporaryDirectory() as tmp:
         for loop, hidden in ANTMAZE_LOOPS:
             name = f"{loop}_{'x'.join(map(str, hidden))}"
-            print(f"  {name} ...", file=sys.stderr)
+            print(f"  {name} ...", file=sys.stderr)  # noqa: T201
             sac = SacConfig(hidden=hidden, batch_size=256, buffer_size=1_000_000, learning_starts=64)
             cfg = TrainConfig(total_steps=10**9, max_wall_s=window_s, eval_every=10**9, eval_episodes=1,
                               checkpoint_every=0, checkpoint_minutes=0, log_dir=f"{tmp}/{name}",
@@ -315,23 +315,23 @@ class Section:
     run: Callable[[bool], dict[str, object]]
 
 
-def _updates(quick: bool) -> dict[str, object]:
+def _updates(quick: bool) -> dict[str, object]:  # noqa: FBT001
     return bench_updates(rounds=3 if quick else 7, window_s=0.3 if quick else 1.5, bf16=bf16_skip_reason() is None)
 
 
-def _sas_vs_sb3(quick: bool) -> dict[str, object]:
+def _sas_vs_sb3(quick: bool) -> dict[str, object]:  # noqa: FBT001
     out: dict[str, object] = bench_sas_env_steps(window_s=3 if quick else 20, learning_starts=256)
-    print("SB3 SAC env-steps/s ...", file=sys.stderr)
+    print("SB3 SAC env-steps/s ...", file=sys.stderr)  # noqa: T201
     out |= bench_sb3_env_steps(window_s=3 if quick else 20, learning_starts=256)
     out["sas_vs_sb3"] = out["sas_env_steps_per_s"] / out["sb3_sac_env_steps_per_s"]  # type: ignore[operator]
     return out
 
 
-def _decision(quick: bool) -> dict[str, object]:
+def _decision(quick: bool) -> dict[str, object]:  # noqa: FBT001
     return bench_decision(2_000 if quick else 20_000)
 
 
-def _antmaze_loops(quick: bool) -> dict[str, object]:
+def _antmaze_loops(quick: bool) -> dict[str, object]:  # noqa: FBT001
     return bench_antmaze_loops(window_s=4 if quick else 25)
 
 
@@ -359,7 +359,7 @@ def main() -> None:
     }
     section_s: dict[str, float] = {}
     for section in SECTIONS:
-        print(f"{section.title} ...", file=sys.stderr)
+        print(f"{section.title} ...", file=sys.stderr)  # noqa: T201
         t = time.perf_counter()
         result.update(section.run(args.quick))
         section_s[section.title] = round(time.perf_counter() - t, 1)
@@ -367,8 +367,8 @@ def main() -> None:
     result["section_s"] = section_s
     result["wall_s"] = time.perf_counter() - t_start
     for key, value in result.items():
-        print(f"{key:28s} {value:.3f}" if isinstance(value, float) else f"{key:28s} {value}")
-    print(json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in result.items()}))
+        print(f"{key:28s} {value:.3f}" if isinstance(value, float) else f"{key:28s} {value}")  # noqa: T201
+    print(json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in result.items()}))  # noqa: T201
 
 
 if __name__ == "__main__":

@@ -170,7 +170,7 @@ TRANSFER = ("pointmaze-large", "pointmaze-medium")
 
 
 def _main_runs(tasks: list[str], methods: tuple[str, ...], seeds: range) -> list[RunSpec]:
-    runs = []
+    runs: list[RunSpec] = []
     for name in tasks:
         task = TASKS[name]
         for method in methods:
@@ -217,7 +217,7 @@ baseline makes in the main budget (one update per skill decision of ~20-45 env s
 
 
 def _budget_runs(seeds: range, tasks: tuple[str, ...] = ("pointmaze-medium",)) -> list[RunSpec]:
-    runs = []
+    runs: list[RunSpec] = []
     for name in tasks:
         base = TASKS[name]
         task = replace(base, budget=base.budget * LONG_BUDGET_FACTOR, eval_every=base.eval_every * LONG_BUDGET_FACTOR)
@@ -284,7 +284,7 @@ def _paper_runs() -> list[RunSpec]:
     umaze, medium, large = (PAPER_TASKS[k] for k in ("antmaze-umaze-diverse", "antmaze-medium-diverse",
                                                      "pointmaze-large-diverse"))
     seeds = {k: range(n) for k, n in PAPER_SEEDS.items()}
-    record = {"record_fraction": min(1.0, 1_000_000 / umaze.budget)}  # visitation over the first 1M steps
+    record = min(1.0, 1_000_000 / umaze.budget)  # visitation over the first 1M steps
     runs: list[RunSpec] = []
     # the agent size of the fast loop against the authors', at its settings: does 2 x 256 learn as well?
     for agent, label in ((FAST_AGENT, "2x256"), (replace(FAST_AGENT, hidden=PAPER_AGENT.hidden), "4x256")):
@@ -293,16 +293,16 @@ def _paper_runs() -> list[RunSpec]:
     for method in ("sas-dist", "sas-freq"):
         runs += [RunSpec("paper", umaze, method, s, VocabSpec(umaze.name, method=method.removeprefix("sas-"),
                                                                 n_max=AUTO_N_MAX), "paper settings", PAPER_AGENT,
-                         rank=1, **record) for s in seeds["umaze"]]
+                         rank=1, record_fraction=record) for s in seeds["umaze"]]
     runs += [RunSpec("paper", medium, "sas-dist", s, VocabSpec(medium.name, n_max=AUTO_N_MAX), "paper settings",
-                     PAPER_AGENT, rank=2, **record) for s in seeds["medium"]]
+                     PAPER_AGENT, rank=2, record_fraction=record) for s in seeds["medium"]]
     primitives = VocabSpec(umaze.name, n_max=AUTO_N_MAX)  # its k-means centroids
     for method in ("sac-discrete", "sac"):
-        vocab = primitives if method == "sac-discrete" else None
-        runs += [RunSpec("baselines", umaze, method, s, vocab, "equal CPU time", PAPER_AGENT,
-                         equal_time_as="sas-dist", rank=3, **record) for s in seeds["baselines"]]
+        source = primitives if method == "sac-discrete" else None
+        runs += [RunSpec("baselines", umaze, method, s, source, "equal CPU time", PAPER_AGENT,
+                         equal_time_as="sas-dist", rank=3, record_fraction=record) for s in seeds["baselines"]]
         fixed = replace(umaze, budget=BASELINE_STEPS[method], eval_every=BASELINE_STEPS[method] // 10)
-        runs += [RunSpec("baselines", fixed, method, s, vocab, f"{BASELINE_STEPS[method] // 1000}k steps",
+        runs += [RunSpec("baselines", fixed, method, s, source, f"{BASELINE_STEPS[method] // 1000}k steps",
                          PAPER_AGENT, rank=3) for s in seeds["baselines"]]
     # SaS-dist as Algorithm 1 has it against the labelled deviation, on PointMaze-Large (the fast loop's
     # agent) and AntMaze-UMaze (the paper's agent; its Algorithm-1 row is the paper row above)
@@ -312,11 +312,11 @@ def _paper_runs() -> list[RunSpec]:
                          rank=0) for s in seeds["robust"]]
     vocab = VocabSpec(umaze.name, n_max=AUTO_N_MAX, min_occurrences=ROBUST_MIN_OCCURRENCES)
     runs += [RunSpec("robust", umaze, "sas-dist", s, vocab, f">= {ROBUST_MIN_OCCURRENCES} occurrences", PAPER_AGENT,
-                     rank=5, **record) for s in seeds["robust"]]
+                     rank=5, record_fraction=record) for s in seeds["robust"]]
     for method in ("sas-dist", "sas-freq"):
         runs += [RunSpec("tuned", umaze, method, s, VocabSpec(umaze.name, method=method.removeprefix("sas-"),
                                                                 n_max=AUTO_N_MAX), "tuned settings", TUNED_AGENT,
-                         rank=4, **record) for s in seeds["tuned"]]
+                         rank=4, record_fraction=record) for s in seeds["tuned"]]
     return runs
 
 

@@ -37,7 +37,7 @@ def _per(value: float | None, divisor: int) -> float | None:
     return None if value is None else value / divisor
 
 
-def _comparison(rep: Report) -> str:  # noqa: C901, PLR0912 - one paragraph per claim
+def _comparison(rep: Report) -> str:
     lines = []
     upt = rep.grid[0].agent.updates_per_transition if rep.grid else 1
     for t in rep.main_tasks():
@@ -82,12 +82,12 @@ def _comparison(rep: Report) -> str:  # noqa: C901, PLR0912 - one paragraph per 
                          f"{_f(_per(updates.get('sas-dist'), upt), '{:.0f}')}–{_f(_per(updates.get('sas-freq'), upt), '{:.0f}')} "
                          f"skill decisions ({upt} gradient updates each) per run; the paper trains for millions of "
                          "env steps.")
-        cb = [coverage[m] for m in ("sac-discrete", "sac") if coverage[m] is not None]
+        cb = [c for m in ("sac-discrete", "sac") if (c := coverage[m]) is not None]
         for m in ("sas-freq", "sas-dist"):
             cs = coverage.get(m)
             if cs is None or not cb:
                 continue
-            verdict = ("**agrees**" if cs > max(cb) + 0.01 else "**no difference**" if abs(cs - max(cb)) <= 0.01
+            verdict = ("**agrees**" if cs > max(cb) + 0.01 else "**no difference**" if abs(cs - max(cb)) <= 0.01  # noqa: PLR2004
                        else "**differs**")
             lines.append(f"  - *SaS explores more widely* (share of free maze cells visited in the first 25% of "
                          f"training): {LABELS[m]} {cs:.2f} vs SAC-discrete {_f(coverage['sac-discrete'])}, SAC "
@@ -110,7 +110,7 @@ def _comparison(rep: Report) -> str:  # noqa: C901, PLR0912 - one paragraph per 
         us, ub = updates.get("sas-dist"), updates.get("sac-discrete")
         ws = wall.get("sas-dist")
         if us is not None and ub:
-            cheaper = [m for m in ("sac-discrete", "sac") if wall[m] is not None and ws is not None and ws < wall[m]]
+            cheaper = [m for m in ("sac-discrete", "sac") if (w := wall[m]) is not None and ws is not None and ws < w]
             verdict = ("**agrees** in direction" if len(cheaper) == 2  # noqa: PLR2004 - both baselines
                        else f"**partly**: cheaper than {LABELS[cheaper[0]]} only" if cheaper else "**differs**")
             lines.append(f"  - *SaS costs far less compute*: SaS-dist made {us:.0f} gradient updates in "
@@ -236,7 +236,7 @@ def narrative(rep: Report, *, grid_name: str, tables: dict[str, str], setup: str
         _comparison(rep),
         "\nWhy the levels differ: (1) budgets are 2–3 orders of magnitude smaller than the paper's; (2) the "
         f"networks are {hidden} instead of the paper's 4 × 256, to fit the budget in time; (3) "
-        + (f"at most {seeds} seed(s) per configuration instead of 5" if seeds < 5 else
+        + (f"at most {seeds} seed(s) per configuration instead of 5" if seeds < 5 else  # noqa: PLR2004
            "5 seeds per configuration as the paper" + (f", except {', '.join(few)} seeds" if few else ""))
         + "; (4) "
         "PointMaze is not in the paper's task list (its point mass is much easier to move than the ant, which "

@@ -43,7 +43,7 @@ class PaperReport(Report):
         steps = [d["final"]["step"] for d in done]
         return f"{np.mean(steps):,.0f} env steps reached"
 
-    def table1(self) -> tuple[str, dict[str, Any]]:
+    def success_table(self) -> tuple[str, dict[str, Any]]:
         rows, finals = [], {}
         for group, task, method, variant in (
             ("paper", "antmaze-umaze-diverse", "sas-dist", None), ("paper", "antmaze-umaze-diverse", "sas-freq", None),
@@ -70,7 +70,7 @@ class PaperReport(Report):
                   f"paper ({PAPER_BUDGET // 1_000_000}M env steps)"]
         return _table(header, rows), finals
 
-    def table2(self) -> str:  # type: ignore[override]
+    def table2(self) -> str:
         rows = []
         for name, (mean, std) in PAPER_LENGTH.items():
             row = [name]
@@ -143,7 +143,7 @@ def write_paper_report(out: Path) -> list[Path]:
     """Write ``out/paper.md`` and its figures from the paper grid's finished runs."""
     grid = build_grid("paper")
     rep = PaperReport(grid, out, "paper")
-    table1, finals = rep.table1()
+    table1, finals = rep.success_table()
     figures = [p for task in PAPER_TASKS for p in rep.figures_of(task)]
     none: tuple[list[float], int] = ([], 0)
     flat = [v for key, (values, _) in finals.items() if key.startswith("baselines/") for v in values]

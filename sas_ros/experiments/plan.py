@@ -132,7 +132,7 @@ def calibrate(runs: list[RunSpec], out: Path, *, seconds: float = 2.0, sb3_steps
             log(f"calibrating: {env_id} simulator steps/s ...")
             cal["sim_steps_per_s"][env_id] = _sim_rate(env_id, seconds)
             measured = True
-        obs_dims[env_id] = 31 if env_id.startswith("AntMaze_") else 8  # noqa: PLR2004 - the flat task observations
+        obs_dims[env_id] = 31 if env_id.startswith("AntMaze_") else 8
     for hidden, batch in sorted(needs["updates"]):
         key = _key([list(hidden), batch])
         if key not in cal["updates_per_s"]:

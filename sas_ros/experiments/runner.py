@@ -85,7 +85,7 @@ def ensure_demos(out: Path, task: TaskSpec) -> Path:
     if task.demos.startswith("dataset:"):
         from sas_ros.data.collect import collect_dataset  # noqa: PLC0415
 
-        print(f"demonstrations: {task.demos} on {task.env_id} -> {path} (collected or resumed if incomplete)",
+        print(f"demonstrations: {task.demos} on {task.env_id} -> {path} (collected or resumed if incomplete)",  # noqa: T201
               flush=True)
         collect_dataset(_dataset_config(task), path)
     elif task.demos.startswith("collect:") and not (path / "metadata.yaml").exists():
@@ -95,7 +95,7 @@ def ensure_demos(out: Path, task: TaskSpec) -> Path:
             shutil.rmtree(path)  # an interrupted collection
         path.parent.mkdir(parents=True, exist_ok=True)
         episodes = int(task.demos.split(":", 1)[1])
-        print(f"collecting {episodes} diverse expert episodes on {task.env_id} -> {path}", flush=True)
+        print(f"collecting {episodes} diverse expert episodes on {task.env_id} -> {path}", flush=True)  # noqa: T201
         collect(CollectConfig(env_id=task.env_id, episodes=episodes, mode="diverse", noise=0.1, seed=0), path)
     return path
 
@@ -144,7 +144,7 @@ def ensure_vocab(out: Path, vocab: VocabSpec, tasks: dict[str, TaskSpec]) -> Pat
                  spec=asdict(vocab), n_max=built.config.n_max,
                  **({"mean_length_by_n_max": {str(k): v for k, v in tried.items()}} if tried else {}))
     _write_json(path.with_suffix(".stats.json"), stats)
-    print(f"vocabulary {vocab.name}: {stats['n_skills']} skills, length {stats['length_mean']:.1f} "
+    print(f"vocabulary {vocab.name}: {stats['n_skills']} skills, length {stats['length_mean']:.1f} "  # noqa: T201
           f"± {stats['length_std']:.1f}, built in {seconds:.2f} s", flush=True)
     return path
 
@@ -358,7 +358,7 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict
     _loaded.clear()
     todo = [r for r in todo_all if not result_path(out, r).exists()]
     skipped = len(todo_all) - len(todo)
-    print(f"{len(todo_all)} runs: {skipped} finished (skipped), {len(todo)} to run on {jobs} process(es)", flush=True)
+    print(f"{len(todo_all)} runs: {skipped} finished (skipped), {len(todo)} to run on {jobs} process(es)", flush=True)  # noqa: T201
     todo.sort(key=lambda r: r.priority)  # stable: grid order within a priority
     failed: list[str] = []
     done = 0
@@ -375,10 +375,10 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict
                     ok = note is not None and note.startswith("success")
                     if not ok:
                         failed.append(run_id)
-                    print(f"[{done}/{len(todo)}] {run_id}: {seconds:.0f} s, "
+                    print(f"[{done}/{len(todo)}] {run_id}: {seconds:.0f} s, "  # noqa: T201
                           f"{note if ok else 'FAILED'}", flush=True)
                     if not ok:
-                        print(note, flush=True)
+                        print(note, flush=True)  # noqa: T201
     seconds = time.perf_counter() - start
     return {"total": len(todo_all), "skipped": skipped, "ran": len(todo) - len(failed), "failed": failed,
             "seconds": seconds}

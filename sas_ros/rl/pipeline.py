@@ -131,7 +131,7 @@ def env_snapshot(env: gym.Env[Any, Any]) -> dict[str, Any] | None:
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     state = np.empty(mujoco.mj_stateSize(owner.model, spec))
     mujoco.mj_getState(owner.model, owner.data, state, spec)
-    limits = [int(w._elapsed_steps) for w in _wrappers(env) if isinstance(w, gym.wrappers.TimeLimit)]  # noqa: SLF001
+    limits = [int(w._elapsed_steps or 0) for w in _wrappers(env) if isinstance(w, gym.wrappers.TimeLimit)]  # noqa: SLF001
     goal = getattr(env.unwrapped, "goal", None)
     return {"mujoco": state.tolist(), "elapsed_steps": limits,
             "goal": None if goal is None else np.asarray(goal, dtype=np.float64).tolist()}
@@ -154,7 +154,7 @@ def restore_env(env: gym.Env[Any, Any], snapshot: dict[str, Any]) -> None:
     mujoco.mj_forward(owner.model, owner.data)  # derived quantities (body positions) the next step reads
     limits = [w for w in _wrappers(env) if isinstance(w, gym.wrappers.TimeLimit)]
     for wrapper, elapsed in zip(limits, snapshot["elapsed_steps"], strict=True):
-        wrapper._elapsed_steps = int(elapsed)  # noqa: SLF001
+        setattr(wrapper, "_elapsed_steps", int(elapsed))  # TimeLimit's own counter (typed None before a reset)
     if snapshot["goal"] is not None:
         env.unwrapped.goal = np.asarray(snapshot["goal"], dtype=np.float64)  # type: ignore[attr-defined]
 
@@ -204,7 +204,7 @@ class Actor:
         self.config = config
         self.env = make_env()
         self.eval_env = make_eval_env()
-        self.n_actions = int(self.env.action_space.n)
+        self.n_actions = len(self.env.skills)
         self.obs_dim = int(np.prod(self.env.observation_space.shape))  # type: ignore[arg-type]
         self.explore_rng = np.random.default_rng(config.seed + 2)
         self.policy_rng = np.random.default_rng(config.seed + 3)

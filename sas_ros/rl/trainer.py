@@ -102,7 +102,7 @@ class RunLogger:
         self._csv.flush()
         self._tb: Any = None
         if tensorboard:
-            from torch.utils.tensorboard import SummaryWriter  # lazy: pulls in tensorboard
+            from torch.utils.tensorboard import SummaryWriter  # lazy: pulls in tensorboard  # noqa: PLC0415
 
             self._tb = SummaryWriter(str(log_dir))
 
@@ -172,7 +172,7 @@ class DiscreteTrainer:
         self.log_dir = Path(config.log_dir)
         self.checkpoint_path = self.log_dir / CHECKPOINT_NAME
         obs_dim = int(np.prod(self.env.observation_space.shape))  # type: ignore[arg-type]
-        n_actions = int(self.env.action_space.n)
+        n_actions = len(self.env.skills)
         self.state: dict[str, Any] = {"step": 0, "episodes": 0, "wall_s": 0.0, "next_eval": config.eval_every,
                                       "next_checkpoint": config.checkpoint_every or config.total_steps + 1,
                                       "explore_rng": None}
@@ -210,7 +210,7 @@ class DiscreteTrainer:
         self._wall_before = float(st["wall_s"])
         bar = None
         if cfg.progress_bar:
-            from tqdm import tqdm
+            from tqdm import tqdm  # noqa: PLC0415
 
             bar = tqdm(total=cfg.total_steps, initial=st["step"], unit="step", dynamic_ncols=True)
         obs, _ = self.env.reset(seed=cfg.seed + 1_000_003 * (st["episodes"] + 1), options=self.reset_options)

@@ -114,14 +114,14 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     if args.threads is not None:
         torch.set_num_threads(args.threads)
     if args.method == "sac":
-        from sas_ros.rl.baselines import train_sb3_sac
+        from sas_ros.rl.baselines import train_sb3_sac  # noqa: PLC0415
 
         rows = train_sb3_sac(task, sac, train, resume=args.resume)
     else:
         if not args.vocab:
             msg = f"--method {args.method} needs --vocab"
             raise SasError(msg)
-        from sas_ros.skills import Vocabulary
+        from sas_ros.skills import Vocabulary  # noqa: PLC0415
 
         vocab = Vocabulary.load(args.vocab)
         skills = primitive_skills(vocab) if args.method == "primitives" else vocab
@@ -145,11 +145,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         summary = run(args)
     except SasError as err:
-        print(f"train: error: {err}", file=sys.stderr)
+        print(f"train: error: {err}", file=sys.stderr)  # noqa: T201
         return 2
     except KeyboardInterrupt:
         return 130
-    print(json.dumps(summary))
+    print(json.dumps(summary))  # noqa: T201
     return 0
 
 
