@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from sas_ros.experiments.grid import TARGET_MEAN_LENGTH, RunSpec
+from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
 
 CALIBRATION = "calibration.json"
@@ -149,9 +150,7 @@ def calibrate(runs: list[RunSpec], out: Path, *, seconds: float = 2.0, sb3_steps
         cal["measured_at"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
         cal["load_average"] = os.getloadavg()[0]  # rates taken on busy cores come out low
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(cal, indent=1))
-        tmp.replace(path)
+        atomic_write(path, json.dumps(cal, indent=1))
     return cal
 
 

@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from sas_ros.files import atomic_path
+
 FloatArray = npt.NDArray[np.float64]
 
 
@@ -63,8 +65,7 @@ class PositionLog:
         if self.done:
             return
         xy = np.fromfile(self.raw, dtype=np.float32).reshape(-1, 2)
-        tmp = self.path.with_suffix(".tmp.npy")
-        np.save(tmp, xy)
-        tmp.replace(self.path)
+        with atomic_path(self.path) as tmp, tmp.open("wb") as f:  # a file object: np.save adds no suffix
+            np.save(f, xy)
         self.raw.unlink()
         self.done = True

@@ -24,6 +24,7 @@ import numpy as np
 
 from sas_ros.experiments.grid import AUTO_N_MAX, TARGET_MEAN_LENGTH, RunSpec, TaskSpec, VocabSpec
 from sas_ros.errors import ConfigError
+from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
 from sas_ros.process import die_with_parent
 from sas_ros.sim.mazes import MazeTask
@@ -52,9 +53,7 @@ def maze_task(task: TaskSpec) -> MazeTask:
 
 def _write_json(path: Path, data: Any) -> None:  # noqa: ANN401
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(data, indent=1, default=float))
-    tmp.replace(path)
+    atomic_write(path, json.dumps(data, indent=1, default=float))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -40,6 +40,7 @@ import numpy.typing as npt
 import torch
 
 from sas_ros.errors import ConfigError, SasError
+from sas_ros.files import atomic_write
 from sas_ros.rl.replay import ReplayBuffer
 from sas_ros.rl.sac_discrete import SacConfig, SacDiscrete, SkillPolicy
 from sas_ros.rl.skill_env import SkillEnv, skill_actions
@@ -605,9 +606,8 @@ class PipelineTrainer:
         self.agent.save(self.checkpoint_path, replay=self.buffer, extra={"trainer": dict(self.state), "actor": snap})
         # where the run stands, readable without loading the checkpoint (experiments status)
         summary = {k: self.state[k] for k in ("step", "episodes", "wall_s")}
-        tmp = self.checkpoint_path.with_suffix(".json.tmp")
-        tmp.write_text(json.dumps({**summary, "updates": self.agent.num_updates, "transitions": self.buffer.added}))
-        tmp.replace(self.checkpoint_path.with_suffix(".json"))
+        atomic_write(self.checkpoint_path.with_suffix(".json"),
+                     json.dumps({**summary, "updates": self.agent.num_updates, "transitions": self.buffer.added}))
 
     def close(self) -> None:
         self.logger.close()
