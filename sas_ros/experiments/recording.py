@@ -8,6 +8,7 @@ whose trainer builds its own environment, they are read back from its saved repl
 from __future__ import annotations
 
 from pathlib import Path
+
 import numpy as np
 import numpy.typing as npt
 
