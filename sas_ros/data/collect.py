@@ -49,6 +49,7 @@ from sas_ros.data.layout import (
 )
 from sas_ros.errors import BagError, ConfigError
 from sas_ros.files import atomic_write
+from sas_ros.machine import cpu_model
 from sas_ros.process import die_with_parent
 from sas_ros.sim.mazes import (
     Cell,
@@ -787,16 +788,6 @@ def _software() -> dict[str, str | None]:
     return versions
 
 
-def _cpu_model() -> str | None:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or None
-
-
 class _Dataset:
     """The manifest of a collection, kept in its metadata.yaml (sas_ros custom data) and provenance.json."""
 
@@ -1028,7 +1019,7 @@ def collect_dataset(
         missing = [plan for plan in plans if plan.index not in dataset.shards]
         commit, changes = _git_state()
         session: dict[str, Any] = {"started": started_at, "workers": min(workers, max(1, len(missing))), "git_commit": commit,
-                   "git_uncommitted": changes, "cpu": _cpu_model(), "software": _software(), "shards": 0, "wall_seconds": 0.0}
+                   "git_uncommitted": changes, "cpu": cpu_model(), "software": _software(), "shards": 0, "wall_seconds": 0.0}
         counts, before = dataset.counts(), dataset.wall_seconds()
         summary = DatasetSummary(path=out, shards=counts["shards"], shards_total=len(plans),
                                  episodes=counts["episodes"], transitions=counts["transitions"],
