@@ -82,6 +82,29 @@ class PaperReport(Report):
             rows.append(row)
         return _table(["task", "SaS-dist subword length", "SaS-freq subword length", "paper (Table 2)"], rows)
 
+    def skill_diagnostics(self) -> str:
+        """Each vocabulary of the grid: how often its subwords occur in the demonstrations (a subword seen
+        once is one demonstration's accident more than a skill) and, for planar forces, where they push."""
+        from sas_ros.experiments.runner import vocab_path  # noqa: PLC0415
+        from sas_ros.skills import Vocabulary  # noqa: PLC0415
+        from sas_ros.skills.paths import direction_counts  # noqa: PLC0415
+
+        rows = []
+        for spec in sorted({r.vocab for r in self.grid if r.vocab is not None}, key=lambda v: v.name):
+            path = vocab_path(self.out, spec)
+            if not path.exists():
+                rows.append([spec.name, "not built", "", "", ""])
+                continue
+            vocab = Vocabulary.load(path)
+            merged = [s.count for s in vocab.skills if s.length > 1]
+            once = sum(c == 1 for c in merged)
+            counts = direction_counts(vocab)
+            rows.append([spec.name, f"{vocab.stats()['length_mean']:.1f}", f"{once} of {len(merged)}",
+                         f"{int(np.median(merged)) if merged else 0:,}",
+                         "—" if counts is None else " ".join(f"{a}{n}" for a, n in counts.items())])
+        return _table(["vocabulary", "mean length", "merged subwords seen once", "median occurrences",
+                       "directions (PointMaze)"], rows)
+
     def study(self, group: str) -> str:
         rows = []
         for variant in dict.fromkeys(r.variant for r in self.grid if r.group == group):
@@ -176,6 +199,9 @@ def write_paper_report(out: Path) -> list[Path]:
         "## Table 2: subword length",
         "",
         rep.table2(),
+        "## The skills: how often each occurs, and where it pushes",
+        "",
+        rep.skill_diagnostics(),
         "## Does 2 × 256 learn as well as 4 × 256? (PointMaze-Large, the fast loop's settings)",
         "",
         rep.study("agent-size"),
