@@ -42,6 +42,32 @@ class LayoutError(SasError, ValueError):
     """A Float64MultiArray does not hold the record its topic promises."""
 
 
+MAX_WHOLE = 2**53
+"""Fields read as integers (episode, step, skill, length) must be whole numbers of at most this size:
+float64 holds every integer up to it exactly."""
+
+
+def check_whole(parts: dict[str, FloatArray], names: tuple[str, ...], what: str) -> None:
+    """Raise LayoutError unless the fields ``names`` hold finite whole numbers within ±MAX_WHOLE."""
+    for name in names:
+        values = parts[name]
+        with np.errstate(invalid="ignore"):
+            bad = ~(np.abs(values) <= MAX_WHOLE) | (values != np.round(values))
+        if bad.any():
+            value = values[np.argmax(bad)]
+            msg = f"{what}: {name} must hold whole numbers within ±2^53, got {value:g}"
+            raise LayoutError(msg)
+
+
+def check_single(parts: dict[str, FloatArray], names: tuple[str, ...], what: str) -> None:
+    """Raise LayoutError unless each of the fields ``names`` holds exactly one value."""
+    sizes = {name: len(parts[name]) for name in names}
+    if any(size != 1 for size in sizes.values()):
+        listed = f"{', '.join(names[:-1])} and {names[-1]}" if len(names) > 1 else names[0]
+        msg = f"{what}: {listed} must hold 1 value each, got {sizes}"
+        raise LayoutError(msg)
+
+
 def fields_of(values: dict[str, FloatArray | float]) -> tuple[FloatArray, Fields]:
     """Flatten named fields (in insertion order) into ``(data, [(label, size), ...])``."""
     parts = [np.atleast_1d(np.asarray(v, dtype=np.float64)).ravel() for v in values.values()]
@@ -100,8 +126,13 @@ class TaskState(NamedTuple):
     @classmethod
     def unpack(cls, data: FloatArray, fields: Fields) -> TaskState:
         parts = split_fields(data, fields, (*TASK_STATE_HEADER, "observation"), TASK_STATE_TOPIC)
+        check_single(parts, TASK_STATE_HEADER, TASK_STATE_TOPIC)
         if not np.isfinite(np.asarray(data[:HEADER_SIZE], dtype=np.float64)).all():
             msg = f"{TASK_STATE_TOPIC}: non-finite values in the header fields {list(TASK_STATE_HEADER)}"
+            raise LayoutError(msg)
+        check_whole(parts, ("episode", "step"), TASK_STATE_TOPIC)
+        if not len(parts["observation"]):
+            msg = f"{TASK_STATE_TOPIC}: observation holds no values"
             raise LayoutError(msg)
         return cls(
             episode=int(parts["episode"][0]),
@@ -137,14 +168,17 @@ def unpack_state_batch(data: FloatArray, fields: Fields) -> list[TaskState]:
     what = TASK_STATE_BATCH_TOPIC.lstrip("/")
     parts = split_fields(data, fields, (*TASK_STATE_HEADER, "observation"), what)
     n = len(parts["episode"])
-    if n == 0 or any(len(parts[name]) != n for name in TASK_STATE_HEADER) or len(parts["observation"]) % n:
+    observations = len(parts["observation"])
+    if n == 0 or any(len(parts[name]) != n for name in TASK_STATE_HEADER) or observations % n or observations < n:
         sizes = {name: len(part) for name, part in parts.items()}
-        msg = f"{what}: every header field must hold the same number n >= 1 of values and observation n x D, got {sizes}"
+        msg = (f"{what}: every header field must hold the same number n >= 1 of values and observation n x D "
+               f"(D >= 1), got {sizes}")
         raise LayoutError(msg)
     header = data[: HEADER_SIZE * n]
     if not np.isfinite(header).all():
         msg = f"{what}: non-finite values in the header fields {list(TASK_STATE_HEADER)}"
         raise LayoutError(msg)
+    check_whole(parts, ("episode", "step"), what)
     # Each field converted as a whole to Python scalars: value by value costs twice the rest together
     # (policy and executor unpack one batch per skill on the lockstep critical path).
     columns = (
@@ -184,13 +218,11 @@ class CommandBatch:
         """The record's batch; with ``action_dim``, also check that its actions have that dimension."""
         what = COMMAND_BATCH_TOPIC.lstrip("/")
         parts = split_fields(data, fields, COMMAND_BATCH_FIELDS, what)
-        if any(len(parts[name]) != 1 for name in ("episode", "step", "length")):
-            sizes = {name: len(parts[name]) for name in ("episode", "step", "length")}
-            msg = f"{what}: episode, step and length must hold 1 value each, got {sizes}"
-            raise LayoutError(msg)
+        check_single(parts, ("episode", "step", "length"), what)
         if not np.isfinite(data).all():
             msg = f"{what}: non-finite values"
             raise LayoutError(msg)
+        check_whole(parts, ("episode", "step"), what)
         length, actions = parts["length"][0], parts["actions"]
         if length < 1 or length != int(length) or actions.size == 0 or actions.size % int(length):
             msg = f"{what}: {actions.size} action values do not make {length:g} actions (length >= 1)"
@@ -239,16 +271,19 @@ class SkillTransition:
 
     @classmethod
     def unpack(cls, data: FloatArray, fields: Fields) -> SkillTransition:
-        parts = split_fields(data, fields, TRANSITION_FIELDS, "transition record")
-        if len(parts["obs"]) != len(parts["next_obs"]):
-            msg = f"transition record: obs has {len(parts['obs'])} values but next_obs {len(parts['next_obs'])}"
-            raise LayoutError(msg)
-        length = int(parts["length"][0])
-        if length < 1 or length != len(parts["rewards"]):
-            msg = f"transition record: length {length} but {len(parts['rewards'])} rewards"
+        what = "transition record"
+        parts = split_fields(data, fields, TRANSITION_FIELDS, what)
+        check_single(parts, ("skill", "length", "terminated", "truncated"), what)
+        if not len(parts["obs"]) or len(parts["obs"]) != len(parts["next_obs"]):
+            msg = f"{what}: obs has {len(parts['obs'])} values but next_obs {len(parts['next_obs'])} (>= 1 each)"
             raise LayoutError(msg)
         if not np.isfinite(data).all():
-            msg = "transition record: non-finite values"
+            msg = f"{what}: non-finite values"
+            raise LayoutError(msg)
+        check_whole(parts, ("skill", "length"), what)
+        length = int(parts["length"][0])
+        if length < 1 or length != len(parts["rewards"]):
+            msg = f"{what}: length {length} but {len(parts['rewards'])} rewards"
             raise LayoutError(msg)
         return cls(
             obs=parts["obs"],
@@ -258,3 +293,22 @@ class SkillTransition:
             next_obs=parts["next_obs"],
             rewards=parts["rewards"],
         )
+
+
+ACTION_SPACE_FIELDS = ("low", "high")
+"""task/action_space (latched, sim_bridge): the bounds of the simulator's actions, A values each."""
+
+
+def pack_action_space(low: FloatArray, high: FloatArray) -> tuple[FloatArray, Fields]:
+    return fields_of({"low": low, "high": high})
+
+
+def unpack_action_space(data: FloatArray, fields: Fields) -> tuple[FloatArray, FloatArray]:
+    """``(low, high)`` of a :func:`pack_action_space` record: as many values each (>= 1), low <= high."""
+    what = "task/action_space"
+    parts = split_fields(data, fields, ACTION_SPACE_FIELDS, what)
+    low, high = parts["low"], parts["high"]
+    if not len(low) or len(low) != len(high) or np.isnan(data).any() or (low > high).any():
+        msg = f"{what}: low and high must hold as many values (>= 1), none NaN and low <= high, got {len(low)} and {len(high)}"
+        raise LayoutError(msg)
+    return low, high

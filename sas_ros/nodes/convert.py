@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import array
+from collections.abc import Callable
+from typing import TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -14,13 +16,17 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from sas_ros.data.layout import (
     CommandBatch,
     Fields,
+    LayoutError,
     SkillTransition,
     TaskState,
+    pack_action_space,
     pack_state_batch,
+    unpack_action_space,
     unpack_state_batch,
 )
 
 FloatArray = npt.NDArray[np.float64]
+R = TypeVar("R")
 
 
 def time_msg(nanoseconds: int) -> Time:
@@ -38,7 +44,22 @@ def to_float64_array(data: FloatArray, fields: Fields) -> Float64MultiArray:
 
 
 def fields_from(msg: Float64MultiArray) -> tuple[FloatArray, Fields]:
+    """The record's data and ``(label, size)`` fields; LayoutError where ``data_offset`` is not 0."""
+    if msg.layout.data_offset:
+        text = f"layout.data_offset must be 0, got {msg.layout.data_offset}"
+        raise LayoutError(text)
     return np.asarray(msg.data, dtype=np.float64), [(d.label, int(d.size)) for d in msg.layout.dim]
+
+
+def _record(parse: Callable[[], R], what: str) -> R:
+    """``parse()``, any failure of it a LayoutError: one malformed message must never end a node."""
+    try:
+        return parse()
+    except LayoutError:
+        raise
+    except (ValueError, TypeError, IndexError, KeyError, OverflowError, MemoryError) as err:
+        text = f"{what}: malformed record ({type(err).__name__}: {err})"
+        raise LayoutError(text) from err
 
 
 def action_from(msg: Float64MultiArray) -> FloatArray:
@@ -50,7 +71,7 @@ def command_batch_msg(batch: CommandBatch) -> Float64MultiArray:
 
 
 def command_batch_from(msg: Float64MultiArray, action_dim: int) -> CommandBatch:
-    return CommandBatch.unpack(*fields_from(msg), action_dim)
+    return _record(lambda: CommandBatch.unpack(*fields_from(msg), action_dim), "command_batch")
 
 
 def task_state_msg(state: TaskState) -> Float64MultiArray:
@@ -58,7 +79,7 @@ def task_state_msg(state: TaskState) -> Float64MultiArray:
 
 
 def task_state_from(msg: Float64MultiArray) -> TaskState:
-    return TaskState.unpack(*fields_from(msg))
+    return _record(lambda: TaskState.unpack(*fields_from(msg)), "task/state")
 
 
 def task_state_batch_msg(states: list[TaskState]) -> Float64MultiArray:
@@ -67,11 +88,23 @@ def task_state_batch_msg(states: list[TaskState]) -> Float64MultiArray:
 
 def task_states_from(msg: Float64MultiArray) -> list[TaskState]:
     """The states of a ``task/state_batch`` message, in order."""
-    return unpack_state_batch(*fields_from(msg))
+    return _record(lambda: unpack_state_batch(*fields_from(msg)), "task/state_batch")
+
+
+def action_space_msg(low: FloatArray, high: FloatArray) -> Float64MultiArray:
+    return to_float64_array(*pack_action_space(low, high))
+
+
+def action_space_from(msg: Float64MultiArray) -> tuple[FloatArray, FloatArray]:
+    return _record(lambda: unpack_action_space(*fields_from(msg)), "task/action_space")
 
 
 def transition_msg(transition: SkillTransition) -> Float64MultiArray:
     return to_float64_array(*transition.pack())
+
+
+def transition_from(msg: Float64MultiArray) -> SkillTransition:
+    return _record(lambda: SkillTransition.unpack(*fields_from(msg)), "transition record")
 
 
 def joint_state_msg(
