@@ -680,16 +680,30 @@ class SkillPolicy:
             msg = "policy weights are damaged: their content no longer matches the sha256 they carry; not loaded"
             raise CheckpointError(msg)
         try:
-            with np.load(io.BytesIO(blob), allow_pickle=False) as z:
+            loaded = np.load(io.BytesIO(blob), allow_pickle=False)
+            if not isinstance(loaded, np.lib.npyio.NpzFile):
+                msg = f"policy weights are a single {type(loaded).__name__}, not an npz archive"
+                raise CheckpointError(msg)
+            with loaded as z:
                 arrays = {k: z[k] for k in z.files}
-        except (ValueError, OSError, zipfile.BadZipFile, EOFError) as err:
-            msg = f"policy weights are not a readable npz blob: {err}"
+        except CheckpointError:
+            raise
+        except (ValueError, OSError, zipfile.BadZipFile, EOFError, KeyError, NotImplementedError, RuntimeError,
+                MemoryError) as err:
+            msg = f"policy weights are not a readable npz blob: {type(err).__name__}: {' '.join(str(err).split())[:200]}"
             raise CheckpointError(msg) from err
+        bad = sorted(k for k, v in arrays.items() if not isinstance(v, np.ndarray))
+        if bad:
+            msg = f"policy weights: {', '.join(map(repr, bad[:5]))} not .npy arrays"
+            raise CheckpointError(msg)
         for key in ("format", "obs_dim", "n_actions", "version", "w0", "b0"):
             if key not in arrays:
                 msg = f"policy weights lack {key!r}"
                 raise CheckpointError(msg)
         fmt, obs_dim, n_actions, version = (_scalar_int(arrays, k) for k in ("format", "obs_dim", "n_actions", "version"))
+        if obs_dim < 1 or n_actions < 1:
+            msg = f"policy weights: obs_dim and n_actions must be >= 1, got {obs_dim} and {n_actions}"
+            raise CheckpointError(msg)
         if fmt not in (WEIGHTS_FORMAT, UNSEALED_WEIGHTS_FORMAT):
             msg = f"policy weights format {fmt}, expected {WEIGHTS_FORMAT}"
             raise CheckpointError(msg)
@@ -705,11 +719,13 @@ class SkillPolicy:
                     or w.dtype.kind != "f" or b.dtype.kind != "f"):
                 msg = f"policy weights: layer {i} missing, not floats or of inconsistent shape"
                 raise CheckpointError(msg)
-            if not (np.isfinite(w).all() and np.isfinite(b).all()):
-                msg = f"policy weights: layer {i} holds non-finite values"
+            with np.errstate(over="ignore"):
+                w, b = np.ascontiguousarray(w, dtype=np.float32), np.ascontiguousarray(b, dtype=np.float32)
+            if not (np.isfinite(w).all() and np.isfinite(b).all()):  # after the cast: 1e300 is inf in float32
+                msg = f"policy weights: layer {i} holds non-finite values (in float32)"
                 raise CheckpointError(msg)
-            weights.append(np.ascontiguousarray(w, dtype=np.float32))
-            biases.append(np.ascontiguousarray(b, dtype=np.float32))
+            weights.append(w)
+            biases.append(b)
             prev = w.shape[1]
         if prev != n_actions:
             msg = f"policy weights: output width {prev} != n_actions {n_actions}"
@@ -732,7 +748,11 @@ class SkillPolicy:
 
     def act(self, obs: npt.ArrayLike, deterministic: bool = True) -> int:  # noqa: FBT001, FBT002
         """Skill id for one observation: the most probable one, or a sample from π(·|obs)."""
-        z = self.logits(obs).ravel().astype(np.float64)
+        return self.act_on_logits(self.logits(obs), deterministic=deterministic)
+
+    def act_on_logits(self, logits: npt.NDArray[np.float32], *, deterministic: bool = True) -> int:
+        """:meth:`act` for logits already computed (finite ones: NaN has no probability)."""
+        z = logits.ravel().astype(np.float64)
         if deterministic:
             return int(np.argmax(z))
         p = np.exp(z - z.max())
