@@ -24,9 +24,14 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Float64MultiArray, String
 
 from sas_ros.data.layout import LayoutError, TaskState
+from sas_ros.data.rejections import Rejections, bounded
 from sas_ros.errors import ConfigError, SasError
+from sas_ros.nodes.convert import task_state_from, task_states_from
+from sas_ros.skills import Vocabulary
+from sas_ros.skills.switch import VocabularySwitch, describe, parse_refusal, refusal_line, vocabulary_id
 
 P = TypeVar("P")
 
@@ -140,20 +145,27 @@ def _one_value_as_list(node: Node, name: str, array_type: int) -> None:
     node._parameter_overrides[name] = Parameter(name, Parameter.Type(array_type), [value])  # noqa: SLF001
 
 
+def rejections_of(node: Node) -> Rejections:
+    """The node's count of the messages it refused (made on first use), logged through its logger
+    once per cause and then at most once a second; ``run_node`` logs its summary at shutdown."""
+    found = getattr(node, "rejections", None)
+    if found is None:
+        found = node.rejections = Rejections(node.get_logger().error)  # type: ignore[attr-defined]
+    return found
+
+
 def subscribe_task_states(node: Node, on_state: Callable[[TaskState], None]) -> None:
     """Call ``on_state`` with the simulator's states in order, from ``task/state`` (one per message)
     and ``task/state_batch`` (a sim_bridge with ``state_batch``: several per message); a malformed
-    message is logged and ignored."""
-    from std_msgs.msg import Float64MultiArray
-
-    from sas_ros.nodes.convert import task_state_from, task_states_from
+    message is logged and ignored (:func:`rejections_of`)."""
+    rejections = rejections_of(node)
 
     def subscriber(topic: str, parse: Callable[[Float64MultiArray], list[TaskState]]) -> Callable[[Float64MultiArray], None]:
         def callback(msg: Float64MultiArray) -> None:
             try:
                 states = parse(msg)
             except LayoutError as err:
-                node.get_logger().error(f"ignored {topic}: {err}", throttle_duration_sec=1.0)
+                rejections.reject(topic, err)
                 return
             for state in states:
                 on_state(state)
@@ -165,6 +177,118 @@ def subscribe_task_states(node: Node, on_state: Callable[[TaskState], None]) -> 
     )
     node.create_subscription(Float64MultiArray, "task/state_batch", subscriber("task/state_batch", task_states_from),
                              STREAM_QOS)
+
+
+REFUSED_TOPIC = "/skill_vocabulary/refused"
+"""Latched: each node that refused a vocabulary says so here in one line (its latest refusal)."""
+# Every refusing node's latched line reaches a late subscriber: room for all of them at once.
+REFUSED_QOS = QoSProfile(
+    depth=32,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
+
+class VocabularyFeed:
+    """A node's vocabulary: from ``/skill_vocabulary`` (or a file), checked by ``fits``, and given
+    up when another node refuses it (``/skill_vocabulary/refused``, :mod:`sas_ros.skills.switch`).
+
+    Args:
+        node: the node, whose logger and rejections it uses.
+        fits: why a vocabulary does not fit what the node drives or trains, or None.
+        on_change: called with the vocabulary in use whenever it changes (None: there is none).
+        vocabulary_file: a file that wins over the topic (read at once; empty: the topic).
+    """
+
+    def __init__(self, node: Node, fits: Callable[[Vocabulary], str | None],
+                 on_change: Callable[[Vocabulary | None], None], vocabulary_file: str = "") -> None:
+        self.node = node
+        self.fits = fits
+        self.on_change = on_change
+        self.switch = VocabularySwitch()
+        self.rejections = rejections_of(node)
+        self.name = node.get_fully_qualified_name()
+        self.refused_pub = node.create_publisher(String, REFUSED_TOPIC, LATCHED_QOS)
+        self.from_file = bool(vocabulary_file)
+        if vocabulary_file:
+            vocab = Vocabulary.load(vocabulary_file)  # SkillVocabError names a bad file
+            reason = fits(vocab)
+            if reason is not None:
+                msg = f"vocabulary_file {vocabulary_file}: {reason}"
+                raise ConfigError(msg)
+            self.switch.take(vocab, vocabulary_id(Path(vocabulary_file).read_text(encoding="utf-8")))
+            on_change(vocab)
+            return
+        node.create_subscription(String, "/skill_vocabulary", self._on_vocabulary, LATCHED_QOS)
+        node.create_subscription(String, REFUSED_TOPIC, self._on_refusal, REFUSED_QOS)
+
+    @property
+    def vocab(self) -> Vocabulary | None:
+        return self.switch.vocab
+
+    def offer(self, vocab: Vocabulary, vid: str) -> None:
+        """Use ``vocab`` unless some node refused it or it does not fit (then refuse it)."""
+        if vid == self.switch.vid:
+            return  # the same text again
+        refusal = self.switch.refusal_of(vid)
+        if refusal is not None:
+            self.rejections.reject("/skill_vocabulary", f"vocabulary {describe(vocab, vid)} not used: {refusal}")
+            return
+        reason = self.fits(vocab)
+        if reason is not None:
+            self.refuse(vocab, vid, reason)
+            return
+        self.switch.take(vocab, vid)
+        self.on_change(vocab)
+
+    def refuse(self, vocab: Vocabulary, vid: str, reason: str) -> None:
+        """Refuse ``vocab`` here and tell the graph (one latched line); back to the earlier one if it was in use."""
+        if self._refused(vocab, vid, reason):
+            self._changed(f"vocabulary {vid} given up")
+
+    def _refused(self, vocab: Vocabulary, vid: str, reason: str) -> bool:
+        line = refusal_line(self.name, vocab, vid, reason)
+        self.node.get_logger().error(line)
+        self.refused_pub.publish(String(data=line))
+        return self.switch.refuse(vid, line)
+
+    def recheck(self) -> None:
+        """Refuse the vocabulary in use if it no longer fits (what the node drives became known)."""
+        vocab, vid = self.switch.vocab, self.switch.vid
+        if vocab is not None and vid is not None:
+            reason = self.fits(vocab)
+            if reason is not None:
+                self.refuse(vocab, vid, reason)
+
+    def _on_vocabulary(self, msg: String) -> None:
+        try:
+            vocab = Vocabulary.from_json(msg.data)
+        except SasError as err:
+            self.rejections.reject("/skill_vocabulary", err)
+            return
+        self.offer(vocab, vocabulary_id(msg.data))
+
+    def _on_refusal(self, msg: String) -> None:
+        parsed = parse_refusal(msg.data)
+        if parsed is None:
+            self.rejections.reject(REFUSED_TOPIC, f"not a refusal line ('<node> refused vocabulary <id> ...'): "
+                                                  f"{bounded(msg.data, 80)}")
+            return
+        node, vid = parsed
+        if node == self.name or vid in self.switch.refused:
+            return
+        if self.switch.refuse(vid, bounded(msg.data)):
+            self._changed(bounded(msg.data))
+
+    def _changed(self, why: str) -> None:
+        # the earlier vocabulary may not fit either (what the node drives changed since it was used)
+        while self.switch.vocab is not None and (reason := self.fits(self.switch.vocab)) is not None:
+            self._refused(self.switch.vocab, self.switch.vid, reason)  # type: ignore[arg-type]
+        vocab, vid = self.switch.vocab, self.switch.vid
+        now = "no vocabulary until one that fits arrives" if vocab is None else f"back to vocabulary {describe(vocab, vid)}"  # type: ignore[arg-type]
+        self.node.get_logger().warning(f"{why}: {now}")
+        self.on_change(vocab)
 
 
 def defaults_of(params_cls: type[Any]) -> dict[str, Any]:
@@ -190,7 +314,7 @@ def make_executor(required: str | None = None, context: rclpy.context.Context | 
     """
     kind = required or os.environ.get(EXECUTOR_ENV, "events")
     if kind == "events":
-        from rclpy.experimental import EventsExecutor
+        from rclpy.experimental import EventsExecutor  # noqa: PLC0415 - experimental: loaded only when chosen
 
         return EventsExecutor(context=context)
     if kind == "single":
@@ -285,6 +409,9 @@ def run_node(
             close = getattr(node, "close", None)
             if close is not None:
                 close()
+            rejections = getattr(node, "rejections", None)
+            if rejections is not None:
+                node.get_logger().info(rejections.summary())
             unacknowledged = wait_for_readers(node) if rclpy.ok() else []
             if unacknowledged:
                 node.get_logger().warning(

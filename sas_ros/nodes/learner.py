@@ -15,20 +15,26 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import torch
 from rclpy.node import Node
-from std_msgs.msg import Float64MultiArray, String, UInt8MultiArray
+from std_msgs.msg import Float64MultiArray, UInt8MultiArray
 
 from sas_ros.data.bag import bag_topics, read_messages
 from sas_ros.data.layout import TRANSITION_TOPIC, LayoutError, SkillTransition
-from sas_ros.errors import ConfigError, SasError
-from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, run_node
-from sas_ros.nodes.convert import fields_from
+from sas_ros.errors import ConfigError
+from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, VocabularyFeed, declare_params, param, rejections_of, run_node
+from sas_ros.nodes.convert import transition_from
 from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete, bfloat16_emulated, policy_weights_path
 from sas_ros.skills import Vocabulary
 
-UNTHROTTLED_REJECTIONS = 20
-"""Rejections logged one by one; after that at most one line a second."""
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+def _fits_float32(transition: SkillTransition) -> bool:
+    """Whether the replay buffer (float32) holds the transition's values as finite numbers."""
+    return all(float(np.abs(part).max(initial=0.0)) <= FLOAT32_MAX
+               for part in (transition.obs, transition.next_obs, transition.rewards))
 
 
 @dataclass(frozen=True)
@@ -113,7 +119,8 @@ class Learner(Node):
         self.agent: SacDiscrete | None = None
         self.buffer: ReplayBuffer | None = None
         self.n_actions: int | None = None
-        self.received = self.rejected = 0
+        self.received = 0
+        self.rejections = rejections_of(self)
         self.updates_at_start = 0
         if self.params.resume:
             self.agent, self.buffer = SacDiscrete.load(self.params.resume, device=self.params.device)
@@ -123,13 +130,11 @@ class Learner(Node):
                 f"resumed {self.params.resume}: {self.agent.num_updates} updates, "
                 f"{len(self.buffer) if self.buffer else 0} transitions",
             )
-        if self.params.vocabulary_file:
-            self._set_action_count(len(Vocabulary.load(self.params.vocabulary_file)))
         self.pending_transitions = [t for bag in self.params.bags for t in self._read_bag(bag)]
+        self.weights_pub = self.create_publisher(UInt8MultiArray, "/policy_weights", LATCHED_QOS)
+        self.feed = VocabularyFeed(self, self._fits, self._set_vocabulary, self.params.vocabulary_file)
         if self.n_actions is not None:
             self._add_pending()
-        self.weights_pub = self.create_publisher(UInt8MultiArray, "/policy_weights", LATCHED_QOS)
-        self.create_subscription(String, "/skill_vocabulary", self._on_vocabulary, LATCHED_QOS)
         self.received_by_topic = dict.fromkeys(self.params.transition_topics, 0)
         for topic in self.params.transition_topics:
             self.create_subscription(
@@ -155,24 +160,25 @@ class Learner(Node):
         transitions = []
         for message in read_messages(bag, topics):
             try:
-                transitions.append(SkillTransition.unpack(*fields_from(message.message)))
+                transitions.append(transition_from(message.message))
             except LayoutError as err:
-                self.get_logger().error(f"{bag}: skipped a transition at t={message.timestamp_ns / 1e9:.3f}: {err}")
+                self.rejections.reject(f"{bag} {message.topic}", f"at t={message.timestamp_ns / 1e9:.3f}: {err}")
         self.get_logger().info(f"{bag}: {len(transitions)} transitions")
         return transitions
 
-    def _set_action_count(self, n_actions: int) -> None:
-        if self.n_actions is not None and self.n_actions != n_actions:
-            msg = f"vocabulary has {n_actions} skills but the agent was built for {self.n_actions}"
-            raise ConfigError(msg)
-        self.n_actions = n_actions
+    def _fits(self, vocab: Vocabulary) -> str | None:
+        """Why ``vocab`` does not fit the agent (built for another number of skills), or None."""
+        agent = self.agent
+        if agent is not None and agent.n_actions != len(vocab):
+            return f"it has {len(vocab)} skills, the agent ({agent.num_updates} updates) was built for {agent.n_actions}"
+        return None
 
-    def _on_vocabulary(self, msg: String) -> None:
-        try:
-            self._set_action_count(len(Vocabulary.from_json(msg.data)))
-        except SasError as err:
-            self.get_logger().error(f"ignored /skill_vocabulary: {err}")
+    def _set_vocabulary(self, vocab: Vocabulary | None) -> None:
+        if vocab is None:
+            if self.agent is None:
+                self.n_actions = None  # until a vocabulary that the whole graph takes
             return
+        self.n_actions = len(vocab)
         self._add_pending()
 
     def _add_pending(self) -> None:
@@ -182,40 +188,38 @@ class Learner(Node):
 
     def _on_transition(self, msg: Float64MultiArray, topic: str) -> None:
         try:
-            transition = SkillTransition.unpack(*fields_from(msg))
+            transition = transition_from(msg)
         except LayoutError as err:
-            self._reject(f"on {topic}: {err}")
+            self.rejections.reject(topic, err)
             return
-        if self._add(transition):
+        if self._add(transition, topic):
             self.received_by_topic[topic] += 1
 
-    def _reject(self, reason: str) -> None:
-        self.rejected += 1
-        if self.rejected <= UNTHROTTLED_REJECTIONS:
-            self.get_logger().error(f"rejected transition: {reason}")
-        else:  # a misbehaving publisher must not flood the log
-            self.get_logger().error(
-                f"rejected transition: {reason} ({self.rejected} rejected so far)",
-                throttle_duration_sec=1.0,
-            )
-
-    def _add(self, transition: SkillTransition) -> bool:
+    def _add(self, transition: SkillTransition, topic: str = "bags") -> bool:
         if self.n_actions is None:
             # Workers may start before the latched vocabulary reaches us: keep, don't drop.
             self.get_logger().info("transitions held until the vocabulary arrives", once=True)
             self.pending_transitions.append(transition)
             return True
         if not 0 <= transition.skill < self.n_actions:
-            self._reject(f"skill {transition.skill} not in [0, {self.n_actions})")
+            self.rejections.reject(topic, f"skill {transition.skill} not in [0, {self.n_actions})")
+            return False
+        if not _fits_float32(transition):
+            self.rejections.reject(topic, f"values beyond float32's range (±{FLOAT32_MAX:.3g}), what the replay buffer holds")
             return False
         obs_dim = len(transition.obs)
         with self.lock:
-            if self.buffer is None:
-                self.buffer = ReplayBuffer(obs_dim, self.config.buffer_size, seed=self.params.seed)
-            if self.agent is None:
-                self.agent = SacDiscrete(obs_dim, self.n_actions, self.config, seed=self.params.seed)
+            try:
+                if self.buffer is None:
+                    self.buffer = ReplayBuffer(obs_dim, self.config.buffer_size, seed=self.params.seed)
+                if self.agent is None:
+                    self.agent = SacDiscrete(obs_dim, self.n_actions, self.config, seed=self.params.seed)
+            except MemoryError:
+                self.buffer = None  # the first transition sizes both: the next one tries again
+                self.rejections.reject(topic, f"obs dim {obs_dim}: no memory for a replay buffer and an agent that size")
+                return False
             if obs_dim != self.buffer.obs_dim:
-                self._reject(f"obs dim {obs_dim}, expected {self.buffer.obs_dim}")
+                self.rejections.reject(topic, f"obs dim {obs_dim}, expected {self.buffer.obs_dim}")
                 return False
             self.buffer.add_transition(transition, self.config.gamma, authors_release=self.config.authors_release_returns)
             self.received += 1
@@ -268,7 +272,7 @@ class Learner(Node):
         if len(self.received_by_topic) > 1:
             sources = " from " + ", ".join(f"{t} {n}" for t, n in self.received_by_topic.items())
         self.get_logger().info(
-            f"transitions {self.received}{sources} (rejected {self.rejected}), updates {updates} ({rate:.0f}/s), "
+            f"transitions {self.received}{sources} (rejected {self.rejections.total}), updates {updates} ({rate:.0f}/s), "
             f"weights v{self.published_version}{'; ' + losses if losses else ''}",
         )
 

@@ -13,11 +13,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from rclpy.node import Node
-from std_msgs.msg import Float64MultiArray, Int32, String, UInt8MultiArray
+from std_msgs.msg import Float64MultiArray, Int32, UInt8MultiArray
 
 from sas_ros.data.layout import SkillTransition, TaskState
 from sas_ros.errors import ConfigError, SasError
-from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, run_node, subscribe_task_states
+from sas_ros.nodes.common import (
+    LATCHED_QOS,
+    STREAM_QOS,
+    VocabularyFeed,
+    declare_params,
+    param,
+    rejections_of,
+    run_node,
+    subscribe_task_states,
+)
 from sas_ros.nodes.convert import transition_msg
 from sas_ros.rl import SkillPolicy
 from sas_ros.skills import Vocabulary
@@ -72,8 +81,10 @@ class Policy(Node):
         self.rng = np.random.default_rng(self.params.seed)
         self.vocab: Vocabulary | None = None
         self.policy: SkillPolicy | None = None
-        if self.params.vocabulary_file:
-            self.vocab = Vocabulary.load(self.params.vocabulary_file)  # SkillVocabError names a bad file
+        self.rejections = rejections_of(self)
+        self.pending: _Decision | None = None
+        self.episodes = self.successes = self.env_steps = self.decisions = 0
+        self.last_state: TaskState | None = None
         if self.params.checkpoint:
             self.policy = SkillPolicy.from_file(self.params.checkpoint)  # CheckpointError names a bad file
             self.get_logger().info(f"weights v{self.policy.version} from {self.params.checkpoint}")
@@ -81,33 +92,47 @@ class Policy(Node):
         self.skill_msg = Int32()
         # Relative: each rollout worker's transitions are on its own namespace's topic.
         self.transition_pub = self.create_publisher(Float64MultiArray, "transitions", STREAM_QOS)
-        self.create_subscription(String, "/skill_vocabulary", self._on_vocabulary, LATCHED_QOS)
+        self.feed = VocabularyFeed(self, self._fits, self._set_vocabulary, self.params.vocabulary_file)
         self.create_subscription(UInt8MultiArray, "/policy_weights", self._on_weights, LATCHED_QOS)
         subscribe_task_states(self, self._on_state)
-        self.pending: _Decision | None = None
-        self.episodes = self.successes = self.env_steps = self.decisions = 0
-        self.last_state: TaskState | None = None
 
-    def _on_vocabulary(self, msg: String) -> None:
-        if self.params.vocabulary_file:
+    def _fits(self, vocab: Vocabulary) -> str | None:
+        """Why ``vocab`` does not fit the weights in use (trained for another number of skills), or None."""
+        if self.policy is not None and self.policy.n_actions != len(vocab):
+            return f"it has {len(vocab)} skills, the policy's weights (v{self.policy.version}) {self.policy.n_actions}"
+        return None
+
+    def _set_vocabulary(self, vocab: Vocabulary | None) -> None:
+        if self.pending is not None and vocab is not self.vocab:
+            # its transition would be learnt under the new vocabulary's meaning of its id
+            self.get_logger().info("vocabulary changed mid-skill: that skill's transition is not published")
+            self.pending = None
+        self.vocab = vocab
+        if vocab is None:
             return
-        try:
-            self.vocab = Vocabulary.from_json(msg.data)
-        except SasError as err:
-            self.get_logger().error(f"ignored /skill_vocabulary: {err}")
-            return
-        self.get_logger().info(f"vocabulary received: {len(self.vocab)} skills")
+        self.get_logger().info(f"vocabulary received: {len(vocab)} skills")
         if self.last_state is not None and self.pending is None and not self.last_state.done:
             self._decide(self.last_state)
+
+    def _obs_misfit(self, policy: SkillPolicy, state: TaskState | None) -> str | None:
+        if state is None or policy.obs_dim == len(state.observation):
+            return None
+        return (f"weights v{policy.version} take {policy.obs_dim} observation values, the task state has "
+                f"{len(state.observation)}")
 
     def _on_weights(self, msg: UInt8MultiArray) -> None:
         try:
             policy = SkillPolicy.from_weights(bytes(msg.data))
         except SasError as err:
-            self.get_logger().error(f"ignored /policy_weights: {err}")
+            self.rejections.reject("/policy_weights", err)
             return
         if self.vocab is not None and policy.n_actions != len(self.vocab):
-            self.get_logger().error(f"ignored weights for {policy.n_actions} skills (vocabulary has {len(self.vocab)})")
+            self.rejections.reject("/policy_weights", f"weights v{policy.version} for {policy.n_actions} skills "
+                                                      f"(vocabulary has {len(self.vocab)})")
+            return
+        misfit = self._obs_misfit(policy, self.last_state)
+        if misfit is not None:
+            self.rejections.reject("/policy_weights", misfit)
             return
         if not policy.checksummed:
             self.get_logger().warning("/policy_weights without a checksum (a learner older than format 2): used "
@@ -120,6 +145,9 @@ class Policy(Node):
 
     def _on_state(self, state: TaskState) -> None:
         previous, self.last_state = self.last_state, state
+        if self.policy is not None and (misfit := self._obs_misfit(self.policy, state)) is not None:
+            self.get_logger().warning(f"{misfit}: weights dropped, skills drawn at random until weights that fit come")
+            self.policy = None
         pending = self.pending
         finished: SkillTransition | None = None
         if pending is not None:
@@ -129,7 +157,8 @@ class Policy(Node):
                 self._publish_skill(pending.skill)  # repeated state: our choice was lost
                 return
             if state.episode != start.episode:
-                self.get_logger().warning(f"episode {start.episode} ended unseen; its last skill is dropped")
+                self.get_logger().warning(f"episode {start.episode} ended unseen; its last skill is dropped",
+                                          throttle_duration_sec=1.0)
                 self.pending = None
             elif previous is None or state.step != previous.step or state.episode != previous.episode:
                 pending.rewards.append(state.reward)
@@ -182,13 +211,21 @@ class Policy(Node):
             return
         if self._behind_learner():
             return  # new weights, or the bridge repeating this state, bring us back here
-        if self.policy is not None and self.policy.obs_dim == len(state.observation):
-            skill = int(self.policy.act(state.observation, deterministic=self.params.deterministic))
-        else:
-            skill = int(self.rng.integers(len(self.vocab)))
+        n_skills = len(self.vocab)
+        skill = int(self.rng.integers(n_skills)) if self.policy is None else self._choose(self.policy, state, n_skills)
         self.pending = _Decision(state, skill, len(self.vocab.skills[skill].actions))
         self.decisions += 1
         self._publish_skill(skill)
+
+    def _choose(self, policy: SkillPolicy, state: TaskState, n_skills: int) -> int:
+        """The weights' choice; a uniform draw where the observation gives them no finite logits."""
+        with np.errstate(all="ignore"):
+            logits = policy.logits(state.observation)
+        if not np.isfinite(logits).all():
+            self.get_logger().warning("an observation out of the weights' range (non-finite logits): skill drawn at "
+                                      "random", throttle_duration_sec=10.0)
+            return int(self.rng.integers(n_skills))
+        return policy.act_on_logits(logits, deterministic=self.params.deterministic)
 
     def _publish_skill(self, skill: int) -> None:
         self.skill_msg.data = skill  # one message, reused: in lockstep the graph waits for it

@@ -39,9 +39,10 @@ from visualization_msgs.msg import MarkerArray
 
 from sas_ros.data.layout import TASK_STATE_HEADER, LayoutError, TaskState
 from sas_ros.errors import ConfigError
-from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, run_node
+from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, rejections_of, run_node
 from sas_ros.nodes.convert import (
     action_from,
+    action_space_msg,
     command_batch_from,
     goal_msg,
     joint_state_msg,
@@ -171,8 +172,12 @@ class SimBridge(Node):
         """state_batch: the states of the command batch being stepped through (None outside one)."""
         self.joint_pub = self.create_publisher(JointState, "joint_states", STREAM_QOS)
         self.goal_pub = self.create_publisher(PointStamped, "task/goal", LATCHED_QOS)
+        # What the executor checks a vocabulary's action dimension against.
+        self.create_publisher(Float64MultiArray, "task/action_space", LATCHED_QOS).publish(
+            action_space_msg(self.sim.action_low, self.sim.action_high))
         self.clock_pub = self.create_publisher(Clock, "/clock", STREAM_QOS) if self.params.publish_clock else None
         self._init_viewer()
+        self.rejections = rejections_of(self)
         self.create_subscription(Float64MultiArray, "command", self._on_command, STREAM_QOS)
         self.create_subscription(Float64MultiArray, "command_batch", self._on_command_batch, STREAM_QOS)
         self.create_service(Trigger, "task/reset", self._on_reset)
@@ -240,10 +245,9 @@ class SimBridge(Node):
         action = action_from(msg)
         if action.shape != (self.sim.action_dim,) or not np.isfinite(action).all():
             self.ignored_commands += 1
-            self.get_logger().error(
-                f"ignored command: expected {self.sim.action_dim} finite values, got {action.tolist()}",
-                throttle_duration_sec=1.0,
-            )
+            # the values themselves only when few: a log line never carries a huge array
+            got = action.tolist() if action.size <= 2 * self.sim.action_dim else f"{action.size} values"
+            self.rejections.reject("command", f"expected {self.sim.action_dim} finite values, got {got}")
             return
         if self.params.mode == "realtime":
             self.held_action = action
@@ -256,11 +260,11 @@ class SimBridge(Node):
             batch = command_batch_from(msg, self.sim.action_dim)
         except LayoutError as err:
             self.ignored_batches += 1
-            self.get_logger().error(f"ignored {err}", throttle_duration_sec=1.0)
+            self.rejections.reject("command_batch", str(err).removeprefix("command_batch: "))
             return
         if self.params.mode == "realtime":
             self.ignored_batches += 1
-            self.get_logger().error("ignored command_batch: realtime mode steps on its own clock", throttle_duration_sec=1.0)
+            self.rejections.reject("command_batch", "realtime mode steps on its own clock")
             return
         state = self.sim.state
         if not self.started or state is None or (batch.episode, batch.step) != (state.episode, state.step):
@@ -429,7 +433,7 @@ class SimBridge(Node):
             start = cell_center(self.sim.env, self.sim.start_xy)
             shown = (start.tobytes(), self.sim.goal.tobytes())
             if shown != self.maze_shown:  # latched: sent again only when start or goal moved
-                assert self.scene is not None
+                assert self.scene is not None  # noqa: S101 - made with maze_pub
                 self.maze_pub.publish(maze_markers(self.scene, start, self.sim.goal, self.params.success_radius, stamp))
                 self.maze_shown = shown
                 self.maze_due_ns = now + self.maze_period  # type: ignore[operator]

@@ -23,13 +23,22 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from std_msgs.msg import Float64MultiArray, Int32, Int32MultiArray, MultiArrayDimension, String
+from std_msgs.msg import Float64MultiArray, Int32, Int32MultiArray, MultiArrayDimension
 from visualization_msgs.msg import MarkerArray
 
-from sas_ros.data.layout import CommandBatch, TaskState
-from sas_ros.errors import ConfigError, SasError
-from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, param, run_node, subscribe_task_states
-from sas_ros.nodes.convert import command_batch_msg
+from sas_ros.data.layout import CommandBatch, LayoutError, TaskState
+from sas_ros.errors import ConfigError
+from sas_ros.nodes.common import (
+    LATCHED_QOS,
+    STREAM_QOS,
+    VocabularyFeed,
+    declare_params,
+    param,
+    rejections_of,
+    run_node,
+    subscribe_task_states,
+)
+from sas_ros.nodes.convert import action_space_from, command_batch_msg
 from sas_ros.nodes.viewer_msgs import skill_markers, skill_paths_from
 from sas_ros.process import TIME_SLICE_US_RANGE, GcPauses, request_time_slice_for_process
 from sas_ros.skills import Vocabulary
@@ -148,18 +157,25 @@ class _Running:
     """Sent as one command_batch (lockstep_batch)."""
     repeat_expected: bool = False
     """Batch: its start state was repeated, so the policy repeats its choice (one id of this skill)."""
+    vocab: Vocabulary | None = None
+    """The vocabulary it came from: a skill runs to its end with its own actions when another replaces it."""
 
 
 class SkillExecutor(Node):
     def __init__(self) -> None:
         super().__init__("skill_executor")
         self.params = declare_params(self, SkillExecutorParams)
-        self.vocab: Vocabulary | None = None
         self.batch_msgs: dict[int, tuple[Float64MultiArray, np.ndarray]] = {}
         """lockstep_batch: each skill's command_batch message, clamped, and its last command (built once:
         a skill id is on the lockstep critical path); emptied when the vocabulary or the clamps change."""
         self.skill_sub = None
-        self.create_subscription(String, "/skill_vocabulary", self._on_vocabulary, LATCHED_QOS)
+        self.rejections = rejections_of(self)
+        self.sim_action_dim: int | None = None
+        """The simulator's action size (its latched task/action_space), once known."""
+        self.running: _Running | None = None
+        self.queue: collections.deque[int] = collections.deque()
+        self.deferred: int | None = None
+        """Lockstep: a skill id that came while a command was out; it starts at the next state."""
         self.command_pub = self.create_publisher(Float64MultiArray, "command", STREAM_QOS)
         self.batch_pub = (
             self.create_publisher(Float64MultiArray, "command_batch", STREAM_QOS) if self.params.sends_batches else None
@@ -176,16 +192,13 @@ class SkillExecutor(Node):
                                    "false: a command per step on command)")
         self._init_marker()
         subscribe_task_states(self, self._on_state if self.marker_pub is None else self._on_state_and_marker)
-        if self.params.vocabulary_file:
-            self._set_vocabulary(Vocabulary.load(self.params.vocabulary_file))  # SkillVocabError names a bad file
-        self.running: _Running | None = None
-        self.queue: collections.deque[int] = collections.deque()
+        self.vocab: Vocabulary | None = None
+        self.feed = VocabularyFeed(self, self._fits, self._set_vocabulary, self.params.vocabulary_file)
+        self.create_subscription(Float64MultiArray, "task/action_space", self._on_action_space, LATCHED_QOS)
         self.latest: TaskState | None = None
         self.outstanding = False
         """Lockstep: a command is out and the state it leads to has not arrived yet (a batch: the
         state that completes it or ends the episode)."""
-        self.deferred: int | None = None
-        """Lockstep: a skill id that came while a command was out; it starts at the next state."""
         self.last_command: np.ndarray | None = None
         self.last_command_ns = self.get_clock().now().nanoseconds
         self.skills_executed = 0
@@ -287,10 +300,36 @@ class SkillExecutor(Node):
                 "waiting: is /clock published by a sim_bridge in 'realtime' mode?",
             )
 
-    def _set_vocabulary(self, vocab: Vocabulary) -> None:
+    def _fits(self, vocab: Vocabulary) -> str | None:
+        """Why ``vocab`` cannot drive the simulator, or None (None too while its action size is unknown)."""
+        if self.sim_action_dim is not None and vocab.action_dim != self.sim_action_dim:
+            return (f"its actions are {vocab.action_dim}-dimensional, the simulator's (task/action_space) "
+                    f"{self.sim_action_dim}-dimensional")
+        return None
+
+    def _on_action_space(self, msg: Float64MultiArray) -> None:
+        try:
+            low, _high = action_space_from(msg)
+        except LayoutError as err:
+            self.rejections.reject("task/action_space", err)
+            return
+        if self.sim_action_dim != len(low):
+            self.sim_action_dim = len(low)
+            self.get_logger().info(f"simulator's action size: {self.sim_action_dim}")
+            self.feed.recheck()
+
+    def _set_vocabulary(self, vocab: Vocabulary | None) -> None:
+        """Use ``vocab`` (None: none) from the next skill on; the running one ends with its own actions."""
+        dropped = len(self.queue) + (self.deferred is not None)
+        if self.vocab is not None and dropped:
+            self.get_logger().warning(f"vocabulary changed: {dropped} skill id(s) chosen under the old one dropped")
+        self.queue.clear()
+        self.deferred = None
         self.vocab = vocab
         self.batch_msgs.clear()
         self.predicted.clear()
+        if vocab is None:
+            return
         if self.skill_sub is None:
             # Subscribed only now that ids mean something: a policy waiting for its subscribers
             # then makes no choice this executor would have to drop. Created after task/state,
@@ -301,14 +340,6 @@ class SkillExecutor(Node):
             f"vocabulary: {len(vocab)} skills, length {np.mean(lengths):.1f} ± {np.std(lengths):.1f}, "
             f"action dim {vocab.action_dim}",
         )
-
-    def _on_vocabulary(self, msg: String) -> None:
-        if self.params.vocabulary_file:
-            return  # the file parameter wins
-        try:
-            self._set_vocabulary(Vocabulary.from_json(msg.data))
-        except SasError as err:
-            self.get_logger().error(f"ignored /skill_vocabulary: {err}")
 
     def _on_vocabulary_markers(self, msg: MarkerArray) -> None:
         self.demo_paths = skill_paths_from(msg)
@@ -321,7 +352,7 @@ class SkillExecutor(Node):
             return
         if not 0 <= skill < len(self.vocab):
             self.unknown_ids += 1
-            self.get_logger().error(f"unknown skill id {skill} ignored (vocabulary has {len(self.vocab)} skills)")
+            self.rejections.reject("skill_id", f"unknown skill id {skill} (vocabulary has {len(self.vocab)} skills)")
             return
         if self._repeated_choice(skill):
             return
@@ -387,7 +418,9 @@ class SkillExecutor(Node):
     def _publish_marker(self) -> None:
         """The running skill's id, step and predicted path from where it started (skill/markers)."""
         running, origin = self.running, self.skill_origin
-        assert running is not None and origin is not None and self.marker_pub is not None
+        assert running is not None and origin is not None and self.marker_pub is not None  # noqa: S101 - the caller checked both
+        if running.vocab is not self.vocab:
+            return  # its vocabulary was replaced: its path is no longer known
         if running.skill not in self.predicted:
             self.predicted[running.skill] = self._prediction(running.skill, len(origin))
         position = np.array([origin[POSITION_DIMS[0]], origin[POSITION_DIMS[1]], 0.0])
@@ -397,7 +430,7 @@ class SkillExecutor(Node):
     def _prediction(self, skill: int, obs_dim: int) -> np.ndarray | None:
         """vocab_builder's mean path of the skill in the demonstrations where it published one for
         this vocabulary, else the straight displacement the skill's q predicts (or None)."""
-        assert self.vocab is not None
+        assert self.vocab is not None  # noqa: S101 - set before any skill runs
         if self.demo_paths and len(self.demo_paths) <= len(self.vocab) and skill in self.demo_paths:
             return self.demo_paths[skill]
         displacement = predicted_displacement(self.vocab.skills[skill], self.vocab.obs_dims, obs_dim)
@@ -405,7 +438,7 @@ class SkillExecutor(Node):
 
     def _batch_out(self, running: _Running, state: TaskState) -> bool:
         """Lockstep batch: count the steps ``state`` reports; whether the batch is still out after it."""
-        assert running.issued_at is not None
+        assert running.issued_at is not None  # noqa: S101 - a batch out has its state
         episode, step = running.issued_at
         if (state.episode, state.step) == running.issued_at:
             self._publish_batch(running)  # the state was repeated: our batch was lost
@@ -481,7 +514,7 @@ class SkillExecutor(Node):
         tick runs is taken late, so one move may fall short: the next check, on undisturbed
         arrivals, finishes it. Each move changes one period by at most 0.3 of one: a period error,
         never a missed tick."""
-        assert self.state_arrivals is not None
+        assert self.state_arrivals is not None  # noqa: S101 - tick_phase_after_state is on
         if not self.state_arrivals or tick_ns - self.state_arrivals[-1] > PHASE_CHECK_TICKS * self.period_ns:
             # No states lately: an old phase says nothing of a sim that may have restarted.
             self.state_arrivals.clear()
@@ -506,11 +539,12 @@ class SkillExecutor(Node):
 
     # --- streaming --------------------------------------------------------------------------
     def _start(self, skill: int) -> None:
-        assert self.vocab is not None  # checked by the caller
+        assert self.vocab is not None  # noqa: S101 - checked by the caller
         if skill >= len(self.vocab):  # queued before a smaller vocabulary replaced the old one
             self.get_logger().error(f"queued skill {skill} dropped: the vocabulary now has {len(self.vocab)} skills")
             return
-        self.running = _Running(skill, self.vocab.skills[skill].actions, batch=self.params.sends_batches)
+        self.running = _Running(skill, self.vocab.skills[skill].actions, batch=self.params.sends_batches,
+                                vocab=self.vocab)
         self.skill_origin = None if self.latest is None else self.latest.observation
         ready = self.latest is not None and not self.latest.done
         if self.params.mode == "lockstep" and ready:
@@ -518,7 +552,7 @@ class SkillExecutor(Node):
 
     def _send_next(self) -> None:
         running = self.running
-        assert running is not None
+        assert running is not None  # noqa: S101 - called with a skill running
         if self.latest is not None:
             running.issued_at = (self.latest.episode, self.latest.step)
         if running.batch:
@@ -542,11 +576,15 @@ class SkillExecutor(Node):
 
     def _publish_batch(self, running: _Running) -> None:
         """The whole skill, clamped, for the state it was issued in."""
-        assert self.batch_pub is not None and running.issued_at is not None
-        cached = self.batch_msgs.get(running.skill)
+        assert self.batch_pub is not None and running.issued_at is not None  # noqa: S101 - lockstep_batch: made with the batch
+        # the cache holds the skills of the vocabulary in use: a skill of a replaced one is built each time
+        current = running.vocab is self.vocab
+        cached = self.batch_msgs.get(running.skill) if current else None
         if cached is None:
             commands = self._clamp(running.actions)
-            cached = self.batch_msgs[running.skill] = (command_batch_msg(CommandBatch(0, 0, commands)), commands[-1])
+            cached = (command_batch_msg(CommandBatch(0, 0, commands)), commands[-1])
+            if current:
+                self.batch_msgs[running.skill] = cached
         msg, last_command = cached
         msg.data[0], msg.data[1] = running.issued_at  # the CommandBatch record's episode and step
         self.batch_pub.publish(msg)
@@ -560,7 +598,7 @@ class SkillExecutor(Node):
 
     def _finish(self, *, interrupted: bool) -> None:
         running = self.running
-        assert running is not None
+        assert running is not None  # noqa: S101 - called with a skill running
         self.running = None
         self.skills_executed += 1
         self._flush_status()  # an earlier skill's first: statuses stay in order

@@ -81,9 +81,10 @@ def test_learner_trains_on_transitions_from_another_process_and_rejects_bad_ones
         spin_until(node, lambda: any(SkillPolicy.from_weights(b).version > 0 for b in blobs), 60, "trained weights")
         assert learner.stop() == 0, learner.log()
     log = learner.log()
-    assert f"rejected transition: skill {len(vocab) + 3} not in [0, {len(vocab)})" in log
-    assert "rejected transition: on /transitions: transition record: layout promises" in log
-    assert "rejected transition: on /transitions: transition record: non-finite values" in log
+    assert f"ignored /transitions: skill {len(vocab) + 3} not in [0, {len(vocab)})" in log
+    assert "ignored /transitions: transition record: layout promises" in log
+    assert "ignored /transitions: transition record: non-finite values" in log
+    assert "messages ignored: 3 (/transitions 3)" in log
     agent, replay = SacDiscrete.load(checkpoint)
     assert replay is not None and len(replay) == 40
     assert agent.num_updates > 0

@@ -228,9 +228,9 @@ def test_clamping_and_unknown_ids(log_dir, vocab_file) -> None:  # noqa: ANN001
     assert np.abs(skills[a]).max() > 0.3  # the limits really cut this skill
     np.testing.assert_array_equal(np.asarray(policy.commands), np.clip(skills[a], -0.3, 0.25))
     log = executor.log()
-    for bad in (99, -1, len(skills)):
-        assert f"unknown skill id {bad} ignored (vocabulary has {len(skills)} skills)" in log
-    assert "3 unknown ids ignored" in log
+    # one line for the cause, the three counted at shutdown
+    assert f"ignored skill_id: unknown skill id 99 (vocabulary has {len(skills)} skills)" in log
+    assert "3 unknown ids ignored" in log and "messages ignored: 3 (skill_id 3)" in log
 
 
 def test_a_remap_to_a_forward_command_controllers_topic_is_all_it_takes(log_dir, vocab_file) -> None:  # noqa: ANN001
@@ -405,7 +405,7 @@ def test_timer_mode_moves_its_tick_off_the_state_stream(log_dir, vocab_file) -> 
             stream.terminate()
             out, _ = stream.communicate(timeout=10)
     published = [int(line) for line in out.split()]
-    assert len(published) > 200, out  # noqa: PLR2004 - 2 s and more at 100 Hz
+    assert len(published) > 200, out  # 2 s and more at 100 Hz
     state_phase = _phase_ms(published, period_ns)
     after = {k: _phase_ms(v[after_from[k]:], period_ns) for k, v in sent.items()}
     lag_before = _circular_ms(before["locked"] - state_phase, 10.0)
