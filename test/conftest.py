@@ -12,7 +12,13 @@ from sas_ros.ros_env import apply_network_defaults
 
 # Spread domains over processes (pytest-xdist workers or parallel CI runs) and tests.
 # Valid ROS 2 domain ids for Fast DDS on one host: 0..101 and 215..232; use 1..100.
-_DOMAINS = itertools.cycle(range(1 + (os.getpid() * 7) % 50, 101))
+# SAS_ROS_TEST_DOMAINS=60-69 keeps a run to its own range, away from others' on a shared host.
+_RANGE = os.environ.get("SAS_ROS_TEST_DOMAINS", "")
+if _RANGE:
+    _LOW, _, _HIGH = _RANGE.partition("-")
+    _DOMAINS = itertools.cycle(range(int(_LOW), int(_HIGH or _LOW) + 1))
+else:
+    _DOMAINS = itertools.cycle(range(1 + (os.getpid() * 7) % 50, 101))
 
 apply_network_defaults()
 assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
