@@ -264,10 +264,11 @@ class Supervisor:
 
 def run_graph(graph: GraphSpec, duration_s: float | None = None) -> int:
     """Bring the graph up, supervise it, shut it down; 0 when every node behaved."""
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
+    # rclpy only here: the graph file's checks and the child processes need none of it
+    import rclpy  # noqa: PLC0415
+    from rclpy.signals import SignalHandlerOptions  # noqa: PLC0415
 
-    from sas_ros.nodes.common import destroy_and_shutdown
+    from sas_ros.nodes.common import destroy_and_shutdown  # noqa: PLC0415
 
     supervisor = Supervisor(graph)
 

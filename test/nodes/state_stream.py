@@ -44,7 +44,7 @@ def main() -> None:
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)  # SIGTERM: KeyboardInterrupt, below
     node = rclpy.create_node("state_stream")
     publisher = node.create_publisher(Float64MultiArray, "task/state", STREAM_QOS)
-    while publisher.get_subscription_count() < 2:  # noqa: PLR2004 - the test's two executors
+    while publisher.get_subscription_count() < 2:  # the test's two executors
         time.sleep(0.01)
     now = time.time_ns()
     first = now + 50_000_000

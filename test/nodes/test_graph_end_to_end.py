@@ -98,7 +98,7 @@ def small_graph(tmp_path: Path, *, batch: bool = False) -> Path:
 def run_graph(graph: Path, duration_s: float) -> str:
     """Run ``graph`` through bringup for ``duration_s``; its output, once it exited cleanly."""
     env = apply_network_defaults(dict(os.environ))
-    result = subprocess.run(
+    result = subprocess.run(  # noqa: S603 - our own interpreter and module
         [sys.executable, "-m", "sas_ros.nodes.bringup", str(graph), "--duration", str(duration_s)],
         capture_output=True, text=True, timeout=180, env=env, cwd=REPO, check=False,
     )

@@ -12,7 +12,7 @@ from ros_harness import REPO
 
 def _run(script: str) -> tuple[subprocess.CompletedProcess[str], float]:
     started = time.monotonic()
-    done = subprocess.run([sys.executable, "-c", textwrap.dedent(script)], capture_output=True, text=True,
+    done = subprocess.run([sys.executable, "-c", textwrap.dedent(script)], capture_output=True, text=True,  # noqa: S603
                           timeout=60, cwd=REPO, check=False)
     return done, time.monotonic() - started
 
@@ -64,7 +64,7 @@ def test_teardown_waits_for_a_reader_that_has_not_acknowledged(tmp_path) -> None
     from sas_ros.nodes.common import STREAM_QOS, wait_for_readers
     from sas_ros.ros_env import apply_network_defaults
 
-    reader = subprocess.Popen([sys.executable, "-c", textwrap.dedent("""
+    script = textwrap.dedent("""
         import rclpy
         from std_msgs.msg import Int32
         from sas_ros.nodes.common import STREAM_QOS
@@ -72,7 +72,10 @@ def test_teardown_waits_for_a_reader_that_has_not_acknowledged(tmp_path) -> None
         node = rclpy.create_node("slow_reader")
         node.create_subscription(Int32, "/acks_test", lambda m: None, STREAM_QOS)
         rclpy.spin(node)
-    """)], cwd=REPO, env=apply_network_defaults(dict(os.environ)), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    """)
+    reader = subprocess.Popen([sys.executable, "-c", script], cwd=REPO,  # noqa: S603 - our own script
+                              env=apply_network_defaults(dict(os.environ)), stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)
     try:
         with test_node() as node:
             publisher = node.create_publisher(Int32, "/acks_test", STREAM_QOS)

@@ -38,7 +38,7 @@ def test_two_workers_feed_one_learner(tmp_path: Path) -> None:
     graph.write_text(yaml.safe_dump(document))
     assert {n.fqn for n in load_graph(graph).nodes} >= {"/worker1/policy", "/worker2/policy", "/learner"}
 
-    result = subprocess.run(
+    result = subprocess.run(  # noqa: S603 - our own interpreter and module
         [sys.executable, "-m", "sas_ros.nodes.bringup", str(graph), "--duration", "25"],
         capture_output=True, text=True, timeout=180, env=apply_network_defaults(dict(os.environ)), cwd=REPO,
         check=False,
