@@ -123,16 +123,13 @@ class CollectConfig:
             raise ConfigError(msg)
 
 
-@dataclass
-class CollectSummary:
-    """What a collection run produced."""
+class _Rates:
+    """What a collection's summary derives from its counts."""
 
-    path: Path
-    episodes: int = 0
-    transitions: int = 0
-    successes: int = 0
-    seconds: float = 0.0
-    episode_info: list[dict[str, Any]] = field(default_factory=list)
+    episodes: int
+    transitions: int
+    successes: int
+    seconds: float
 
     @property
     def success_rate(self) -> float:
@@ -141,6 +138,18 @@ class CollectSummary:
     @property
     def transitions_per_s(self) -> float:
         return self.transitions / self.seconds if self.seconds > 0 else 0.0
+
+
+@dataclass
+class CollectSummary(_Rates):
+    """What a collection run produced."""
+
+    path: Path
+    episodes: int = 0
+    transitions: int = 0
+    successes: int = 0
+    seconds: float = 0.0
+    episode_info: list[dict[str, Any]] = field(default_factory=list)
 
 
 def default_task(env_id: str, max_episode_steps: int | None = None, *, contact_forces: bool = False) -> MazeTask:
@@ -641,7 +650,7 @@ def plan_shards(config: CollectConfig, shard_size: int, max_episode_steps: int) 
 
 
 @dataclass
-class DatasetSummary:
+class DatasetSummary(_Rates):
     """Where a collection stands (running totals while it runs, shards in flight included)."""
 
     path: Path
@@ -658,13 +667,6 @@ class DatasetSummary:
     complete: bool = False
     target: dict[str, int] = field(default_factory=dict)
 
-    @property
-    def success_rate(self) -> float:
-        return self.successes / self.episodes if self.episodes else 0.0
-
-    @property
-    def transitions_per_s(self) -> float:
-        return self.transitions / self.seconds if self.seconds > 0 else 0.0
 
 
 def _collect_shard(
