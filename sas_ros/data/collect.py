@@ -668,7 +668,6 @@ class DatasetSummary(_Rates):
     target: dict[str, int] = field(default_factory=dict)
 
 
-
 def _collect_shard(
     config: CollectConfig, plan: ShardPlan, work_dir: Path, report: Callable[[int, dict[str, Any]], None],
 ) -> dict[str, Any]:
