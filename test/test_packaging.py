@@ -44,11 +44,14 @@ def check_finds_maze_tasks(prefix: Path, env: dict[str, str], cwd: Path) -> None
 def copy_source(tmp_path: Path) -> Path:
     """Build from a copy so that build artefacts never land in the work tree."""
     source = tmp_path / "src" / "sas_ros"
-    shutil.copytree(
-        REPO,
-        source,
-        ignore=shutil.ignore_patterns(".venv", ".git", "runs", "build", "install", "log", "*.egg-info", "__pycache__"),
-    )
+    by_name = shutil.ignore_patterns(".venv", ".git", "runs", "build", "install", "log", "*.egg-info", "__pycache__",
+                                     ".mypy_cache")
+
+    def ignore(folder: str, names: list[str]) -> set[str]:
+        top = {"data"} if Path(folder) == REPO else set()  # the datasets folder, not the sas_ros/data package
+        return set(by_name(folder, names)) | (top & set(names))
+
+    shutil.copytree(REPO, source, ignore=ignore)
     return source
 
 
@@ -72,17 +75,20 @@ def test_pip_install_gives_the_ros2_run_layout(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_colcon_build_gives_the_ros2_run_layout(tmp_path: Path) -> None:
+    # the README's two commands, with the colcon a ROS install has (colcon-common-extensions, pinned)
     colcon = Path(sys.executable).parent / "colcon"
-    assert colcon.is_file(), "colcon-core is part of requirements.txt"
-    source = copy_source(tmp_path)
+    assert colcon.is_file(), "colcon-common-extensions is part of requirements.txt"
+    source = copy_source(tmp_path)  # <workspace>/src/sas_ros, as in the README
     env = dict(os.environ, PATH=f"{colcon.parent}{os.pathsep}{os.environ['PATH']}")
-    result = subprocess.run(  # noqa: S603
-        [str(colcon), "--log-base", str(tmp_path / "log"), "build", "--base-paths", str(source.parent),
-         "--build-base", str(tmp_path / "build"), "--install-base", str(tmp_path / "install")],
-        capture_output=True, text=True, timeout=300, env=env, check=False, cwd=tmp_path,
-    )
+    script = ("colcon --log-base log build --packages-select sas_ros && source install/setup.bash && "
+              "python -c 'import os, sas_ros; print(sas_ros.__file__); print(os.environ[\"AMENT_PREFIX_PATH\"])'")
+    result = subprocess.run(["bash", "-c", script], capture_output=True, text=True, timeout=300, env=env,  # noqa: S603
+                            check=False, cwd=source.parents[1])
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     prefix = tmp_path / "install" / "sas_ros"
+    module_file, ament_prefix = result.stdout.strip().splitlines()[-2:]
+    assert Path(module_file).resolve().is_relative_to(prefix.resolve())  # setup.bash put the install first
+    assert str(prefix) in ament_prefix.split(os.pathsep)
     check_layout(prefix)
     check_finds_maze_tasks(prefix, env, tmp_path)
     site = next((prefix / "lib").glob("python3*/site-packages"))
