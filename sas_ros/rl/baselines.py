@@ -105,14 +105,14 @@ def train_sb3_sac(task: MazeTask, sac: SacConfig, config: TrainConfig, *, resume
     next_eval = (model.num_timesteps // config.eval_every + 1) * config.eval_every
     step_rate = 50.0  # steps/s until measured; sizes the first chunk between time-based checkpoints
     try:
-        while model.num_timesteps < config.total_steps and not (config.max_wall_s and wall() >= config.max_wall_s):
+        while model.num_timesteps < config.total_steps and not config.out_of_time(wall()):
             chunk = min(next_eval, config.total_steps) - model.num_timesteps
             if config.checkpoint_minutes:
                 chunk = min(chunk, max(1, int(step_rate * config.checkpoint_minutes * 60.0 / 4)))
             chunk_start, steps_before = time.perf_counter(), model.num_timesteps
             model.learn(total_timesteps=chunk, reset_num_timesteps=False, progress_bar=config.progress_bar)
             step_rate = (model.num_timesteps - steps_before) / max(time.perf_counter() - chunk_start, 1e-6)
-            final = model.num_timesteps >= config.total_steps or bool(config.max_wall_s and wall() >= config.max_wall_s)
+            final = model.num_timesteps >= config.total_steps or config.out_of_time(wall())
             if model.num_timesteps >= next_eval or final:
                 episodes = config.final_eval_episodes if final else None
                 result = evaluate_sb3(model, eval_env, episodes or config.eval_episodes, seed=config.seed + 7_919)
@@ -122,8 +122,7 @@ def train_sb3_sac(task: MazeTask, sac: SacConfig, config: TrainConfig, *, resume
                 rows.append(row)
                 while next_eval <= model.num_timesteps:
                     next_eval += config.eval_every
-            overdue = bool(config.checkpoint_minutes) and (
-                time.perf_counter() - last_checkpoint >= config.checkpoint_minutes * 60.0)
+            overdue = config.checkpoint_overdue(time.perf_counter() - last_checkpoint)
             if final or overdue or (config.checkpoint_every and rows and rows[-1]["step"] == model.num_timesteps):
                 model.save(ckpt)
                 model.save_replay_buffer(ckpt.with_suffix(".replay.pkl"))

@@ -533,7 +533,7 @@ class PipelineTrainer:
                                     success=f"{st.get('recent_success', 0.0):.0%}", refresh=False)
                 now = time.perf_counter()
                 due = st["step"] >= st["next_checkpoint"]
-                overdue = bool(cfg.checkpoint_minutes) and now - last_checkpoint >= cfg.checkpoint_minutes * 60.0
+                overdue = cfg.checkpoint_overdue(now - last_checkpoint)
                 if (due or overdue) and st["step"] < cfg.total_steps and not self._out_of_time(start):
                     self.save_checkpoint(start)
                     last_checkpoint = now
@@ -593,7 +593,7 @@ class PipelineTrainer:
         return row
 
     def _out_of_time(self, start: float) -> bool:
-        return self.config.max_wall_s is not None and self._wall_s(start) >= self.config.max_wall_s
+        return self.config.out_of_time(self._wall_s(start))
 
     def _wall_s(self, start: float) -> float:
         """Training wall time, the runs this one resumed included (start: this run's perf_counter)."""

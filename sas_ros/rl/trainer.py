@@ -61,6 +61,14 @@ class TrainConfig:
     tensorboard: bool = True
     """Write TensorBoard events next to the CSV."""
 
+    def checkpoint_overdue(self, seconds_since_last: float) -> bool:
+        """Whether ``checkpoint_minutes`` have passed since the last checkpoint (never when 0)."""
+        return bool(self.checkpoint_minutes) and seconds_since_last >= self.checkpoint_minutes * 60.0
+
+    def out_of_time(self, wall_s: float) -> bool:
+        """Whether ``wall_s`` of training (resumed runs' included) reached ``max_wall_s``."""
+        return self.max_wall_s is not None and wall_s >= self.max_wall_s
+
     def __post_init__(self) -> None:
         for name in ("total_steps", "eval_every", "eval_episodes", "log_every_updates"):
             if getattr(self, name) < 1:
@@ -245,14 +253,12 @@ class DiscreteTrainer:
                     ep_return, ep_len = 0.0, 0
                 else:
                     obs = next_obs
-                final = st["step"] >= cfg.total_steps or (
-                    cfg.max_wall_s is not None and self._wall_s(start) >= cfg.max_wall_s)
+                final = st["step"] >= cfg.total_steps or cfg.out_of_time(self._wall_s(start))
                 if st["step"] >= st["next_eval"] or final:
                     rows.append(self._evaluate(start, cfg.final_eval_episodes if final else None))
                     while st["next_eval"] <= st["step"]:
                         st["next_eval"] += cfg.eval_every
-                overdue = bool(cfg.checkpoint_minutes) and (
-                    time.perf_counter() - last_checkpoint >= cfg.checkpoint_minutes * 60.0)
+                overdue = cfg.checkpoint_overdue(time.perf_counter() - last_checkpoint)
                 if st["step"] >= st["next_checkpoint"] or final or overdue:
                     self.save_checkpoint(start)
                     last_checkpoint = time.perf_counter()
