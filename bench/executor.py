@@ -328,7 +328,7 @@ def realtime(vocab_path: Path, log_dir: Path, rate_hz: float, seconds: float, pr
 
     from ros_harness import NodeProcess, node_processes, spin_until, test_node  # noqa: PLC0415
     from sas_ros.nodes.common import STREAM_QOS  # noqa: PLC0415
-    from sas_ros.nodes.skill_executor import SkillExecutorParams  # noqa: PLC0415
+    from sas_ros.nodes.params import SkillExecutorParams  # noqa: PLC0415
     from sas_ros.runtime.process import GcPauses, request_time_slice_for_process  # noqa: PLC0415
     from sas_ros.skills import Vocabulary  # noqa: PLC0415
 

@@ -1,5 +1,5 @@
 """Regenerate config/<node>.yaml, config/learner_<preset>.yaml and the parameter table of docs/parameters.md from
-the nodes' parameter dataclasses and SAC_PRESETS.
+the nodes' parameter dataclasses (sas_ros/nodes/params.py) and SAC_PRESETS.
 
 test/nodes/test_node_params.py checks that both match the code, so run this after
 changing a parameter: ``.venv/bin/python scripts/write_node_configs.py``.
@@ -12,8 +12,7 @@ from pathlib import Path
 
 from sas_ros.config import SAC_PRESETS
 from sas_ros.nodes.common import defaults_of, ros_description, to_ros
-from sas_ros.nodes.learner import LearnerParams
-from sas_ros.nodes.params_index import NODE_PARAMS
+from sas_ros.nodes.params import NODE_PARAMS, LearnerParams
 from sas_ros.settings import settings_of
 
 ROOT = Path(__file__).resolve().parents[1]

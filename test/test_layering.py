@@ -1,5 +1,5 @@
 """The layering of sas_ros: the package graph follows an explicit table, has no cycles, and only
-sas_ros.nodes may import rclpy or message packages (everything else is ROS-free)."""
+sas_ros.nodes may import rclpy or message packages (everything else, and sas_ros.nodes.params, is ROS-free)."""
 
 from __future__ import annotations
 
@@ -117,12 +117,15 @@ def test_no_cycles_between_packages_or_modules() -> None:
 
 def ros_free_modules() -> list[str]:
     names = [m.name for m in pkgutil.walk_packages(sas_ros.__path__, "sas_ros.")]
-    return sorted(n for n in names if not n.startswith("sas_ros.nodes") and n != "sas_ros.tools.demo")
+    ros_free_nodes = ("sas_ros.nodes", "sas_ros.nodes.params")  # the parameters: read by config/, docs and tests
+    return sorted(n for n in names
+                  if (n in ros_free_nodes or not n.startswith("sas_ros.nodes")) and n != "sas_ros.tools.demo")
 
 
 def test_there_are_modules_to_check() -> None:
     modules = ros_free_modules()
-    for expected in ("sas_ros.skills", "sas_ros.rl", "sas_ros.sim.mazes", "sas_ros.data.bag", "sas_ros.data.reader"):
+    for expected in ("sas_ros.skills", "sas_ros.rl", "sas_ros.sim.mazes", "sas_ros.data.bag", "sas_ros.data.reader",
+                     "sas_ros.nodes.params"):
         assert expected in modules
 
 

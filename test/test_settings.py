@@ -12,8 +12,7 @@ from sas_ros.config import SAC_PRESETS
 from sas_ros.errors import ConfigError
 from sas_ros.experiments.grid import AgentSpec
 from sas_ros.nodes.common import defaults_of, from_ros, ros_description, to_ros
-from sas_ros.nodes.learner import LearnerParams
-from sas_ros.nodes.vocab_builder import VocabBuilderParams
+from sas_ros.nodes.params import LearnerParams, VocabBuilderParams
 from sas_ros.rl import SacConfig
 from sas_ros.rl.trainer import TrainConfig
 from sas_ros.settings import add_options, build, embed, given_options, param, settings_of

@@ -16,19 +16,19 @@ from typing import Any, TypeVar
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64MultiArray, String
 
-from sas_ros.interfaces import LayoutError, TaskState
 from sas_ros.data.rejections import Rejections, bounded
 from sas_ros.errors import ConfigError, SasError
+from sas_ros.interfaces import LayoutError, TaskState
 from sas_ros.nodes.convert import task_state_from, task_states_from
-from sas_ros.settings import Setting, build, flat_values, param, settings_of
+from sas_ros.settings import Setting, build, flat_values, settings_of
 from sas_ros.skills import Vocabulary
 from sas_ros.skills.switch import VocabularySwitch, describe, parse_refusal, refusal_line, vocabulary_id
 
@@ -212,11 +212,6 @@ def subscribe_task_states(node: Node, on_state: Callable[[TaskState], None]) -> 
     )
     node.create_subscription(Float64MultiArray, "task/state_batch", subscriber("task/state_batch", task_states_from),
                              STREAM_QOS)
-
-
-def vocabulary_file_param() -> Any:  # noqa: ANN401 - a dataclass field
-    """The ``vocabulary_file`` parameter of the nodes that use a vocabulary (:class:`VocabularyFeed`)."""
-    return param(None, "vocabulary JSON file", off="wait for the latched /skill_vocabulary", read_only=True)
 
 
 REFUSED_TOPIC = "/skill_vocabulary/refused"

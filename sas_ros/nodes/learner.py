@@ -12,55 +12,20 @@ from __future__ import annotations
 
 import threading
 import time
-from dataclasses import dataclass
 
 import torch
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, UInt8MultiArray
 
 from sas_ros.data.bag import bag_topics, read_messages
-from sas_ros.interfaces import TRANSITION_TOPIC, LayoutError, SkillTransition
 from sas_ros.errors import ConfigError
-from sas_ros.nodes.common import (LATCHED_QOS, STREAM_QOS, VocabularyFeed, declare_params, rejections_of, run_node,
-                                   vocabulary_file_param)
+from sas_ros.interfaces import LayoutError, SkillTransition
+from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, VocabularyFeed, declare_params, rejections_of, run_node
 from sas_ros.nodes.convert import transition_from
-from sas_ros.rl import SacConfig, bfloat16_emulated, policy_weights_path
+from sas_ros.nodes.params import LearnerParams
+from sas_ros.rl import bfloat16_emulated, policy_weights_path
 from sas_ros.rl.async_learner import AsyncLearner
-from sas_ros.settings import embed, param
 from sas_ros.skills import Vocabulary
-
-@dataclass(frozen=True)
-class LearnerParams:
-    vocabulary_file: str | None = vocabulary_file_param()
-    sac: SacConfig = embed(SacConfig, read_only=True)
-    torch_threads: int = param(1, "torch intra-op threads (the sim and executor need the other cores)", read_only=True)
-    seed: int = param(0, "seed of networks and replay sampling", read_only=True)
-    publish_period_s: float = param(2.0, "publish new weights at most this often", read_only=True)
-    checkpoint: str | None = param(
-        None, "checkpoint file written periodically and at shutdown, the policy's weights beside it "
-              "(<checkpoint>.policy.npz, for the policy's checkpoint)", off="none", read_only=True,
-    )
-    checkpoint_period_s: float = param(60.0, "seconds between checkpoints", read_only=True)
-    resume: str | None = param(None, "checkpoint to resume from (agent and replay buffer)", off="start afresh",
-                               read_only=True)
-    transition_topics: list[str] = param([TRANSITION_TOPIC], "topics of SMDP transitions, one per rollout worker", read_only=True)
-    bags: list[str] = param([], "recorded bags whose transition topics fill the replay buffer at start", read_only=True)
-    stats_period_s: float | None = param(10.0, "log a progress line this often", off="never", read_only=True)
-
-    def __post_init__(self) -> None:
-        for name in ("publish_period_s", "checkpoint_period_s"):
-            if getattr(self, name) <= 0:
-                msg = f"{name} must be > 0, got {getattr(self, name)}"
-                raise ConfigError(msg)
-        if not self.transition_topics:
-            msg = "transition_topics must name at least one topic"
-            raise ConfigError(msg)
-        if self.torch_threads < 1:
-            msg = f"torch_threads must be >= 1, got {self.torch_threads}"
-            raise ConfigError(msg)
-        if self.stats_period_s is not None and self.stats_period_s < 0:
-            msg = f"stats_period_s must be >= 0 (0: never), got {self.stats_period_s}"
-            raise ConfigError(msg)
 
 
 class Learner(Node):

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import threading
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 from rclpy.node import Node
@@ -21,31 +20,7 @@ from sas_ros.errors import ConfigError
 from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, run_node
 from sas_ros.nodes.convert import time_msg
 from sas_ros.nodes.message_types import message_class
-from sas_ros.settings import param
-
-
-@dataclass(frozen=True)
-class PlayerParams:
-    bag: str = param("", "bag directory (rosbag2) to play", read_only=True)
-    rate: float = param(1.0, "playback speed factor (2.0: twice as fast)", read_only=True)
-    loop: bool = param(False, "start over at the end", read_only=True)
-    start_offset_s: float = param(0.0, "skip this many seconds from the bag's start", read_only=True)
-    topics: list[str] = param([], "topics to play; empty: all", read_only=True)
-    latched_topics: list[str] = param(
-        ["/skill_vocabulary", "/task/goal", "/policy_weights"],
-        "topics republished latched (transient local)",
-        read_only=True,
-    )
-    publish_clock: bool = param(False, "publish bag time on /clock", read_only=True)
-    wait_for_subscribers_s: float = param(5.0, "before playing, wait up to this long for every topic to have a subscriber", read_only=True)
-
-    def __post_init__(self) -> None:
-        if not self.bag:
-            msg = "parameter 'bag' is required (-p bag:=path/to/bag)"
-            raise ConfigError(msg)
-        if self.rate <= 0:
-            msg = f"rate must be > 0, got {self.rate}"
-            raise ConfigError(msg)
+from sas_ros.nodes.params import PlayerParams
 
 
 class Player(Node):

@@ -9,14 +9,12 @@ the ``checkpoint`` parameter) it picks skills uniformly at random.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, Int32, UInt8MultiArray
 
+from sas_ros.errors import SasError
 from sas_ros.interfaces import TaskState
-from sas_ros.errors import ConfigError, SasError
 from sas_ros.nodes.common import (
     LATCHED_QOS,
     STREAM_QOS,
@@ -25,47 +23,12 @@ from sas_ros.nodes.common import (
     rejections_of,
     run_node,
     subscribe_task_states,
-    vocabulary_file_param,
 )
 from sas_ros.nodes.convert import transition_msg
+from sas_ros.nodes.params import PolicyParams
 from sas_ros.rl import SkillPolicy, UpdateSchedule
 from sas_ros.rl.smdp import DecisionTracker
-from sas_ros.settings import param
 from sas_ros.skills import Vocabulary
-
-
-@dataclass(frozen=True)
-class PolicyParams:
-    vocabulary_file: str | None = vocabulary_file_param()
-    checkpoint: str | None = param(
-        None, "policy weights file: the learner's <checkpoint>.policy.npz, beside its checkpoint",
-        off="random until weights arrive",
-    )
-    deterministic: bool = param(False, "pick the most probable skill instead of sampling")
-    seed: int = param(0, "seed of skill sampling", read_only=True)
-    publish_transitions: bool = param(True, "publish finished SMDP transitions on transitions")
-    progress_period_episodes: int = param(10, "log a progress line every N episodes (0: never)")
-    wait_for_subscribers: int = param(1, "choose no skill until skill_id has this many subscribers (executor, recorder)")
-    wait_for_transition_subscribers: int = param(
-        0, "choose no skill until transitions has this many subscribers (learner, recorder): a learner that "
-        "joins late loses none, which pacing would wait for forever",
-    )
-    updates_per_decision: float = param(
-        0.0, "pace rollouts to the learner: after n decisions the next one waits for weights of version "
-        "(updates) >= this x (n - max(pace_after_decisions, 1) + 1); 0: never wait (N workers: the learner's "
-        "updates_per_transition / N)",
-    )
-    pace_after_decisions: int = param(0, "decisions made without waiting (the learner's learning_starts)")
-
-    def __post_init__(self) -> None:
-        for name in ("progress_period_episodes", "pace_after_decisions", "wait_for_subscribers",
-                     "wait_for_transition_subscribers"):
-            if getattr(self, name) < 0:
-                msg = f"{name} must be >= 0, got {getattr(self, name)}"
-                raise ConfigError(msg)
-        if self.updates_per_decision < 0:
-            msg = f"updates_per_decision must be >= 0, got {self.updates_per_decision}"
-            raise ConfigError(msg)
 
 
 class Policy(Node):

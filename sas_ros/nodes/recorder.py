@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 from rclpy.node import Node
@@ -38,38 +37,9 @@ from sas_ros.data.gaps import SequenceGaps
 from sas_ros.errors import ConfigError, SasError
 from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, run_node
 from sas_ros.nodes.message_types import message_class
-from sas_ros.settings import param
+from sas_ros.nodes.params import RecorderParams
 
 ALWAYS_SKIPPED = ("/rosout", "/parameter_events")
-
-
-@dataclass(frozen=True)
-class RecorderParams:
-    output: str | None = param(None, "bag directory to create", off="runs/<UTC timestamp>/bag", read_only=True)
-    topics: list[str] = param([], "topics to record ('/name' or '/name:pkg/msg/Type'); empty: all discovered")
-    exclude: list[str] = param([], "topics never recorded", read_only=True)
-    storage: str = param("mcap", "'mcap' or 'sqlite3'", read_only=True)
-    compression: str | None = param(None, "'zstd': file compression, applied on close", off="none",
-                                    choices=("zstd",), read_only=True)
-    discovery_period_s: float = param(0.2, "how often to look for new topics")
-    split_max_bytes: int | None = param(
-        None, "start a new storage file before its message payload exceeds this many bytes", off="one file",
-        read_only=True,
-    )
-    split_max_duration_s: float | None = param(
-        None, "start a new storage file once its messages span this many seconds", off="one file", read_only=True,
-    )
-
-    def __post_init__(self) -> None:
-        if self.discovery_period_s <= 0:
-            msg = f"discovery_period_s must be > 0, got {self.discovery_period_s}"
-            raise ConfigError(msg)
-        if any(limit is not None and limit < 0 for limit in (self.split_max_bytes, self.split_max_duration_s)):
-            msg = (
-                f"split_max_bytes and split_max_duration_s must be >= 0 (0: no split), "
-                f"got {self.split_max_bytes} and {self.split_max_duration_s}"
-            )
-            raise ConfigError(msg)
 
 
 DRAIN_PER_WAKEUP = 2000

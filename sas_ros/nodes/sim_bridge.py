@@ -19,11 +19,9 @@ and parameters.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import numpy as np
 from geometry_msgs.msg import PointStamped
-from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
@@ -33,10 +31,9 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Int32MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
-from visualization_msgs.msg import MarkerArray
 
-from sas_ros.interfaces import TASK_STATE_HEADER, LayoutError, TaskState
 from sas_ros.errors import ConfigError
+from sas_ros.interfaces import TASK_STATE_HEADER, LayoutError, TaskState
 from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, rejections_of, run_node, with_changes
 from sas_ros.nodes.convert import (
     action_from,
@@ -47,111 +44,13 @@ from sas_ros.nodes.convert import (
     task_state_batch_msg,
     time_msg,
 )
-from sas_ros.nodes.viewer_msgs import maze_markers, odometry_msg, path_msg
-from sas_ros.settings import param
+from sas_ros.nodes.params import SimBridgeParams
+from sas_ros.nodes.viewer_topics import BridgeViewer
 from sas_ros.sim.driver import SimDriver
-from sas_ros.sim.mazes import MAZE_DEFAULT, MazeSim, MazeTask
-from sas_ros.sim.scene import MazeScene, ViewerSchedule, cell_center, robot_pose
-from sas_ros.skills.paths import POSITION_DIMS
-
-
-@dataclass(frozen=True)
-class SimBridgeParams:
-    env_id: str = param("PointMaze_Medium-v3", "gymnasium-robotics maze id (PointMaze_*-v3, AntMaze_*-v5)", read_only=True)
-    start_cell: list[int] = param(
-        list(MAZE_DEFAULT), "[row, col] start cell of later resets; [-1, -1]: the maze's (config/maze_tasks.yaml); "
-        "[] lets the env draw one",
-    )
-    goal_cell: list[int] = param(
-        list(MAZE_DEFAULT), "[row, col] goal cell of later resets; [-1, -1]: the maze's (config/maze_tasks.yaml); "
-        "[] lets the env draw one",
-    )
-    max_episode_steps: int | None = param(
-        None, "primitive steps before truncation", off="the maze's (config/maze_tasks.yaml)", read_only=True,
-    )
-    success_radius: float = param(0.45, "goal reached (reward 1, terminated) within this distance (env's own: 0.45)")
-    include_cfrc_ext_in_observation: bool = param(
-        False, "AntMaze: add the 78 contact forces to the observation (109 values; false: D4RL's 29 and the goal, 31)",
-        read_only=True,
-    )
-    seed: int = param(0, "seed of the first reset", read_only=True)
-    mode: str = param(
-        "lockstep", "'lockstep' (one step per command, or per action of a command_batch) or 'realtime' (physics rate, "
-        "hold last command)", read_only=True,
-    )
-    auto_reset: bool = param(True, "start the next episode as soon as one terminates or truncates")
-    max_episodes: int = param(0, "stop stepping after this many episodes (0: no limit)")
-    republish_period_s: float = param(
-        1.0, "lockstep: republish the last state if no command came for this long", read_only=True,
-    )
-    publish_clock: bool = param(True, "publish sim time on /clock", read_only=True)
-    wait_for_subscribers: int = param(
-        0, "hold the first state until task/state (task/state_batch) has this many subscribers", read_only=True,
-    )
-    state_batch: bool = param(
-        True, "lockstep: publish states on task/state_batch, a command_batch's states in one message (false: each "
-        "on task/state); realtime mode: no effect", read_only=True,
-    )
-    wait_timeout_s: float = param(
-        30.0, "give up waiting for subscribers after this long and start anyway", read_only=True,
-    )
-    maze_rate_hz: float = param(
-        2.0, "latched maze/markers (walls, start, goal): sent at the first reset, then at most this often when "
-        "start or goal moved; 0: off", read_only=True,
-    )
-    odom_rate_hz: float = param(
-        30.0, "the robot's nav_msgs/Odometry on odom at most this often, after a step; 0: off", read_only=True,
-    )
-    path_rate_hz: float = param(
-        0.0, "the episode's nav_msgs/Path on path at most this often (it keeps every step's position); 0: off",
-        read_only=True,
-    )
-
-    def __post_init__(self) -> None:
-        if self.mode not in ("lockstep", "realtime"):
-            msg = f"mode must be 'lockstep' or 'realtime', got {self.mode!r}"
-            raise ConfigError(msg)
-        if self.republish_period_s <= 0:
-            msg = f"republish_period_s must be > 0, got {self.republish_period_s}"
-            raise ConfigError(msg)
-        if self.success_radius <= 0:
-            msg = f"success_radius must be > 0, got {self.success_radius}"
-            raise ConfigError(msg)
-        for name in ("start_cell", "goal_cell"):
-            if len(getattr(self, name)) not in (0, 2):
-                msg = f"{name} must be [row, col], [-1, -1] or [], got {getattr(self, name)}"
-                raise ConfigError(msg)
-        if self.max_episode_steps is not None and self.max_episode_steps < 0:
-            msg = f"max_episode_steps must be >= 1, or 0 for the maze's, got {self.max_episode_steps}"
-            raise ConfigError(msg)
-        for name in ("maze_rate_hz", "odom_rate_hz", "path_rate_hz"):
-            if getattr(self, name) < 0:
-                msg = f"{name} must be >= 0 (0: off), got {getattr(self, name)}"
-                raise ConfigError(msg)
-
-    @property
-    def batches_states(self) -> bool:
-        """Whether states go out on task/state_batch: state_batch matters in lockstep mode only."""
-        return self.state_batch and self.mode == "lockstep"
-
-    def task(self) -> MazeTask:
-        return MazeTask.from_dict(
-            {
-                "env_id": self.env_id,
-                "start_cell": self.start_cell,
-                "goal_cell": self.goal_cell,
-                "max_episode_steps": self.max_episode_steps,
-                "include_cfrc_ext_in_observation": self.include_cfrc_ext_in_observation,
-            },
-        )
-
+from sas_ros.sim.mazes import MazeSim
 
 EPISODE_FIELDS = ("episode", "steps", "success", "truncated")
 """task/episode: one Int32MultiArray per finished episode, one value per field."""
-
-
-def _period_ns(rate_hz: float) -> int | None:
-    return round(1e9 / rate_hz) if rate_hz > 0 else None
 
 
 def _listed(cell: tuple[int, int] | None) -> str:
@@ -180,7 +79,8 @@ class SimBridge(Node):
         self.create_publisher(Float64MultiArray, "task/action_space", LATCHED_QOS).publish(
             action_space_msg(self.sim.action_low, self.sim.action_high))
         self.clock_pub = self.create_publisher(Clock, "/clock", STREAM_QOS) if self.params.publish_clock else None
-        self._init_viewer()
+        self._init_episode_topic()
+        self.viewer = BridgeViewer(self, self.sim, self.params)
         self.rejections = rejections_of(self)
         self.create_subscription(Float64MultiArray, "command", self._on_command, STREAM_QOS)
         self.create_subscription(Float64MultiArray, "command_batch", self._on_command_batch, STREAM_QOS)
@@ -211,19 +111,10 @@ class SimBridge(Node):
             f"success radius {self.params.success_radius}, states on {state_topic}",
         )
 
-    def _init_viewer(self) -> None:
-        """Publishers of the viewer topics, on when their rate is (ViewerSchedule)."""
+    def _init_episode_topic(self) -> None:
         self.episode_pub = self.create_publisher(Int32MultiArray, "task/episode", STREAM_QOS)
         self.episode_msg = Int32MultiArray()
         self.episode_msg.layout.dim = [MultiArrayDimension(label=label, size=1, stride=1) for label in EPISODE_FIELDS]
-        p = self.params
-        self.viewer = ViewerSchedule(_period_ns(p.maze_rate_hz), _period_ns(p.odom_rate_hz), _period_ns(p.path_rate_hz))
-        self.maze_pub = self.create_publisher(MarkerArray, "maze/markers", LATCHED_QOS) if p.maze_rate_hz else None
-        self.odom_pub = self.create_publisher(Odometry, "odom", STREAM_QOS) if p.odom_rate_hz else None
-        self.path_pub = self.create_publisher(Path, "path", STREAM_QOS) if p.path_rate_hz else None
-        self.scene = MazeScene.of(self.sim.env) if self.maze_pub is not None else None
-        self.path_xy: list[np.ndarray] = []
-        """path_rate_hz: the robot's (x, y) at every state of the episode so far."""
 
     # --- callbacks --------------------------------------------------------------------------
     def _on_command(self, msg: Float64MultiArray) -> None:
@@ -273,6 +164,7 @@ class SimBridge(Node):
             if cell is not None and not self.driver.is_free(cell):
                 return SetParametersResult(successful=False, reason=f"{name} {list(cell)} is a wall or outside the maze")
         self.params = self.driver.settings = updated
+        self.viewer.success_radius = updated.success_radius
         self.sim.task = task
         return SetParametersResult(successful=True)
 
@@ -316,7 +208,6 @@ class SimBridge(Node):
     def on_reset(self) -> None:
         self._check_listeners()
         self.goal_pub.publish(goal_msg(self.sim.sim_time_ns, self.sim.goal))
-        self.path_xy = []
         self.viewer.reset()
 
     def on_episode(self, state: TaskState) -> None:
@@ -331,11 +222,8 @@ class SimBridge(Node):
             self.joint_pub.publish(
                 joint_state_msg(self.sim.sim_time_ns, joints.names, joints.position, joints.velocity, joints.effort),
             )
-        now = self.idle_since_ns = time.monotonic_ns()
-        if self.path_pub is not None:
-            self.path_xy.append(state.observation[POSITION_DIMS[0] : POSITION_DIMS[1] + 1])
-        if self.viewer.due(now):
-            self._publish_viewer(now)
+        self.idle_since_ns = now = time.monotonic_ns()
+        self.viewer.on_state(state, now)
         if self.params.batches_states:
             if self.batched_states is not None:
                 self.batched_states.append(state)  # published when the batch is through
@@ -349,19 +237,6 @@ class SimBridge(Node):
             *state.observation.tolist(),
         ]
         self.state_pub.publish(msg)
-
-    def _publish_viewer(self, now: int) -> None:
-        """Whichever viewer topics are due; each at most once per its period of wall time."""
-        stamp, sim = self.sim.sim_time_ns, self.sim
-        start = cell_center(sim.env, sim.start_xy) if self.scene is not None else np.zeros(2)
-        due = self.viewer.take(now, sim.total_steps, start.tobytes() + sim.goal.tobytes())
-        if due.maze and self.maze_pub is not None and self.scene is not None:
-            self.maze_pub.publish(maze_markers(self.scene, start, sim.goal, self.params.success_radius, stamp))
-        if due.odom and self.odom_pub is not None:
-            self.odom_pub.publish(odometry_msg(stamp, robot_pose(sim.env, is_ant=sim.task.is_ant)))
-        if due.path and self.path_pub is not None:
-            z = robot_pose(sim.env, is_ant=sim.task.is_ant).position[2]
-            self.path_pub.publish(path_msg(stamp, np.asarray(self.path_xy), float(z)))
 
     def close(self) -> None:
         summary, stale = self.driver.summary(), self.driver.stale_batches

@@ -13,7 +13,6 @@ progress on ``skill/markers`` at most ``marker_rate_hz``. docs/interfaces.md
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -21,10 +20,9 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray, Int32, Int32MultiArray, MultiArrayDimension
-from visualization_msgs.msg import MarkerArray
 
-from sas_ros.interfaces import CommandBatch, LayoutError, TaskState
 from sas_ros.errors import ConfigError
+from sas_ros.interfaces import CommandBatch, LayoutError, TaskState
 from sas_ros.nodes.common import (
     LATCHED_QOS,
     STREAM_QOS,
@@ -33,16 +31,14 @@ from sas_ros.nodes.common import (
     rejections_of,
     run_node,
     subscribe_task_states,
-    vocabulary_file_param,
     with_changes,
 )
 from sas_ros.nodes.convert import action_space_from, command_batch_msg
-from sas_ros.nodes.viewer_msgs import skill_markers, skill_paths_from
-from sas_ros.runtime.process import TIME_SLICE_US_RANGE, request_time_slice_for_process, run_fifo
+from sas_ros.nodes.params import SkillExecutorParams
+from sas_ros.nodes.viewer_topics import SkillMarkers
+from sas_ros.runtime.process import request_time_slice_for_process, run_fifo
 from sas_ros.runtime.tick_phase import TickKeeper
-from sas_ros.settings import param
 from sas_ros.skills import Vocabulary
-from sas_ros.skills.paths import POSITION_DIMS, PredictedPaths
 from sas_ros.skills.streamer import Batch, Command, Output, SkillStreamer
 
 STATUS_FIELDS = ("skill", "steps_executed", "length", "interrupted")
@@ -50,81 +46,6 @@ STATUS_DEFER_S = 0.005
 """Lockstep batches: a finished skill's skill_status waits for the next command_batch, at most this long.
 Published from the state that completes the batch, it held the executor while the policy's next id
 waited (62 % of skill cycles, bench/lockstep_trace); after the next batch it overlaps the bridge's steps."""
-
-
-@dataclass(frozen=True)
-class SkillExecutorParams:
-    vocabulary_file: str | None = vocabulary_file_param()
-    mode: str = param(
-        "lockstep", "'lockstep' (next skill, or action, when the sim reports the last one's state) or 'timer'", read_only=True,
-    )
-    control_rate_hz: float = param(
-        100.0, "timer mode: command rate (node clock: wall, or sim with use_sim_time)", read_only=True,
-    )
-    on_new_skill: str = param("preempt", "a new skill id mid-skill: 'preempt' the running one or 'queue' it")
-    command_min: float = param(-1.0, "every command value is clamped to [command_min, command_max]")
-    command_max: float = param(1.0, "every command value is clamped to [command_min, command_max]")
-    watchdog_timeout_s: float = param(0.5, "timer mode: send the watchdog command when idle this long (0: off)")
-    thread_priority: int = param(
-        0, "timer mode: SCHED_FIFO priority 1-99 of the executor's thread (needs CAP_SYS_NICE; 0: normal)",
-        read_only=True,
-    )
-    thread_slice_us: int = param(
-        100, "timer mode, normal scheduling: time slice (us, 100-100000) the executor's threads ask of the kernel "
-        "(Linux >= 6.12, no privileges), so that a waking tick preempts a running thread; 0: the kernel's",
-        read_only=True,
-    )
-    sim_time_check_s: float = param(
-        2.0, "timer mode on sim time: warn when work waits and sim time stood still this long (0: off)", read_only=True,
-    )
-    watchdog_action: str = param("zero", "watchdog command: 'zero' or 'hold' (repeat the last command)")
-    tick_phase_after_state: float = param(
-        0.5, "timer mode on the wall clock: tick this fraction of a period after task/state arrives (a realtime "
-        "sim's physics tick), so the two never wake together; < 0: off", read_only=True,
-    )
-    lockstep_batch: bool = param(
-        True, "lockstep: send each skill as one command_batch (sas_ros's sim_bridge; a batch is never preempted); "
-        "false: a command per step, for other simulators; timer mode: no effect", read_only=True,
-    )
-    marker_rate_hz: float = param(
-        10.0, "the skill in progress on skill/markers at most this often, as task states arrive; 0: off",
-        read_only=True,
-    )
-
-    def __post_init__(self) -> None:
-        choices = {"mode": ("lockstep", "timer"), "on_new_skill": ("preempt", "queue"), "watchdog_action": ("zero", "hold")}
-        for name, allowed in choices.items():
-            if getattr(self, name) not in allowed:
-                msg = f"{name} must be one of {allowed}, got {getattr(self, name)!r}"
-                raise ConfigError(msg)
-        if self.control_rate_hz <= 0:
-            msg = f"control_rate_hz must be > 0, got {self.control_rate_hz}"
-            raise ConfigError(msg)
-        if self.watchdog_timeout_s < 0 or self.sim_time_check_s < 0:
-            msg = f"watchdog_timeout_s and sim_time_check_s must be >= 0, got {self.watchdog_timeout_s}, {self.sim_time_check_s}"
-            raise ConfigError(msg)
-        if not 0 <= self.thread_priority <= 99:  # noqa: PLR2004 - the SCHED_FIFO range
-            msg = f"thread_priority must be in 0..99, got {self.thread_priority}"
-            raise ConfigError(msg)
-        low, high = TIME_SLICE_US_RANGE
-        if self.thread_slice_us and not low <= self.thread_slice_us <= high:
-            msg = f"thread_slice_us must be {low}-{high} (0: the kernel's), got {self.thread_slice_us}"
-            raise ConfigError(msg)
-        if self.tick_phase_after_state >= 1.0:
-            msg = f"tick_phase_after_state must be < 1 period (< 0: off), got {self.tick_phase_after_state}"
-            raise ConfigError(msg)
-        if self.command_min > self.command_max:
-            msg = f"command_min {self.command_min} > command_max {self.command_max}"
-            raise ConfigError(msg)
-        if self.marker_rate_hz < 0:
-            msg = f"marker_rate_hz must be >= 0 (0: off), got {self.marker_rate_hz}"
-            raise ConfigError(msg)
-
-    @property
-    def sends_batches(self) -> bool:
-        """Whether skills go out as command_batch records: lockstep_batch matters in lockstep mode only."""
-        return self.lockstep_batch and self.mode == "lockstep"
-
 
 
 class SkillExecutor(Node):
@@ -161,15 +82,8 @@ class SkillExecutor(Node):
             # A simulator that takes only per-step commands would never step: say where they go.
             self.get_logger().info("lockstep: each skill goes out as one command_batch (lockstep_batch; "
                                    "false: a command per step on command)")
-        self.paths = PredictedPaths()
-        self.marker_pub = None
-        self.marker_period_ns = round(1e9 / self.params.marker_rate_hz) if self.params.marker_rate_hz else 0
-        self.marker_due_ns = 0
-        if self.marker_period_ns:
-            self.marker_pub = self.create_publisher(MarkerArray, "skill/markers", STREAM_QOS)
-            if not self.params.vocabulary_file:
-                self.create_subscription(MarkerArray, "/skill_vocabulary/markers",
-                                         lambda msg: self.paths.use_demo_paths(skill_paths_from(msg)), LATCHED_QOS)
+        self.markers = SkillMarkers(self, self.params.marker_rate_hz,
+                                    vocabulary_from_file=bool(self.params.vocabulary_file))
         self.keeper: TickKeeper | None = None
         subscribe_task_states(self, self._on_state)
         self.skill_sub = None
@@ -252,7 +166,7 @@ class SkillExecutor(Node):
         dropped = self.streamer.set_vocabulary(vocab)
         if dropped:
             self.get_logger().warning(f"vocabulary changed: {dropped} skill id(s) chosen under the old one dropped")
-        self.paths.use(vocab)
+        self.markers.use(vocab)
         if vocab is None:
             return
         if self.skill_sub is None:
@@ -276,16 +190,7 @@ class SkillExecutor(Node):
         if self.keeper is not None:
             self.keeper.arrived(time.monotonic_ns())
         self._emit(self.streamer.on_state(state))
-        running = self.streamer.running
-        if self.marker_pub is None or running is None or running.origin is None:
-            return
-        if (now := time.monotonic_ns()) >= self.marker_due_ns:
-            self.marker_due_ns = now + self.marker_period_ns
-            if running.vocab is self.streamer.vocab:  # else its vocabulary was replaced: its path is no longer known
-                position = np.array([running.origin[POSITION_DIMS[0]], running.origin[POSITION_DIMS[1]], 0.0])
-                self.marker_pub.publish(skill_markers(self.get_clock().now().nanoseconds, running.skill, running.sent,
-                                                      len(running.actions), position,
-                                                      self.paths.of(running.skill, len(running.origin))))
+        self.markers.on_state(self.streamer.running, self.streamer.vocab)
 
     def _on_tick(self) -> None:
         if self.keeper is not None and (period := self.keeper.tick(time.monotonic_ns())) is not None:

@@ -9,7 +9,7 @@ import yaml
 
 from sas_ros.errors import ConfigError
 from sas_ros.nodes.common import declare_params
-from sas_ros.nodes.learner import LearnerParams
+from sas_ros.nodes.params import LearnerParams
 from sas_ros.rl import SacConfig
 
 REPO = Path(__file__).resolve().parents[2]

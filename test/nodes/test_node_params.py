@@ -9,9 +9,9 @@ import pytest
 import yaml
 
 from sas_ros.config import SAC_PRESETS
-from sas_ros.runtime.graph import NODE_EXECUTABLES, load_graph
 from sas_ros.nodes.common import defaults_of
-from sas_ros.nodes.params_index import NODE_PARAMS
+from sas_ros.nodes.params import NODE_PARAMS
+from sas_ros.runtime.graph import NODE_EXECUTABLES, load_graph
 from sas_ros.settings import settings_of
 
 REPO = Path(__file__).resolve().parents[2]

@@ -16,7 +16,7 @@ import rclpy
 from rclpy.context import Context
 
 from sas_ros.nodes.common import defaults_of
-from sas_ros.nodes.params_index import NODE_PARAMS
+from sas_ros.nodes.params import NODE_PARAMS
 
 ROOT = Path(__file__).resolve().parents[2]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from sas_ros.errors import ConfigError
-from sas_ros.nodes.vocab_builder import VocabBuilderParams
+from sas_ros.nodes.params import VocabBuilderParams
 from sas_ros.settings import build
 
 

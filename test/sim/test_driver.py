@@ -3,24 +3,14 @@
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
 
 from sas_ros.interfaces import CommandBatch, TaskState
+from sas_ros.nodes.params import SimBridgeParams
 from sas_ros.sim.driver import SimDriver
 from sas_ros.sim.mazes import MazeSim, MazeTask
-
-
-@dataclass(frozen=True)
-class Settings:
-    """The fields of SimBridgeParams the driver reads, at the node's defaults."""
-
-    mode: str = "lockstep"
-    success_radius: float = 0.45
-    auto_reset: bool = True
-    max_episodes: int = 0
 
 
 class Events:
@@ -45,10 +35,10 @@ class Events:
 def make() -> Iterator:
     drivers: list[SimDriver] = []
 
-    def build(settings: Settings | None = None, task: MazeTask | None = None,
+    def build(settings: SimBridgeParams | None = None, task: MazeTask | None = None,
               seed: int = 0) -> tuple[SimDriver, Events]:
         events = Events()
-        driver = SimDriver(MazeSim(task or MazeTask(), seed=seed), settings or Settings(), events)
+        driver = SimDriver(MazeSim(task or MazeTask(), seed=seed), settings or SimBridgeParams(), events)
         drivers.append(driver)
         return driver, events
 
@@ -87,7 +77,7 @@ def test_lockstep_steps_once_per_command_and_its_states_are_the_sims_own(make) -
 
 
 def test_realtime_holds_the_last_command_for_each_tick_and_a_reset_zeroes_it(make) -> None:  # noqa: ANN001
-    driver, events = make(Settings(mode="realtime"))
+    driver, events = make(SimBridgeParams(mode="realtime"))
     driver.start()
     driver.on_command(np.array([0.5, -0.5]))
     assert events.log == ["reset", (0, 0)]  # a command alone steps nothing
@@ -110,13 +100,13 @@ def test_truncation_ends_the_episode_and_auto_reset_starts_the_next(make) -> Non
 
 
 def test_without_auto_reset_the_episode_stays_over_until_a_start(make) -> None:  # noqa: ANN001
-    driver, events = make(Settings(auto_reset=False), task=MazeTask(max_episode_steps=2))
+    driver, events = make(SimBridgeParams(auto_reset=False), task=MazeTask(max_episode_steps=2))
     driver.start()
     driver.on_command(np.zeros(2))
     driver.on_command(np.zeros(2))
     assert driver.step(np.zeros(2)) is None
     assert events.log[-1] == ("end", 0, 2)
-    driver.settings = Settings()  # auto_reset on at run time: the next end resets
+    driver.settings = SimBridgeParams()  # auto_reset on at run time: the next end resets
     driver.start()
     driver.on_command(np.zeros(2))
     driver.on_command(np.zeros(2))
@@ -124,19 +114,19 @@ def test_without_auto_reset_the_episode_stays_over_until_a_start(make) -> None: 
 
 
 def test_the_success_radius_judges_reward_and_termination(make) -> None:  # noqa: ANN001
-    driver, events = make(Settings(success_radius=50.0, auto_reset=False))
+    driver, events = make(SimBridgeParams(success_radius=50.0, auto_reset=False))
     driver.start()
     state = driver.step(np.zeros(2))
     assert state is not None and (state.reward, state.terminated, state.success) == (1.0, True, True)
     assert driver.sim.state is state  # the sim refuses to step on from it
     assert driver.step(np.zeros(2)) is None
-    near, _ = make(Settings(success_radius=1e-6))
+    near, _ = make(SimBridgeParams(success_radius=1e-6))
     near.start()
     assert near.step(np.zeros(2)).reward == 0.0  # type: ignore[union-attr]
 
 
 def test_max_episodes_stops_stepping_and_resetting(make) -> None:  # noqa: ANN001
-    driver, events = make(Settings(max_episodes=2), task=MazeTask(max_episode_steps=1))
+    driver, events = make(SimBridgeParams(max_episodes=2), task=MazeTask(max_episode_steps=1))
     driver.start()
     for _ in range(4):
         driver.on_command(np.zeros(2))

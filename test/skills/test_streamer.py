@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from sas_ros.interfaces import TaskState
+from sas_ros.nodes.params import SkillExecutorParams
 from sas_ros.skills import Skill, VocabConfig, Vocabulary
 from sas_ros.skills.streamer import Batch, Command, SkillStreamer, Status
 
@@ -15,17 +16,9 @@ LENGTHS = (3, 1, 2, 4)
 """The test vocabulary's skills: skill k's action i is (k + 1) / 10 + i / 100 (1-dimensional)."""
 
 
-@dataclass(frozen=True)
-class Settings:
-    """The fields of SkillExecutorParams the streamer reads, at the node's defaults."""
-
-    mode: str = "lockstep"
-    sends_batches: bool = False
-    on_new_skill: str = "preempt"
-    command_min: float = -1.0
-    command_max: float = 1.0
-    watchdog_timeout_s: float = 0.5
-    watchdog_action: str = "zero"
+def params(**changes: object) -> SkillExecutorParams:
+    """The executor's own parameters at their defaults, but a command per step unless ``lockstep_batch`` says."""
+    return SkillExecutorParams(**{"lockstep_batch": False, **changes})  # type: ignore[arg-type]
 
 
 def actions_of(skill: int, scale: float = 1.0) -> np.ndarray:
@@ -51,9 +44,9 @@ class Recorder:
         self.lines: list[str] = []
 
 
-def streamer(settings: Settings | None = None, vocab: Vocabulary | None = None) -> tuple[SkillStreamer, Recorder]:
+def streamer(settings: SkillExecutorParams | None = None, vocab: Vocabulary | None = None) -> tuple[SkillStreamer, Recorder]:
     seen = Recorder()
-    out = SkillStreamer(settings or Settings(), reject=lambda topic, why: seen.rejected.append((topic, why)),
+    out = SkillStreamer(settings or params(), reject=lambda topic, why: seen.rejected.append((topic, why)),
                         log=seen.lines.append)
     out.set_vocabulary(vocab or vocabulary())
     return out, seen
@@ -124,7 +117,7 @@ def test_a_deferred_id_outlives_the_episodes_end_and_starts_at_the_next_episodes
 
 
 def test_queue_mode_runs_the_new_id_after_the_running_skill() -> None:
-    s, _ = streamer(Settings(on_new_skill="queue"))
+    s, _ = streamer(params(on_new_skill="queue"))
     s.on_state(state(0))
     first = s.on_skill(3)
     assert s.on_skill(2) == [] and list(s.queue) == [2]
@@ -150,7 +143,7 @@ def test_a_skill_whose_last_action_is_out_is_never_cut() -> None:
 
 @pytest.mark.parametrize("end", ["terminated", "truncated"])
 def test_the_episodes_end_cuts_the_skill_and_the_queue_and_the_next_episode_starts_clean(end: str) -> None:
-    s, _ = streamer(Settings(on_new_skill="queue"))
+    s, _ = streamer(params(on_new_skill="queue"))
     s.on_state(state(0))
     s.on_skill(3)
     s.on_skill(2)
@@ -187,19 +180,19 @@ def test_a_repeated_state_sends_the_lost_command_again() -> None:
 
 
 def test_commands_are_clamped_and_unknown_ids_refused() -> None:
-    s, seen = streamer(Settings(command_min=-0.3, command_max=0.25), vocabulary(scale=-10.0))
+    s, seen = streamer(params(command_min=-0.3, command_max=0.25), vocabulary(scale=-10.0))
     s.on_state(state(0))
     for bad in (99, -1, len(LENGTHS)):
         assert s.on_skill(bad) == []
     assert s.unknown_ids == 3
     assert seen.rejected[0] == ("skill_id", f"unknown skill id 99 (vocabulary has {len(LENGTHS)} skills)")
     assert commands(run_lockstep(s, s.on_skill(0))) == [-0.3, -0.3, -0.3]
-    s.settings = Settings(command_min=-5.0)
+    s.settings = params(command_min=-5.0)
     assert commands(run_lockstep(s, s.on_skill(1), start=3)) == [-2.0]
 
 
 def test_a_new_vocabulary_drops_the_waiting_ids_and_the_running_skill_keeps_its_actions() -> None:
-    s, _ = streamer(Settings(on_new_skill="queue"))
+    s, _ = streamer(params(on_new_skill="queue"))
     s.on_state(state(0))
     first = s.on_skill(3)
     s.on_skill(2)
@@ -212,7 +205,7 @@ def test_a_new_vocabulary_drops_the_waiting_ids_and_the_running_skill_keeps_its_
 
 
 # --- lockstep batches ---------------------------------------------------------------------------
-BATCHES = Settings(sends_batches=True)
+BATCHES = params(lockstep_batch=True)
 
 
 def test_a_skill_goes_out_as_one_batch_stamped_with_its_state_and_reports_the_steps_the_sim_took() -> None:
@@ -316,7 +309,7 @@ def test_a_batch_of_a_replaced_vocabulary_sent_again_keeps_its_own_actions() -> 
 
 
 # --- timer mode ---------------------------------------------------------------------------------
-TIMER = Settings(mode="timer")
+TIMER = params(mode="timer")
 MS = 1_000_000
 
 
