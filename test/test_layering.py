@@ -18,10 +18,11 @@ ROS_PACKAGES = ("rclpy", "std_msgs", "sensor_msgs", "geometry_msgs", "std_srvs",
 PACKAGE_ROOT = Path(sas_ros.__file__).resolve().parent
 
 BASE = frozenset({"errors", "config", "files", "machine", "integrity", "interfaces", "settings"})
-"""The modules at the top of sas_ros that everything may use; they import nothing of sas_ros but errors."""
+"""The modules at the top of sas_ros that everything may use; they import nothing of sas_ros but errors (and
+config, SacConfig's module, the settings it is declared with)."""
 ALLOWED: dict[str, frozenset[str]] = {
     "errors": frozenset(),
-    "config": frozenset({"errors"}),
+    "config": frozenset({"errors", "settings"}),
     "files": frozenset(),
     "machine": frozenset(),
     "integrity": frozenset(),

@@ -9,14 +9,11 @@ from __future__ import annotations
 
 import fnmatch
 from dataclasses import asdict, dataclass, field, replace
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from sas_ros.config import SAC_PRESETS
+from sas_ros.config import SAC_PRESETS, SacConfig
 from sas_ros.errors import ConfigError
 from sas_ros.settings import convert
-
-if TYPE_CHECKING:
-    from sas_ros.rl.sac_discrete import SacConfig
 
 METHODS = ("sas-dist", "sas-freq", "sac-discrete", "sac")
 """SaS with the distance / frequency criterion, SAC-discrete on the k-means primitives, SB3 SAC."""
@@ -71,8 +68,6 @@ class AgentSpec:
 
     def sac_config(self, **changes: Any) -> SacConfig:  # noqa: ANN401
         """The SacConfig of these settings, with ``changes`` over them."""
-        from sas_ros.rl.sac_discrete import SacConfig  # noqa: PLC0415 - torch: only where a run trains
-
         return convert(self, SacConfig, **changes)
 
     @property

@@ -11,10 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from sas_ros.config import SacConfig
 from sas_ros.data.reader.mapping import FieldSpec, TopicMapping
 from sas_ros.errors import ConfigError
 from sas_ros.interfaces import TRANSITION_TOPIC
-from sas_ros.rl import SacConfig
 from sas_ros.runtime.process import TIME_SLICE_US_RANGE
 from sas_ros.settings import embed, param
 from sas_ros.sim.mazes import MAZE_DEFAULT, MazeTask

@@ -1,6 +1,6 @@
 """SAC-discrete (Christodoulou 2019) over a discrete skill vocabulary, built for small CPUs.
 
-Read top to bottom: config → networks → the agent (``update`` = critic step,
+Read top to bottom (the config, SacConfig, is in :mod:`sas_ros.config`): networks → the agent (``update`` = critic step,
 actor step, temperature step; ``update_autograd``, the same losses written plainly for
 autograd) → weights for the policy → checkpoints.
 
@@ -29,7 +29,6 @@ import logging
 import math
 import os
 import zipfile
-from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -39,12 +38,11 @@ import torch
 from torch import nn
 from torch.nn import functional as F  # noqa: N812 - torch's own convention
 
-from sas_ros.config import SAC_PRESETS, reject_unknown_keys
+from sas_ros.config import MATMUL_DTYPE_NAMES, SacConfig
 from sas_ros.errors import CheckpointError, ConfigError
 from sas_ros.files import atomic_path, atomic_write
 from sas_ros.integrity import MISMATCH, OK, file_seal_status, seal, seal_file, seal_status
 from sas_ros.rl.replay import Batch, ReplayBuffer
-from sas_ros.settings import param, with_preset
 
 if TYPE_CHECKING:
     from typing_extensions import Self
@@ -55,6 +53,7 @@ for actor, critics and temperature (v1 had three). v1 and v2 are still read, unc
 CHECKPOINT_FORMATS_READ = ("sas_ros.sac_discrete/v1", "sas_ros.sac_discrete/v2", CHECKPOINT_FORMAT)
 UNSEALED_CHECKPOINT_FORMATS = CHECKPOINT_FORMATS_READ[:2]
 MATMUL_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
+assert tuple(MATMUL_DTYPES) == MATMUL_DTYPE_NAMES  # noqa: S101 - the torch dtype of each name SacConfig accepts
 NATIVE_BF16_CPU_FLAGS = ("amx_bf16", "avx512_bf16")  # /proc/cpuinfo: CPUs with bfloat16 matmul instructions
 WEIGHTS_FORMAT = 2
 """Version of the :meth:`SacDiscrete.policy_weights` blob, checked by :meth:`SkillPolicy.from_weights`.
@@ -77,91 +76,6 @@ def bfloat16_emulated(device: str, cpuinfo: str | None = None) -> bool:
             return False  # not Linux: nothing to tell
     flags = next((line.split(":", 1)[1].split() for line in cpuinfo.splitlines() if line.startswith("flags")), [])
     return not any(flag in flags for flag in NATIVE_BF16_CPU_FLAGS)
-
-
-# ---------------------------------------------------------------------------------------------
-# Config
-# ---------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class SacConfig:
-    """Hyperparameters of SAC-discrete. Defaults are the Subwords-as-Skills paper's where it states them.
-
-    The target entropy's scale: 0.98 is Christodoulou (2019), "Soft Actor-Critic for Discrete Action
-    Settings", §4 (CleanRL's sac_atari uses 0.89); the Subwords-as-Skills paper uses −log|V| (Appendix E),
-    below any policy's entropy, so its temperature only decreases. bfloat16 matmuls keep weights, optimiser
-    state and losses float32; on CPUs with AMX (Sapphire Rapids) they are about 5× faster, at bfloat16's
-    8-bit mantissa in activations and gradients. :data:`SAC_PRESETS` names other defaults.
-    """
-
-    gamma: float = param(0.99, "discount per primitive step (a skill of L steps bootstraps with gamma^L)")
-    lr: float = param(3e-4, "Adam learning rate (actor, critics, temperature)")
-    tau: float = param(0.005, "Polyak factor of the target critics")
-    batch_size: int = param(256, "transitions per update")
-    hidden: tuple[int, ...] = param((256, 256, 256, 256), "hidden widths of actor and critics")
-    target_entropy_scale: float = param(
-        0.98, "target entropy = scale * log|V|, scale in [-1, 1] (0.98: Christodoulou 2019; -1: the paper)")
-    initial_alpha: float = param(1.0, "temperature before the first update")
-    autotune: bool = param(True, "tune the temperature toward the target entropy; false keeps initial_alpha")
-    buffer_size: int = param(1_000_000, "replay capacity in transitions")
-    learning_starts: int = param(
-        1_000, "transitions before the first update (the headless trainer draws skills uniformly until then)")
-    updates_per_transition: int = param(1, "gradient updates per received transition")
-    target_update_interval: int = param(1, "updates between Polyak steps of the target critics")
-    device: str = param("cpu", "torch device ('cpu', 'cuda')")
-    matmul_dtype: str = param(
-        "float32", "training matmul precision: 'float32' or 'bfloat16' (CPUs with AMX or AVX512-BF16, GPUs; "
-                   "elsewhere emulated, far slower)", choices=tuple(MATMUL_DTYPES))
-    authors_release_returns: bool = param(False, "undiscounted skill reward sum + fixed gamma (authors' release)")
-
-    def __post_init__(self) -> None:
-        checks = [
-            (0.0 <= self.gamma <= 1.0, f"gamma must be in [0, 1], got {self.gamma}"),
-            (self.lr > 0.0, f"lr must be > 0, got {self.lr}"),
-            (0.0 < self.tau <= 1.0, f"tau must be in (0, 1], got {self.tau}"),
-            (self.batch_size >= 1, f"batch_size must be >= 1, got {self.batch_size}"),
-            (len(self.hidden) >= 1 and all(int(h) >= 1 for h in self.hidden),
-             f"hidden must be one or more positive widths, got {self.hidden}"),
-            (-1.0 <= self.target_entropy_scale <= 1.0,
-             f"target_entropy_scale must be in [-1, 1], got {self.target_entropy_scale}"),
-            (self.initial_alpha > 0.0, f"initial_alpha must be > 0, got {self.initial_alpha}"),
-            (self.buffer_size >= 1, f"buffer_size must be >= 1, got {self.buffer_size}"),
-            (self.learning_starts >= 0, f"learning_starts must be >= 0, got {self.learning_starts}"),
-            (self.updates_per_transition >= 0,
-             f"updates_per_transition must be >= 0, got {self.updates_per_transition}"),
-            (self.target_update_interval >= 1,
-             f"target_update_interval must be >= 1, got {self.target_update_interval}"),
-            (self.matmul_dtype in MATMUL_DTYPES,
-             f"matmul_dtype must be one of {sorted(MATMUL_DTYPES)}, got {self.matmul_dtype!r}"),
-        ]
-        for ok, msg in checks:
-            if not ok:
-                raise ConfigError(msg)
-        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
-        try:
-            torch.device(self.device)
-        except (RuntimeError, TypeError) as err:
-            msg = f"device {self.device!r} is not a torch device"
-            raise ConfigError(msg) from err
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain values (the hidden tuple as a list), e.g. for checkpoints and logs."""
-        d = asdict(self)
-        d["hidden"] = list(self.hidden)
-        return d
-
-    @classmethod
-    def from_dict(cls, values: dict[str, Any]) -> SacConfig:
-        """Build from a parameter mapping; unknown keys raise ConfigError."""
-        reject_unknown_keys(values, cls, "SAC")
-        kwargs = dict(values)
-        if "hidden" in kwargs:
-            kwargs["hidden"] = tuple(kwargs["hidden"])
-        return cls(**kwargs)
-
-    @classmethod
-    def from_preset(cls, name: str | None, **changes: Any) -> SacConfig:  # noqa: ANN401
-        """The preset ``name`` of :data:`SAC_PRESETS` (None: the defaults), with ``changes`` over it."""
-        return with_preset(cls, SAC_PRESETS, name, **changes)
 
 
 # ---------------------------------------------------------------------------------------------
