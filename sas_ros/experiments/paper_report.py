@@ -108,6 +108,15 @@ class PaperReport(Report):
         return _table(["vocabulary", "mean length", "merged subwords seen once", "median occurrences",
                        "directions (PointMaze)"], rows)
 
+    def skill_figures(self) -> list[Path]:
+        """Every built vocabulary of the grid, each skill executed open loop from rest on its maze."""
+        paths, env_ids = [], {r.task.name: r.task.env_id for r in self.grid}
+        for spec in sorted({r.vocab for r in self.grid if r.vocab is not None}, key=lambda v: v.name):
+            path = self.skill_render(spec, env_ids[spec.source_task], f"paper_skills_{spec.name}.png")
+            if path is not None:
+                paths.append(path)
+        return paths
+
     def skill_choices(self) -> str:
         """Every SaS run with a checkpoint: the skill lengths its policy picks against its vocabulary's."""
         from sas_ros.experiments.diagnosis import SkillChoice, skill_choice  # noqa: PLC0415 - loads torch
@@ -258,6 +267,11 @@ def write_paper_report(out: Path) -> list[Path]:
         "## The skills: how often each occurs, and where it pushes",
         "",
         rep.skill_diagnostics(),
+        "Each vocabulary's skills, executed open loop from rest (`vocab_render`; o start, x end, the torso's or "
+        "the ball's path):",
+        "",
+        *(f"![{p.stem}](figures/{p.name})" for p in rep.skill_figures()),
+        "",
         "## Does 2 × 256 learn as well as 4 × 256? (PointMaze-Large, the fast loop's settings, the release's returns)",
         "",
         rep.study("agent-size"),

@@ -332,15 +332,22 @@ class Report:
         for t in self.main_tasks():
             for method in ("dist", "freq"):
                 spec = VocabSpec(t.name, method=method)
-                src = vocab_path(self.out, spec)
-                if not src.exists():
-                    continue
-                work = runs_dir(self.out) / "renders" / spec.name
-                overview = work / "overview.png"
-                if not overview.exists():
-                    render(Vocabulary.load(src), work, env_id=t.env_id)
-                target = self.figures / f"skills_{spec.name}.png"
-                shutil.copyfile(overview, target)
-                self.written.append(target)
-                paths.append(target)
+                path = self.skill_render(spec, t.env_id, f"skills_{spec.name}.png")
+                if path is not None:
+                    paths.append(path)
         return paths
+
+    def skill_render(self, spec: VocabSpec, env_id: str, name: str) -> Path | None:
+        """``figures/<name>``: every skill of the built vocabulary ``spec`` executed open loop from rest
+        (vocab_render's overview, drawn once per vocabulary); None while it is not built."""
+        src = vocab_path(self.out, spec)
+        if not src.exists():
+            return None
+        work = runs_dir(self.out) / "renders" / spec.name
+        overview = work / "overview.png"
+        if not overview.exists():
+            render(Vocabulary.load(src), work, env_id=env_id)
+        target = self.figures / name
+        shutil.copyfile(overview, target)
+        self.written.append(target)
+        return target

@@ -12,8 +12,8 @@ import pytest
 from sas_ros.data.demos import Demonstrations, Episode
 from sas_ros.experiments.grid import PAPER_AGENT, RunSpec, build_grid
 from sas_ros.experiments.plan import estimate, plan_text, run_state
-from sas_ros.experiments.runner import RUNNING, runs_dir, vocabulary_of_mean_length
-from sas_ros.skills import VocabConfig
+from sas_ros.experiments.runner import RUNNING, runs_dir, vocab_path, vocabulary_of_mean_length
+from sas_ros.skills import VocabConfig, build_vocabulary
 
 CAL = {"format": 1, "cpu_model": "test CPU", "cores": 2, "measured_at": "now",
        "sim_steps_per_s": {"AntMaze_UMaze-v5": 2000.0, "AntMaze_Medium-v5": 2000.0, "PointMaze_Large-v3": 8000.0},
@@ -134,8 +134,18 @@ def test_the_paper_report_puts_finished_runs_beside_the_paper(tmp_path: Path) ->
                  {"step": 2_000_000.0, "success_rate": success, "wall_s": 3600.0}]
         (folder / "result.json").write_text(json.dumps({"spec": {}, "curve": curve, "final": curve[-1]}))
         np.save(folder / "positions.npy", np.zeros((10, 2), dtype=np.float32))
+    pointmaze = next(r.vocab for r in build_grid("paper") if r.vocab is not None and r.task.env_id.startswith("Point"))
+    rng = np.random.default_rng(0)
+    pushes = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    episodes = [Episode(actions=np.repeat(pushes[rng.integers(4, size=20)], 5, axis=0),
+                        observations=rng.normal(size=(100, 4))) for _ in range(4)]
+    vocab = build_vocabulary(Demonstrations(tuple(episodes)), VocabConfig(k=4, n_min=6, n_max=8))
+    vocab.save(vocab_path(tmp_path, pointmaze))
     written = write_paper_report(tmp_path)
     text = (tmp_path / "paper.md").read_text()
+    skills = f"paper_skills_{pointmaze.name}.png"  # a built vocabulary's skills, executed on its maze
+    assert f"![paper_skills_{pointmaze.name}](figures/{skills})" in text
+    assert skills in {p.name for p in written}
     assert "| SaS-dist (paper, paper settings) | antmaze-umaze-diverse | 2,000,000 env steps | 0.80 ± 0.20 (n=2), " \
            "2 of 5 finished | 0.76 ± 0.43 |" in text
     assert "agrees: ours 0.80 against the paper's 0.76 (so far: 2 of 5 runs)" in text
