@@ -147,7 +147,7 @@ class PaperReport(Report):
                          f"{choice.policy_mean_length:.1f}", f"{choice.q_length_correlation:+.2f}",
                          f"{choice.alpha:.1e}", coverage, hits])
         return _table(["row", "run", "env steps", "steps per decision (training)", "vocabulary mean length",
-                       "final policy's mean length", "r(Q, length)", "α", "free cells visited (recorded part)",
+                       "final policy's mean length", "r(Q, length)", "α", "free cells visited (recorded part, so far)",
                        "goal hits in training"], rows)
 
     def study(self, group: str) -> str:

@@ -30,6 +30,17 @@ def positions_from_sb3_buffer(buffer_path: Path, limit: int, achieved_slice: sli
     return np.asarray(buffer.next_observations[:n, 0, achieved_slice], dtype=np.float64)
 
 
+def recorded_positions(path: Path) -> npt.NDArray[np.float32] | None:
+    """The (x, y) a :class:`PositionLog` at ``path`` holds: the finished file, else a running run's steps so
+    far (whole pairs of its raw file: one being appended is left out); None if it recorded nothing."""
+    if path.exists():
+        return np.load(path)
+    raw = path.with_suffix(".f32")
+    if not raw.exists() or raw.stat().st_size < 8:  # noqa: PLR2004 - one (x, y) pair of float32
+        return None
+    return np.fromfile(raw, dtype=np.float32, count=raw.stat().st_size // 8 * 2).reshape(-1, 2)
+
+
 class PositionLog:
     """The (x, y) of the first ``limit`` primitive steps of a pipelined run, saved as ``path`` (``.npy``).
 

@@ -31,6 +31,7 @@ import numpy as np
 from sas_ros.errors import ConfigError, SasError
 from sas_ros.experiments.geometry import MazeGeometry, Visits, maze_task
 from sas_ros.experiments.grid import AUTO_N_MAX, TARGET_MEAN_LENGTH, RunSpec, TaskSpec, VocabSpec
+from sas_ros.experiments.recording import PositionLog, positions_from_sb3_buffer, recorded_positions
 from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
 from sas_ros.runtime.process import die_with_parent
@@ -261,7 +262,6 @@ def _execute(run: RunSpec, out: Path) -> dict[str, Any]:
     from sas_ros.rl.trainer import TrainConfig  # noqa: PLC0415
     from sas_ros.sim.mazes import reset_options  # noqa: PLC0415
 
-    from sas_ros.experiments.recording import positions_from_sb3_buffer  # noqa: PLC0415
 
     run_dir = runs_dir(out) / run.run_id
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -300,7 +300,6 @@ def _execute(run: RunSpec, out: Path) -> dict[str, Any]:
         from sas_ros.rl.skill_env import primitive_skills  # noqa: PLC0415
         from sas_ros.skills import Vocabulary  # noqa: PLC0415
 
-        from sas_ros.experiments.recording import PositionLog  # noqa: PLC0415
 
         assert run.vocab is not None  # noqa: S101 - grid invariant
         vocab = Vocabulary.load(vocab_path(out, run.vocab))
@@ -392,10 +391,11 @@ def _archive_or_say(name: str, archive: Callable[[], Path]) -> Path | None:
 
 
 def load_visits(out: Path, run: RunSpec) -> Visits | None:
-    """The run's visited positions: recorded under runs/, else the archive's bins; None if neither."""
-    positions = runs_dir(out) / run.run_id / POSITIONS
-    if positions.exists():
-        return Visits.of(np.load(positions))
+    """The run's visited positions: recorded under runs/ (a running run's so far), else the archive's bins;
+    None if neither."""
+    positions = recorded_positions(runs_dir(out) / run.run_id / POSITIONS)
+    if positions is not None:
+        return Visits.of(positions)
     binned = archive_dir(out) / run.run_id / VISITS
     if binned.exists():
         with np.load(binned) as data:
