@@ -16,7 +16,7 @@ import numpy as np
 
 from sas_ros.experiments.grid import PAPER_TASKS, RunSpec, VocabSpec, build_grid
 from sas_ros.experiments.results import COLORS, LABELS, Report, _mean_std, _table
-from sas_ros.experiments.runner import load_visits, runs_dir, vocab_path
+from sas_ros.experiments.runner import load_visits, read_curve, runs_dir, unique_runs, vocab_path
 from sas_ros.skills import Vocabulary
 from sas_ros.skills.paths import direction_counts
 
@@ -164,6 +164,20 @@ class PaperReport(Report):
         return _table(["variant", "task", "method", "budget (env steps)", "deterministic success",
                        "best evaluation during training", "goal reached in training (episodes)"], rows)
 
+    def curves_of(self, task: str) -> dict[str, list[dict[str, float]]]:
+        """The evaluations of every run of ``task`` that has any: a finished run's result, a running (or
+        stopped) one's progress.csv so far."""
+        curves = {}
+        for run in unique_runs(self.grid):
+            progress = runs_dir(self.out) / run.run_id / "progress.csv"
+            if run.task.name != task:
+                continue
+            if run.run_id in self.results:
+                curves[run.run_id] = self.results[run.run_id]["curve"]
+            elif progress.exists() and (curve := read_curve(progress)):
+                curves[run.run_id] = curve
+        return curves
+
     def figures_of(self, task: str) -> list[Path]:
         import matplotlib  # noqa: PLC0415
 
@@ -172,15 +186,17 @@ class PaperReport(Report):
         from matplotlib.ticker import EngFormatter  # noqa: PLC0415
 
         spec = PAPER_TASKS[task]
-        runs = list({r.run_id: r for r in self.grid if r.task.name == task and r.run_id in self.results}.values())
+        curves = self.curves_of(task)
+        runs = [r for r in unique_runs(self.grid) if r.run_id in curves]
         if not runs:
             return []
         paths = []
         panels = [(f"{LABELS[r.method]} s{r.seed}" + (" (eq. time)" if r.equal_time_as else "")
+                   + ("" if r.run_id in self.results else f" (at {curves[r.run_id][-1]['step']:,.0f})")
                    + ("" if r.group in ("paper", "baselines") else f"\n{r.group}: {r.variant}"), r) for r in runs]
         cols = min(len(panels), PANELS_PER_ROW)
         rows = -(-len(panels) // cols)
-        fig, axes = plt.subplots(rows, cols, figsize=(2.8 * cols, 3.0 * rows), squeeze=False)
+        fig, axes = plt.subplots(rows, cols, figsize=(max(2.8 * cols, 7.0), 3.0 * rows), squeeze=False)
         for ax, (title, run) in zip(axes.flat, panels):
             self.geometry(spec).draw(ax, load_visits(self.out, run), title)
             ax.title.set_fontsize(7)
@@ -195,12 +211,13 @@ class PaperReport(Report):
         rows_of_legend = -(-len(runs) // 2)
         fig, (by_steps, by_time) = plt.subplots(1, 2, figsize=(10, 3.5 + 0.18 * rows_of_legend))
         for run in runs:
-            curve = self.results[run.run_id]["curve"]
+            curve = curves[run.run_id]
             steps = [row["step"] for row in curve]
             hours = [row["wall_s"] * (1 if run.method == "sac" else 2) / 3600 for row in curve]
             success = [row["success_rate"] for row in curve]
             label = f"{LABELS[run.method]} s{run.seed}" + (
-                "" if run.group in ("paper", "baselines") else f" ({run.group}: {run.variant})")
+                "" if run.group in ("paper", "baselines") else f" ({run.group}: {run.variant})") + (
+                "" if run.run_id in self.results else ", running")
             style = STYLES[variants.index(run.variant) % len(STYLES)]
             by_steps.plot(steps, success, style, color=COLORS[run.method], alpha=0.7, label=label)
             by_time.plot(hours, success, style, color=COLORS[run.method], alpha=0.7, label=label)

@@ -209,7 +209,8 @@ def dedupe_curve(rows: list[dict[str, float]]) -> list[dict[str, float]]:
     return [by_step[step] for step in sorted(by_step)]
 
 
-def _read_curve(csv_path: Path) -> list[dict[str, float]]:
+def read_curve(csv_path: Path) -> list[dict[str, float]]:
+    """A run's evaluations from its progress.csv (a running run's so far), one row per step."""
     import csv  # noqa: PLC0415
 
     with csv_path.open() as f:
@@ -320,7 +321,7 @@ def _execute(run: RunSpec, out: Path) -> dict[str, Any]:
         env.close()
         extra["mean_skill_length"] = float(np.mean([len(a) for a in eval_env.skills]))
     extra["train_goal_hits"] = training_goal_hits(run_dir, run.method)
-    curve = _read_curve(run_dir / "progress.csv")
+    curve = read_curve(run_dir / "progress.csv")
     result = {"run_id": run.run_id, "spec": run.to_dict(), "final": curve[-1], "curve": curve,
               "train_wall_s": wall, "max_wall_s": max_wall_s, "cpu_model": cpu_model(), **extra}
     _write_json(run_dir / RESULT, result)

@@ -123,10 +123,15 @@ def test_n_max_is_chosen_for_a_mean_length_near_the_target() -> None:
 
 
 def test_the_paper_report_puts_finished_runs_beside_the_paper(tmp_path: Path) -> None:
-    from sas_ros.experiments.paper_report import write_paper_report
+    from sas_ros.experiments.paper_report import PaperReport, write_paper_report
 
     runs = [r for r in build_grid("paper") if r.group == "paper" and r.task.name == "antmaze-umaze-diverse"
-            and r.method == "sas-dist"][:2]
+            and r.method == "sas-dist"][:3]
+    running = runs.pop()
+    folder = runs_dir(tmp_path) / running.run_id  # stopped at 300k: its evaluations and visits so far
+    folder.mkdir(parents=True)
+    (folder / "progress.csv").write_text("step,success_rate,wall_s\n100000,0.0,900.0\n300000,0.1,2700.0\n")
+    np.zeros((10, 2), dtype=np.float32).tofile(folder / "positions.f32")
     for run, success in zip(runs, (1.0, 0.6)):
         folder = runs_dir(tmp_path) / run.run_id
         folder.mkdir(parents=True)
@@ -146,6 +151,9 @@ def test_the_paper_report_puts_finished_runs_beside_the_paper(tmp_path: Path) ->
     skills = f"paper_skills_{pointmaze.name}.png"  # a built vocabulary's skills, executed on its maze
     assert f"![paper_skills_{pointmaze.name}](figures/{skills})" in text
     assert skills in {p.name for p in written}
+    curves = PaperReport(build_grid("paper"), tmp_path, "paper").curves_of("antmaze-umaze-diverse")
+    assert set(curves) == {r.run_id for r in [*runs, running]}  # drawn beside the finished ones
+    assert [row["step"] for row in curves[running.run_id]] == [100_000.0, 300_000.0]
     assert "| SaS-dist (paper, paper settings) | antmaze-umaze-diverse | 2,000,000 env steps | 0.80 ± 0.20 (n=2), " \
            "2 of 5 finished | 0.76 ± 0.43 |" in text
     assert "agrees: ours 0.80 against the paper's 0.76 (so far: 2 of 5 runs)" in text
