@@ -33,6 +33,8 @@ class SkillChoice:
     """Pearson r between each skill's mean Q (min of the twin critics) there and its length."""
     alpha: float
     """The temperature at the checkpoint."""
+    policy_entropy: float = float("nan")
+    """The final policy's mean entropy there, in nats (log|V| at most: uniform); NaN where not measured."""
 
 
 def skill_choice(run_dir: Path, skill_lengths: Sequence[int]) -> SkillChoice | None:
@@ -56,11 +58,13 @@ def skill_choice(run_dir: Path, skill_lengths: Sequence[int]) -> SkillChoice | N
     newest = (replay.pos - 1 - np.arange(min(RECENT, replay.size))) % replay.capacity
     obs = torch.from_numpy(replay.obs[newest])
     with torch.inference_mode():
-        pi = torch.softmax(agent.actor(obs)[0].float(), -1).double().numpy()
+        log_pi = torch.log_softmax(agent.actor(obs)[0].float(), -1).double()
+        pi = log_pi.exp().numpy()
+        entropy = float(-(log_pi.exp() * log_pi).sum(-1).mean())
         q1, q2 = agent.critic(obs)
         q = torch.minimum(q1, q2).double().mean(0).numpy()
     corr = float(np.corrcoef(q, lengths)[0, 1]) if q.std() > 0 and lengths.std() > 0 else float("nan")
     return SkillChoice(steps_per_decision=meta["step"] / meta["transitions"],
                        vocab_mean_length=float(lengths.mean()),
                        policy_mean_length=float((pi @ lengths).mean()),
-                       q_length_correlation=corr, alpha=agent.alpha)
+                       q_length_correlation=corr, alpha=agent.alpha, policy_entropy=entropy)

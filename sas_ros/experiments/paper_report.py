@@ -120,17 +120,15 @@ class PaperReport(Report):
     def skill_choices(self) -> str:
         """Every SaS run with a checkpoint: the skill lengths its policy picks against its vocabulary's."""
         from sas_ros.experiments.diagnosis import SkillChoice, skill_choice  # noqa: PLC0415 - loads torch
-        from sas_ros.experiments.runner import vocab_path  # noqa: PLC0415
-        from sas_ros.skills import Vocabulary  # noqa: PLC0415
 
         rows = []
         for run in self.grid:
             folder = runs_dir(self.out) / run.run_id
-            if not run.method.startswith("sas-") or run.vocab is None:
+            if not run.method.startswith("sas-") or run.vocab is None or not vocab_path(self.out, run.vocab).exists():
                 continue
             result = self.results.get(run.run_id)
+            lengths = [skill.length for skill in Vocabulary.load(vocab_path(self.out, run.vocab)).skills]
             if (folder / "checkpoint.json").exists():
-                lengths = [skill.length for skill in Vocabulary.load(vocab_path(self.out, run.vocab)).skills]
                 choice = skill_choice(folder, lengths)
             elif result is not None and result.get("skill_choice") is not None:  # archived at its finish
                 choice = SkillChoice(**result["skill_choice"])
@@ -145,9 +143,9 @@ class PaperReport(Report):
             rows.append([f"{run.group}: {run.variant}", f"{LABELS[run.method]} s{run.seed}", state,
                          f"{choice.steps_per_decision:.1f}", f"{choice.vocab_mean_length:.1f}",
                          f"{choice.policy_mean_length:.1f}", f"{choice.q_length_correlation:+.2f}",
-                         f"{choice.alpha:.1e}", coverage, hits])
+                         f"{choice.alpha:.1e}", _entropy(choice.policy_entropy, len(lengths)), coverage, hits])
         return _table(["row", "run", "env steps", "steps per decision (training)", "vocabulary mean length",
-                       "final policy's mean length", "r(Q, length)", "α", "free cells visited (recorded part, so far)",
+                       "final policy's mean length", "r(Q, length)", "α", "policy entropy, nats (share of uniform's)", "free cells visited (recorded part, so far)",
                        "goal hits in training"], rows)
 
     def study(self, group: str) -> str:
@@ -234,6 +232,10 @@ class PaperReport(Report):
         return paths
 
 
+def _entropy(nats: float, n_skills: int) -> str:
+    return "—" if np.isnan(nats) else f"{nats:.2f} ({nats / np.log(n_skills):.0%})"
+
+
 def _verdict(ours: list[float], expected_runs: int, *, paper: float) -> str:
     if not ours:
         return "pending: no run finished"
@@ -298,8 +300,11 @@ def write_paper_report(out: Path) -> list[Path]:
         "is the entropy bonus soft Q-learning pays at every decision; a policy collects it fastest with the "
         "shortest skills, so Q falls with skill length (r(Q, length) near −1) and the policy settles on one-step "
         "skills, a random walk of primitives. The authors' release bootstraps every skill with the same γ, which "
-        "pays every skill alike: the labelled `authors' release returns` rows. Read from each run's latest "
-        "checkpoint (the final policy at its newest 5,000 replay observations).",
+        "pays every skill alike: the labelled `authors' release returns` rows. Under the paper's target entropy "
+        "−log|V|, below any policy's entropy, the temperature α only falls, and with it the policy's entropy: a "
+        "policy near 0 % of the uniform one's picks its skills almost deterministically and explores only as far "
+        "as its critics' noise takes it. Read from each run's latest checkpoint (the final policy at its newest "
+        "5,000 replay observations).",
         "",
         rep.skill_choices(),
         "## The returns variant (labelled: the authors' release's SMDP returns, not the paper's text)",

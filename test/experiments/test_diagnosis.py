@@ -52,6 +52,9 @@ def test_skill_choice_reads_the_policy_and_critics_at_the_newest_observations(tm
     assert choice.q_length_correlation == pytest.approx(float(np.corrcoef(q, lengths)[0, 1]), abs=1e-5)
     assert choice.vocab_mean_length == pytest.approx(lengths.mean())
     assert choice.alpha == pytest.approx(agent.alpha)
+    entropy = float(-(pi * np.log(pi)).sum(-1).mean())
+    assert choice.policy_entropy == pytest.approx(entropy, rel=1e-5)
+    assert 0.0 < choice.policy_entropy <= np.log(len(LENGTHS)) + 1e-9
     assert choice.steps_per_decision == pytest.approx(json.loads((run_dir / "checkpoint.json").read_text())["step"]
                                                       / 1_000)
 
