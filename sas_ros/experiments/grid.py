@@ -289,7 +289,12 @@ PAPER_TASKS: dict[str, TaskSpec] = {
                                         final_eval_episodes=100),
 }
 """The paper-scale tasks: D4RL-sized demonstrations, budgets of millions of steps."""
-PAPER_SEEDS = {"umaze": 5, "medium": 3, "baselines": 3, "tuned": 3, "agent-size": 3, "robust": 3, "returns": 3}
+PAPER_SEEDS = {"umaze": 5, "medium": 3, "baselines": 3, "tuned": 3, "agent-size": 3, "robust": 3, "returns": 3,
+               "exploration": 3}
+EXPLORATION = f"{RELEASE_RETURNS}, target entropy 0.2·log|V|"
+"""The labelled variant for both collapses the paper rows show on AntMaze: the release's returns (no short-skill
+collapse) and a target entropy above zero (under −log|V| the temperature only falls, to a policy of near-zero
+entropy that explores no further), with the tuned α₀ 0.05; the paper's agent otherwise."""
 ROBUST_MIN_OCCURRENCES = 10
 """The SaS-dist robustness deviation: a subword must occur this often in the demonstrations to be merged,
 where Algorithm 1 merges pairs seen once (every SaS-dist skill of the 150-episode UMaze set occurred once)."""
@@ -324,6 +329,11 @@ def _paper_runs() -> list[RunSpec]:
         runs += [RunSpec("returns", umaze, method, s, VocabSpec(umaze.name, method=method.removeprefix("sas-"),
                                                                   n_max=AUTO_N_MAX), RELEASE_RETURNS, release,
                          rank=1, record_fraction=record) for s in seeds["returns"]]
+        explores = replace(release, target_entropy_scale=TUNED_AGENT.target_entropy_scale,
+                           initial_alpha=TUNED_AGENT.initial_alpha)
+        runs += [RunSpec("exploration", umaze, method, s, VocabSpec(umaze.name, method=method.removeprefix("sas-"),
+                                                                      n_max=AUTO_N_MAX), EXPLORATION, explores,
+                         rank=1, record_fraction=record) for s in seeds["exploration"]]
     runs += [RunSpec("paper", medium, "sas-dist", s, VocabSpec(medium.name, n_max=AUTO_N_MAX), "paper settings",
                      PAPER_AGENT, rank=2, record_fraction=record) for s in seeds["medium"]]
     primitives = VocabSpec(umaze.name, n_max=AUTO_N_MAX)  # its k-means centroids

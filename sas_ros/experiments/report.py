@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections import defaultdict
 from pathlib import Path
 
+from sas_ros.errors import SasError
 from sas_ros.experiments.grid import METHODS, AgentSpec, RunSpec, build_grid
 from sas_ros.experiments.narrative import narrative
 from sas_ros.experiments.results import LABELS, Report, _table
@@ -40,14 +41,25 @@ def _setup_text(rep: Report) -> str:
             "Table 2).\n")
 
 
-def write_report(grid: list[RunSpec], out: Path, *, grid_name: str) -> list[Path]:
-    """Write tables, figures, runs.csv and README.md under ``out``; returns the files written."""
+def write_report(grid: list[RunSpec], out: Path, *, grid_name: str, force: bool = False) -> list[Path]:
+    """Write tables, figures, runs.csv and README.md under ``out``; returns the files written.
+
+    Raises:
+        SasError: the report would drop finished runs that runs.csv lists and this machine does not
+            have (``force``: drop them).
+    """
     import matplotlib  # noqa: PLC0415
 
     matplotlib.use("Agg")
     if grid_name != "quick":  # report every finished run of the full grid (the reduced grid is a subset)
         grid = build_grid("full")
     rep = Report(grid, out, grid_name)
+    lost = rep.runs_lost()
+    if lost and not force:
+        msg = (f"{out / 'runs.csv'} lists {len(lost)} finished runs that are neither under {out / 'runs'} nor in "
+               f"{out / 'archive'} here (e.g. {lost[0]}): the report would drop them. Report where they are, or "
+               "pass --force to drop them")
+        raise SasError(msg)
     rep.runs_csv()
     t1, hits, cov, t2, t3 = rep.table1(), rep.hits_table(), rep.coverage_table(), rep.table2(), rep.table3()
     ablation, demos, transfer = rep.study_table("ablation"), rep.study_table("demos"), rep.study_table("transfer")

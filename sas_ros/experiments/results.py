@@ -53,10 +53,21 @@ def _mean_std(values: list[float], fmt: str = "{:.2f}") -> str:
     return f"{fmt.format(arr.mean())} ± {fmt.format(arr.std())} (n={len(arr)})"
 
 
+RUN_KEY = ("group", "variant", "task", "method", "vocab", "seed", "budget")
+"""The columns of runs.csv that name a run."""
+
+
+def _run_key(run: RunSpec) -> tuple[object, ...]:
+    return (run.group, run.variant, run.task.name, run.method, run.vocab.name if run.vocab else "", run.seed,
+            run.task.budget)
+
+
 def _table(header: list[str], rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
-    return "\n".join(lines) + "\n"
+    """A markdown table; a ``|`` inside a cell (log|V|) is escaped, so it stays in its column."""
+    def line(cells: list[str]) -> str:
+        return "| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |"
+
+    return "\n".join([line(header), "|" + "---|" * len(header), *(line(row) for row in rows)]) + "\n"
 
 
 def goal_hits(out: Path, run: RunSpec, result: dict[str, Any]) -> int:
@@ -127,9 +138,20 @@ class Report:
 
     # -- tables ---------------------------------------------------------------------------------
 
+    def runs_lost(self) -> list[str]:
+        """The finished runs the existing runs.csv lists that this report would drop: neither under runs/
+        nor in the archive here (their machine is gone), one ``task/method/vocab/seed`` line each."""
+        path = self.out / "runs.csv"
+        if not path.exists():
+            return []
+        with path.open(newline="") as f:
+            listed = {tuple(row[k] for k in RUN_KEY) for row in csv.DictReader(f)}
+        found = {tuple(str(v) for v in _run_key(run)) for run in self.grid if run.run_id in self.results}
+        return sorted("/".join(key[2:6]) for key in listed - found)
+
     def runs_csv(self) -> None:
         path = self.out / "runs.csv"
-        fields = ["group", "variant", "task", "method", "vocab", "seed", "budget", "final_success",
+        fields = [*RUN_KEY, "final_success",
                   "final_mean_return", "updates", "episodes", "train_goal_hits", "train_wall_s", "inference_ms_per_decision",
                   "mean_skill_length", "coverage_first_part"]
         with path.open("w", newline="") as f:

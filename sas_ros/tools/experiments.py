@@ -48,6 +48,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", type=Path, default=Path("results"))
     rep.add_argument("--grid", choices=GRID_CHOICES, default="reduced")
     rep.add_argument("--quick", action="store_true")
+    rep.add_argument("--force", action="store_true",
+                     help="rewrite even if that drops finished runs runs.csv lists and this machine lacks")
     arc = sub.add_parser("archive", help="archive the finished runs not archived yet (run does it as they finish)")
     arc.add_argument("--out", type=Path, default=Path("results"))
     arc.add_argument("--grid", choices=GRID_CHOICES, default="reduced", help=GRID_HELP)
@@ -94,7 +96,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             else:
                 from sas_ros.experiments.report import write_report  # noqa: PLC0415
 
-                written = write_report(grid, args.out, grid_name=grid_name)
+                written = write_report(grid, args.out, grid_name=grid_name, force=getattr(args, "force", False))
             print(f"report: {len(written)} files under {args.out}", flush=True)  # noqa: T201
     except SasError as err:
         print(f"experiments: error: {err}", file=sys.stderr)  # noqa: T201

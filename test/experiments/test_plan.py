@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 import os
 from pathlib import Path
 
@@ -53,7 +54,7 @@ def test_the_paper_grid_has_the_issue_rows_with_distinct_ids() -> None:
 def test_the_release_returns_rows_are_labelled_variants_beside_the_defaults() -> None:
     grid = build_grid("paper")
     release = [r for r in grid if r.agent.authors_release_returns]
-    assert {r.group for r in release} == {"agent-size", "robust", "returns"}
+    assert {r.group for r in release} == {"agent-size", "robust", "returns", "exploration"}
     assert all(r.run_id.endswith(f"-release__s{r.seed}") and "release" in r.variant for r in release)
     # the paper rows keep Σ γ^t r_t and γ^L, and their ids (their checkpoints are keyed by them)
     paper = _run("paper", "sas-dist")
@@ -63,6 +64,11 @@ def test_the_release_returns_rows_are_labelled_variants_beside_the_defaults() ->
     umaze = [r for r in release if r.group == "returns"]
     assert {(r.method, r.agent.hidden) for r in umaze} == {("sas-dist", PAPER_AGENT.hidden),
                                                           ("sas-freq", PAPER_AGENT.hidden)}
+    # the exploration variant: the same, but a target entropy above zero and the tuned α₀
+    explores = [r for r in release if r.group == "exploration"]
+    assert {(r.method, r.seed) for r in explores} == {(m, s) for m in ("sas-dist", "sas-freq") for s in range(3)}
+    assert all(r.agent == replace(umaze[0].agent, target_entropy_scale=0.2, initial_alpha=0.05)
+               and r.task == umaze[0].task and r.priority[0] == umaze[0].priority[0] for r in explores)
 
 
 def test_estimates_follow_the_rates(tmp_path: Path) -> None:
@@ -161,3 +167,33 @@ def test_the_paper_report_puts_finished_runs_beside_the_paper(tmp_path: Path) ->
     assert "| antmaze-umaze-diverse-dist-len10 | not built |" in text  # the skills table, before any vocabulary
     assert {p.name for p in written} >= {"paper.md", "paper_visitation_antmaze-umaze-diverse.png",
                                           "paper_curves_antmaze-umaze-diverse.png"}
+
+
+def test_a_pipe_in_a_table_cell_stays_in_its_column() -> None:
+    from sas_ros.experiments.results import _table
+
+    text = _table(["variant", "n"], [["target entropy 0.2·log|V|", "3"]])
+    assert text.splitlines()[2] == "| target entropy 0.2·log\\|V\\| | 3 |"
+
+
+def test_a_report_never_silently_drops_finished_runs_this_machine_lacks(tmp_path: Path) -> None:
+    from sas_ros.errors import SasError
+    from sas_ros.experiments.report import write_report
+    from sas_ros.experiments.results import RUN_KEY, Report
+
+    grid = build_grid("quick")
+    run = grid[0]
+    key = [run.group, run.variant, run.task.name, run.method, run.vocab.name if run.vocab else "", run.seed,
+           run.task.budget]
+    (tmp_path / "runs.csv").write_text(",".join(RUN_KEY) + ",final_success\n" + ",".join(map(str, key)) + ",1.0\n")
+    with pytest.raises(SasError, match=r"lists 1 finished runs .* would drop them"):
+        write_report(grid, tmp_path, grid_name="quick")
+    assert (tmp_path / "runs.csv").read_text().count("\n") == 2  # nothing written
+    folder = runs_dir(tmp_path) / run.run_id  # the run here: nothing is lost
+    folder.mkdir(parents=True)
+    curve = [{"step": 600.0, "success_rate": 1.0, "mean_return": 1.0, "updates": 10.0, "episodes": 2.0,
+              "wall_s": 1.0}]
+    (folder / "result.json").write_text(json.dumps({"spec": {}, "curve": curve, "final": curve[-1],
+                                                    "train_wall_s": 1.0, "inference_ms_per_decision": 0.1,
+                                                    "mean_skill_length": 1.0, "train_goal_hits": 1}))
+    assert Report(grid, tmp_path, "quick").runs_lost() == []

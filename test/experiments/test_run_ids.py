@@ -19,6 +19,7 @@ PINNED = {
         "antmaze-umaze-diverse__sas-dist__antmaze-umaze-diverse-dist-len10__b2000000__te0.2-a0.05-u8__s0",
         "pointmaze-large-diverse__sas-freq__pointmaze-large-diverse-freq-len10__b200000__te0.2-a0.05-u1-h256x256-release__s0",
         "antmaze-umaze-diverse__sas-dist__antmaze-umaze-diverse-dist-len10__b2000000__te-1-a1-u1-h256x256x256x256-release__s0",
+        "antmaze-umaze-diverse__sas-freq__antmaze-umaze-diverse-freq-len10__b2000000__te0.2-a0.05-u1-h256x256x256x256-release__s0",
     ],
     "reduced": [
         "pointmaze-large__sas-dist__pointmaze-large-dist__b20000__te0.2-a0.05-u8__s1",
@@ -33,7 +34,7 @@ PINNED = {
 }
 # sha256 of each grid's run ids in order, one per line: every id of every grid, not only the ones above
 DIGESTS = {
-    "paper": "1c46e5e65e6896b384ee232f0fa946d694cfce4e0e67585263a12a39450450b4",
+    "paper": "c7f24dae685b921887b03401326e5fc0c442293b475c3f45f65fcf13d88c3f0f",
     "reduced": "a1771c069b245b496a50b87bf55c195106999af1eb9c58dc07076c9de0ef1df2",
     "quick": "e56f61f77576ca90e1a437a166c28442639dc5986a450e0eeeebb6be48f5f016",
     "full": "9183b6e7428c297cdd22f6c2ed5788f88911132e027142cae0f1b0a4880c3300",
