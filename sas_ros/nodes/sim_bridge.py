@@ -29,11 +29,11 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, Int32MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from sas_ros.errors import ConfigError
-from sas_ros.interfaces import TASK_STATE_HEADER, LayoutError, TaskState
+from sas_ros.interfaces import LayoutError, TaskState
 from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, declare_params, rejections_of, run_node, with_changes
 from sas_ros.nodes.convert import (
     action_from,
@@ -41,17 +41,13 @@ from sas_ros.nodes.convert import (
     command_batch_from,
     goal_msg,
     joint_state_msg,
-    task_state_batch_msg,
     time_msg,
 )
 from sas_ros.nodes.params import SimBridgeParams
+from sas_ros.nodes.task_topics import EpisodeTopic, StateTopic
 from sas_ros.nodes.viewer_topics import BridgeViewer
 from sas_ros.sim.driver import SimDriver
 from sas_ros.sim.mazes import MazeSim
-
-EPISODE_FIELDS = ("episode", "steps", "success", "truncated")
-"""task/episode: one Int32MultiArray per finished episode, one value per field."""
-
 
 def _listed(cell: tuple[int, int] | None) -> str:
     return "drawn" if cell is None else str(list(cell))
@@ -69,30 +65,20 @@ class SimBridge(Node):
         self.params = declare_params(self, SimBridgeParams)
         self.sim = sim or MazeSim(self.params.task(), seed=self.params.seed)
         self.driver = SimDriver(self.sim, self.params, self)
-        state_topic = "task/state_batch" if self.params.batches_states else "task/state"
-        self.state_pub = self.create_publisher(Float64MultiArray, state_topic, STREAM_QOS)
-        self.batched_states: list[TaskState] | None = None
-        """state_batch: the states of the command batch being stepped through (None outside one)."""
+        self.states = StateTopic(self, self.sim.observation_dim, batched=self.params.batches_states)
         self.joint_pub = self.create_publisher(JointState, "joint_states", STREAM_QOS)
         self.goal_pub = self.create_publisher(PointStamped, "task/goal", LATCHED_QOS)
         # What the executor checks a vocabulary's action dimension against.
         self.create_publisher(Float64MultiArray, "task/action_space", LATCHED_QOS).publish(
             action_space_msg(self.sim.action_low, self.sim.action_high))
         self.clock_pub = self.create_publisher(Clock, "/clock", STREAM_QOS) if self.params.publish_clock else None
-        self._init_episode_topic()
+        self.episodes = EpisodeTopic(self)
         self.viewer = BridgeViewer(self, self.sim, self.params)
         self.rejections = rejections_of(self)
         self.create_subscription(Float64MultiArray, "command", self._on_command, STREAM_QOS)
         self.create_subscription(Float64MultiArray, "command_batch", self._on_command_batch, STREAM_QOS)
         self.create_service(Trigger, "task/reset", self._on_reset)
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        # One state message, its layout built once: only ``data`` changes from step to step.
-        self.state_msg = Float64MultiArray()
-        sizes = [*(1,) * len(TASK_STATE_HEADER), self.sim.observation_dim]
-        self.state_msg.layout.dim = [
-            MultiArrayDimension(label=label, size=size, stride=size)
-            for label, size in zip((*TASK_STATE_HEADER, "observation"), sizes, strict=True)
-        ]
         self.clock_listened = self.joints_listened = False
         """Whether /clock and joint_states have subscribers, checked once per callback (not per batch step)."""
         self.ignored_commands = self.ignored_batches = 0
@@ -108,13 +94,8 @@ class SimBridge(Node):
             f"{self.params.env_id} ({self.params.mode}), cells {_listed(self.sim.task.start_cell)} -> "
             f"{_listed(self.sim.task.goal_cell)}, {self.sim.task.max_episode_steps} steps per episode, "
             f"obs dim {self.sim.observation_dim}, action dim {self.sim.action_dim}, dt {self.sim.dt} s, "
-            f"success radius {self.params.success_radius}, states on {state_topic}",
+            f"success radius {self.params.success_radius}, states on {self.states.topic}",
         )
-
-    def _init_episode_topic(self) -> None:
-        self.episode_pub = self.create_publisher(Int32MultiArray, "task/episode", STREAM_QOS)
-        self.episode_msg = Int32MultiArray()
-        self.episode_msg.layout.dim = [MultiArrayDimension(label=label, size=1, stride=1) for label in EPISODE_FIELDS]
 
     # --- callbacks --------------------------------------------------------------------------
     def _on_command(self, msg: Float64MultiArray) -> None:
@@ -146,11 +127,9 @@ class SimBridge(Node):
                                       f"({stale})", throttle_duration_sec=1.0)
             return
         self._check_listeners()
-        self.batched_states = [] if self.params.batches_states else None
+        self.states.begin_batch()
         self.driver.run_batch(batch.actions)
-        states, self.batched_states = self.batched_states, None
-        if states:
-            self.state_pub.publish(task_state_batch_msg(states))
+        self.states.end_batch()
 
     def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:
         """Validate run-time changes through the parameter dataclass (and the maze, for cells)."""
@@ -171,7 +150,7 @@ class SimBridge(Node):
     def _on_start_check(self) -> None:
         # A state published before its subscribers matched would be lost: wait for them.
         waited_s = (time.monotonic_ns() - self.created_ns) / 1e9
-        have = self.state_pub.get_subscription_count()
+        have = self.states.subscribers()
         if have < self.params.wait_for_subscribers and waited_s < self.params.wait_timeout_s:
             return
         if have < self.params.wait_for_subscribers:
@@ -211,8 +190,7 @@ class SimBridge(Node):
         self.viewer.reset()
 
     def on_episode(self, state: TaskState) -> None:
-        self.episode_msg.data = [state.episode, state.step, int(state.success), int(state.truncated)]
-        self.episode_pub.publish(self.episode_msg)
+        self.episodes.publish(state)
 
     def on_state(self, state: TaskState) -> None:
         if self.clock_listened:
@@ -224,19 +202,7 @@ class SimBridge(Node):
             )
         self.idle_since_ns = now = time.monotonic_ns()
         self.viewer.on_state(state, now)
-        if self.params.batches_states:
-            if self.batched_states is not None:
-                self.batched_states.append(state)  # published when the batch is through
-            else:
-                self.state_pub.publish(task_state_batch_msg([state]))
-            return
-        msg = self.state_msg
-        msg.data = [
-            float(state.episode), float(state.step), state.reward,
-            float(state.terminated), float(state.truncated), float(state.success),
-            *state.observation.tolist(),
-        ]
-        self.state_pub.publish(msg)
+        self.states.publish(state)
 
     def close(self) -> None:
         summary, stale = self.driver.summary(), self.driver.stale_batches

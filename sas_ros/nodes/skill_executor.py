@@ -19,7 +19,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from std_msgs.msg import Float64MultiArray, Int32, Int32MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64MultiArray, Int32, MultiArrayDimension
 
 from sas_ros.errors import ConfigError
 from sas_ros.interfaces import CommandBatch, LayoutError, TaskState
@@ -35,13 +35,13 @@ from sas_ros.nodes.common import (
 )
 from sas_ros.nodes.convert import action_space_from, command_batch_msg
 from sas_ros.nodes.params import SkillExecutorParams
+from sas_ros.nodes.task_topics import SkillStatusTopic
 from sas_ros.nodes.viewer_topics import SkillMarkers
-from sas_ros.runtime.process import request_time_slice_for_process, run_fifo
+from sas_ros.runtime.process import apply_thread_scheduling
 from sas_ros.runtime.tick_phase import TickKeeper
 from sas_ros.skills import Vocabulary
 from sas_ros.skills.streamer import Batch, Command, Output, SkillStreamer
 
-STATUS_FIELDS = ("skill", "steps_executed", "length", "interrupted")
 STATUS_DEFER_S = 0.005
 """Lockstep batches: a finished skill's skill_status waits for the next command_batch, at most this long.
 Published from the state that completes the batch, it held the executor while the policy's next id
@@ -70,15 +70,8 @@ class SkillExecutor(Node):
         self.batch_pub = (
             self.create_publisher(Float64MultiArray, "command_batch", STREAM_QOS) if self.params.sends_batches else None
         )
-        self.status_pub = self.create_publisher(Int32MultiArray, "skill_status", STREAM_QOS)
-        self.status_msg = Int32MultiArray()
-        self.status_msg.layout.dim = [MultiArrayDimension(label=label, size=1, stride=1) for label in STATUS_FIELDS]
-        self.status_timer = None
-        """Lockstep batches: runs while a finished skill's status waits (STATUS_DEFER_S)."""
+        self.status = SkillStatusTopic(self, STATUS_DEFER_S if self.params.sends_batches else None)
         if self.params.sends_batches:
-            self.status_timer = self.create_timer(STATUS_DEFER_S, self._flush_status,
-                                                  clock=Clock(clock_type=ClockType.STEADY_TIME))
-            self.status_timer.cancel()
             # A simulator that takes only per-step commands would never step: say where they go.
             self.get_logger().info("lockstep: each skill goes out as one command_batch (lockstep_batch; "
                                    "false: a command per step on command)")
@@ -104,24 +97,14 @@ class SkillExecutor(Node):
         if not use_sim_time:
             lag = self.params.tick_phase_after_state if self.params.tick_phase_after_state >= 0 else None
             self.keeper = TickKeeper(rate, self.tick_timer.timer_period_ns, lag, self.get_logger().info)
-        priority, slice_us = self.params.thread_priority, self.params.thread_slice_us
-        if priority:
-            self._applied(run_fifo(priority), f"thread_priority {priority}", "normal scheduling",
-                          f"timer thread runs SCHED_FIFO priority {priority}")
-        elif slice_us:
-            # a waking tick then preempts a running thread sooner (docs/realtime.md)
-            self._applied(request_time_slice_for_process(slice_us), f"thread_slice_us {slice_us}", "the kernel's slice",
-                          f"its threads ask for {slice_us} us time slices")
+        scheduling = apply_thread_scheduling(self.params.thread_priority, self.params.thread_slice_us)
+        if scheduling is not None:
+            applied, line = scheduling
+            (self.get_logger().info if applied else self.get_logger().warning)(line)
         if use_sim_time and self.params.sim_time_check_s > 0:
             self.sim_time_seen = self.get_clock().now().nanoseconds
             self.create_timer(self.params.sim_time_check_s, self._on_sim_time_check,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
-
-    def _applied(self, why_not: str | None, setting: str, instead: str, done: str) -> None:
-        if why_not:
-            self.get_logger().warning(f"{setting} not applied ({why_not}): {instead}")
-        else:
-            self.get_logger().info(done)
 
     # --- inputs -----------------------------------------------------------------------------
     def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:
@@ -209,12 +192,7 @@ class SkillExecutor(Node):
             elif isinstance(out, Batch):
                 self._publish_batch(out)
             else:
-                self._flush_status()  # an earlier skill's first: statuses stay in order
-                self.status_msg.data = [out.skill, out.sent, out.length, int(out.interrupted)]
-                if self.status_timer is None:
-                    self.status_pub.publish(self.status_msg)
-                else:
-                    self.status_timer.reset()  # sent after the next command_batch, or when this fires
+                self.status.publish(out)
 
     def _publish_batch(self, batch: Batch) -> None:
         assert self.batch_pub is not None  # noqa: S101 - made when batches are sent
@@ -225,14 +203,7 @@ class SkillExecutor(Node):
         msg = cached[1]
         msg.data[0], msg.data[1] = batch.episode, batch.step  # the CommandBatch record's episode and step
         self.batch_pub.publish(msg)
-        self._flush_status()
-
-    def _flush_status(self) -> None:
-        """Lockstep batches: publish the deferred skill_status, if one waits (its timer runs)."""
-        timer = self.status_timer
-        if timer is not None and not timer.is_canceled():
-            timer.cancel()
-            self.status_pub.publish(self.status_msg)
+        self.status.flush()
 
     def close(self) -> None:
         self.get_logger().info(
@@ -240,7 +211,7 @@ class SkillExecutor(Node):
         summary = None if self.keeper is None else self.keeper.close()
         if summary is not None:
             self.get_logger().info(summary)
-        self._flush_status()
+        self.status.flush()
 
 
 def main(args: list[str] | None = None) -> int:

@@ -190,3 +190,20 @@ def request_time_slice_for_process(slice_us: int) -> str | None:
         if why_not and os.path.exists(f"/proc/self/task/{task}"):  # not merely a thread that ended meanwhile
             return why_not
     return None
+
+
+def apply_thread_scheduling(priority: int, slice_us: int) -> tuple[bool, str] | None:
+    """SCHED_FIFO ``priority`` for the calling thread or, with none, ``slice_us`` time slices for the process's
+    threads (a waking tick then preempts a running thread sooner; docs/realtime.md). Returns (applied, one line
+    saying what was done or why not), or None when neither was asked for."""
+    if priority:
+        why_not = run_fifo(priority)
+        setting, instead = f"thread_priority {priority}", "normal scheduling"
+        done = f"the calling thread runs SCHED_FIFO priority {priority}"
+    elif slice_us:
+        why_not = request_time_slice_for_process(slice_us)
+        setting, instead = f"thread_slice_us {slice_us}", "the kernel's slice"
+        done = f"its threads ask for {slice_us} us time slices"
+    else:
+        return None
+    return (True, done) if why_not is None else (False, f"{setting} not applied ({why_not}): {instead}")

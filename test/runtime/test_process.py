@@ -8,6 +8,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -168,3 +169,18 @@ def test_a_time_slice_for_the_process_is_every_threads_before_and_after() -> Non
         return
     assert why_not == "None"
     assert slices == "[300.0]"  # the main thread, one started before the request, one after
+
+
+def test_thread_scheduling_says_in_one_line_what_it_did_or_why_not() -> None:
+    from sas_ros.runtime.process import apply_thread_scheduling
+
+    assert apply_thread_scheduling(0, 0) is None
+    said: list[tuple[bool, str] | None] = []
+    thread = threading.Thread(target=lambda: said.append(apply_thread_scheduling(1, 100)))  # its own thread only
+    thread.start()
+    thread.join()
+    applied, line = said[0]  # type: ignore[misc]
+    if applied:
+        assert line == "the calling thread runs SCHED_FIFO priority 1"
+    else:  # without CAP_SYS_NICE
+        assert line.startswith("thread_priority 1 not applied (") and line.endswith("): normal scheduling"), line
