@@ -17,6 +17,7 @@ import numpy as np
 from sas_ros.experiments.grid import PAPER_TASKS, RunSpec, VocabSpec, build_grid
 from sas_ros.experiments.results import COLORS, LABELS, Report, _mean_std, _table
 from sas_ros.experiments.runner import load_visits, read_curve, runs_dir, unique_runs, vocab_path
+from sas_ros.experiments.walks import load_walks, walks_dir
 from sas_ros.skills import Vocabulary
 from sas_ros.skills.paths import direction_counts
 
@@ -148,6 +149,36 @@ class PaperReport(Report):
                        "final policy's mean length", "r(Q, length)", "α", "policy entropy, nats (share of uniform's)", "free cells visited (recorded part, so far)",
                        "goal hits in training"], rows)
 
+    def walks(self) -> tuple[str, list[Path]]:
+        """The kept random walks (``experiments walk``): a table, and per task their visits drawn."""
+        import matplotlib  # noqa: PLC0415
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt  # noqa: PLC0415
+
+        kept = load_walks(walks_dir(self.out))
+        rows, paths = [], []
+        for walk, _ in kept:
+            flips = ("—" if walk.upside_down is None else
+                     f"{walk.upside_down:.0%}; {walk.flipped_episodes:.0%}; "
+                     + ("—" if walk.flip_step_median is None else f"{walk.flip_step_median:.0f}"))
+            rows.append([walk.task, walk.actions, f"{walk.env_steps:,}", f"{walk.episodes:,}",
+                         f"{walk.steps_per_decision:.1f}", f"{walk.coverage:.2f}",
+                         f"{walk.reach_median_m:.1f} / {walk.reach_max_m:.1f}", flips, f"{walk.goal_hits}"])
+        for task in dict.fromkeys(w.task for w, _ in kept):
+            mine = [(w, v) for w, v in kept if w.task == task]
+            fig, axes = plt.subplots(1, len(mine), figsize=(max(2.8 * len(mine), 7.0), 3.2), squeeze=False)
+            for ax, (walk, visits) in zip(axes.flat, mine):
+                self.geometry(PAPER_TASKS[task]).draw(ax, visits, walk.actions.replace(" (", "\n("))
+                ax.title.set_fontsize(7)
+            fig.suptitle(f"{task}: where uniformly random actions go ({mine[0][0].env_steps:,} env steps each, "
+                         "log density)", fontsize=10)
+            fig.tight_layout()
+            paths.append(self.save(fig, f"paper_walks_{task}.png"))
+        return _table(["task", "actions (one uniform choice per decision)", "env steps", "episodes",
+                       "steps per decision", "free cells visited", "reach per episode, m (median / max)",
+                       "ant upside down: steps; episodes; median step of the flip", "goal hits"], rows), paths
+
     def study(self, group: str) -> str:
         rows = []
         for variant in dict.fromkeys(r.variant for r in self.grid if r.group == group):
@@ -251,6 +282,7 @@ def write_paper_report(out: Path) -> list[Path]:
     rep = PaperReport(grid, out, "paper")
     table1, finals = rep.success_table()
     figures = [p for task in PAPER_TASKS for p in rep.figures_of(task)]
+    walks_table, walk_figures = rep.walks()
     none: tuple[list[float], int] = ([], 0)
     flat = [v for key, (values, _) in finals.items() if key.startswith("baselines/") for v in values]
     flat_runs = sum(expected for key, (_, expected) in finals.items() if key.startswith("baselines/"))
@@ -294,6 +326,19 @@ def write_paper_report(out: Path) -> list[Path]:
         "## Does 2 × 256 learn as well as 4 × 256? (PointMaze-Large, the fast loop's settings, the release's returns)",
         "",
         rep.study("agent-size"),
+        "## Where random actions go: the policy every run starts from",
+        "",
+        "Each task stepped with a uniformly random choice at every decision (`experiments walk`): a skill of one "
+        "of the grid's vocabularies, a k-means primitive (SAC-discrete's actions) or a uniform action of the box "
+        "(SAC's warm-up), from the task's start cell with its episode length. Until the sparse reward is first "
+        "found, this walk is all a learner sees. The reach is the largest distance from the start within an "
+        "episode; on AntMaze-UMaze the goal is 8 m from the start as the crow flies and 24 m along the corridor, whose far "
+        "corner is 11.3 m from the start: a walk that reaches the goal passes a reach of 11.3 m. "
+        "An ant whose torso turns upside down stays so: nothing in the maze rights it and the episode runs on.",
+        "",
+        walks_table,
+        *(f"![{p.stem}](figures/{p.name})" for p in walk_figures),
+        "",
         "## Which skills the policies pick: the short-skill collapse",
         "",
         "Under Σ γ^t r_t and a γ^L bootstrap (the paper rows), a sparse task's only reward before the first goal "

@@ -10,6 +10,7 @@ Examples::
     experiments plan --grid paper                    # estimated CPU-hours per row, from rates measured here
     experiments status --grid paper                  # finished, running and remaining runs, CPU-hours left
     experiments archive --grid paper                 # keep finished runs under results/archive/ (for git)
+    experiments walk --grid paper                    # where uniformly random actions go, per action space
 
 Runs go under ``<out>/runs/<run_id>/`` (checkpoints, progress.csv, positions; not for git); a run
 with a ``result.json`` is skipped, an interrupted one resumes from its checkpoint. A finished run is
@@ -53,6 +54,13 @@ def build_parser() -> argparse.ArgumentParser:
     arc = sub.add_parser("archive", help="archive the finished runs not archived yet (run does it as they finish)")
     arc.add_argument("--out", type=Path, default=Path("results"))
     arc.add_argument("--grid", choices=GRID_CHOICES, default="reduced", help=GRID_HELP)
+    walk = sub.add_parser("walk", help="step each task with uniformly random skills, primitives and actions "
+                          "(the policy every run starts from), and keep where they went under archive/walks/")
+    walk.add_argument("--out", type=Path, default=Path("results"))
+    walk.add_argument("--grid", choices=GRID_CHOICES, default="reduced", help=GRID_HELP)
+    walk.add_argument("--only", action="append", default=None, help="as for run")
+    walk.add_argument("--steps", type=int, default=200_000, help="env steps per walk (default: 200000)")
+    walk.add_argument("--seed", type=int, default=0)
     for name, text in (("plan", "each row's estimated CPU-hours on this machine (a short calibration first)"),
                        ("status", "finished, running and remaining runs, and the CPU-hours left")):
         cmd = sub.add_parser(name, help=text)
@@ -75,6 +83,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             runs = select(grid, args.only)
             print(plan_text(runs, calibrate(runs, args.out), args.out, status=args.command == "status"))  # noqa: T201
+            return 0
+        if args.command == "walk":
+            from sas_ros.experiments.walks import walk_grid  # noqa: PLC0415
+
+            walk_grid(select(grid, args.only), args.out, steps=args.steps, seed=args.seed)
             return 0
         if args.command == "archive":
             from sas_ros.experiments.runner import archive_finished  # noqa: PLC0415

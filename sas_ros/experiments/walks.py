@@ -1,0 +1,190 @@
+"""Where uniformly random actions take the robot: the policy every run of the grid starts from.
+
+A *walk* steps a grid task (its start cell, goal and episode length) with a uniformly random choice at
+every decision: a skill of one of the grid's vocabularies, one of its k-means primitives (SAC-discrete's
+action space), or a uniform action of the env's box (SAC's warm-up). Before a sparse reward is first
+found, soft Q-learning has nothing but this walk to learn from, so a walk that never leaves the start arm
+within an episode says the action space, not the learner, bounds what training can find.
+
+A walk keeps one result file and its visits binned (:meth:`MazeGeometry.binned`) under
+``<out>/archive/walks/``, for git and for the report.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sas_ros.experiments.geometry import MazeGeometry, Visits, maze_task
+from sas_ros.experiments.grid import TaskSpec
+from sas_ros.files import atomic_write
+from sas_ros.machine import cpu_model
+
+WALKS = "walks"
+"""Folder of the walks under the archive."""
+UNIFORM = "uniform actions"
+"""The walk of SAC's warm-up: a uniform action of the env's box at every step."""
+PRIMITIVES = "primitives"
+"""The walk of SAC-discrete's action space: the k-means primitives of a vocabulary, one per decision."""
+
+
+@dataclass(frozen=True)
+class Walk:
+    """What one walk measured."""
+
+    task: str
+    actions: str
+    """A vocabulary's name, ``primitives (<vocabulary>)`` or :data:`UNIFORM`."""
+    seed: int
+    env_steps: int
+    decisions: int
+    episodes: int
+    goal_hits: int
+    """Episodes that reached the goal."""
+    coverage: float
+    """Share of the maze's free cells visited."""
+    reach_median_m: float
+    """Per episode, the largest distance from the start position; the median over episodes."""
+    reach_max_m: float
+    upside_down: float | None
+    """AntMaze: share of env steps with the torso upside down (its up axis pointing below the horizon)."""
+    flipped_episodes: float | None
+    """AntMaze: share of episodes in which the ant turned upside down (no action of a maze's ant rights it)."""
+    flip_step_median: float | None
+    """AntMaze: median env step of an episode's first upside-down step, over the episodes that flipped."""
+    seconds: float
+    cpu_model: str
+
+    @property
+    def steps_per_decision(self) -> float:
+        return self.env_steps / max(self.decisions, 1)
+
+
+def random_walk(task: TaskSpec, skills: list[np.ndarray] | None, actions: str, *, steps: int, seed: int = 0,
+                progress: bool = True) -> tuple[Walk, Visits]:
+    """Step ``task`` for ``steps`` env steps, each decision a uniform choice among ``skills`` (each an
+    (L, action_dim) array run open loop), or with ``skills`` None a uniform action of the box per step."""
+    from tqdm import tqdm  # noqa: PLC0415
+
+    from sas_ros.sim.mazes import make_env, reset_options  # noqa: PLC0415
+
+    maze = maze_task(task)
+    env = make_env(maze)
+    options = reset_options(maze)
+    rng = np.random.default_rng(seed)
+    low, high = env.action_space.low, env.action_space.high  # type: ignore[attr-defined]
+    ant = getattr(env.unwrapped, "ant_env", None)
+    xy: list[np.ndarray] = []
+    reaches: list[float] = []
+    flips: list[int] = []
+    decisions = episodes = hits = upside_down = done = 0
+    start = time.perf_counter()
+    bar = tqdm(total=steps, desc=f"walk {task.name}: {actions}", unit="step", disable=not progress, leave=False)
+    obs, _ = env.reset(seed=seed, options=options)
+    origin, reach, step, flip = np.asarray(obs["achieved_goal"], dtype=np.float64)[:2], 0.0, 0, None
+    while done < steps:
+        plan = skills[int(rng.integers(len(skills)))] if skills else rng.uniform(low, high)[None]
+        decisions += 1
+        for action in plan:
+            obs, _, terminated, truncated, info = env.step(action)
+            done += 1
+            step += 1
+            here = np.asarray(obs["achieved_goal"], dtype=np.float64)[:2]
+            xy.append(here)
+            reach = max(reach, float(np.linalg.norm(here - origin)))
+            if ant is not None:
+                _, qx, qy, _ = ant.data.qpos[3:7]
+                down = 1.0 - 2.0 * (qx * qx + qy * qy) < 0.0  # the torso's z axis, world frame: below the horizon
+                upside_down += int(down)
+                flip = step if down and flip is None else flip
+            if terminated or truncated or done >= steps:
+                episodes += 1
+                hits += int(bool(info.get("success", False)))
+                reaches.append(reach)
+                flips.extend([] if flip is None else [flip])
+                obs, _ = env.reset(options=options)
+                origin, reach, step, flip = np.asarray(obs["achieved_goal"], dtype=np.float64)[:2], 0.0, 0, None
+                break
+        bar.update(len(xy) - bar.n)
+    bar.close()
+    env.close()
+    geometry = MazeGeometry(task)
+    visits = geometry.binned(Visits.of(np.asarray(xy)))
+    walk = Walk(task=task.name, actions=actions, seed=seed, env_steps=done, decisions=decisions, episodes=episodes,
+                goal_hits=hits, coverage=geometry.coverage(visits), reach_median_m=float(np.median(reaches)),
+                reach_max_m=float(np.max(reaches)), upside_down=None if ant is None else upside_down / done,
+                flipped_episodes=None if ant is None else len(flips) / episodes,
+                flip_step_median=float(np.median(flips)) if flips else None,
+                seconds=time.perf_counter() - start, cpu_model=cpu_model())
+    return walk, visits
+
+
+def save_walk(folder: Path, walk: Walk, visits: Visits) -> Path:
+    """``<name>.npz`` (the binned visits), then ``<name>.json`` (the walk) last: a walk with its json is whole."""
+    folder.mkdir(parents=True, exist_ok=True)
+    name = f"{walk.task}__{walk.actions.replace(' ', '-').replace('(', '').replace(')', '')}"
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, xy=visits.xy.astype(np.float32), weight=visits.weight.astype(np.int64))
+    atomic_write(folder / f"{name}.npz", buffer.getvalue())
+    return atomic_write(folder / f"{name}.json", json.dumps(asdict(walk), indent=1) + "\n")
+
+
+def load_walks(folder: Path) -> list[tuple[Walk, Visits]]:
+    """Every whole walk in ``folder``, by task and actions."""
+    out = []
+    for path in sorted(folder.glob("*.json")) if folder.exists() else []:
+        walk = Walk(**json.loads(path.read_text()))
+        with np.load(path.with_suffix(".npz")) as data:
+            out.append((walk, Visits(data["xy"].astype(np.float64), data["weight"].astype(np.float64))))
+    return out
+
+
+def walk_sets(vocabs: dict[str, Any]) -> list[tuple[str, list[np.ndarray] | None]]:
+    """The action sets to walk for one task: each vocabulary's skills, the primitives of the first, and
+    uniform actions. ``vocabs`` maps a vocabulary's name to the loaded vocabulary."""
+    from sas_ros.rl.skill_env import primitive_skills, skill_actions  # noqa: PLC0415
+
+    sets: list[tuple[str, list[np.ndarray] | None]] = [(name, skill_actions(v)) for name, v in vocabs.items()]
+    if vocabs:
+        name, first = next(iter(vocabs.items()))
+        sets.append((f"{PRIMITIVES} ({name})", primitive_skills(first)))
+    sets.append((UNIFORM, None))
+    return sets
+
+
+def walks_dir(out: Path) -> Path:
+    from sas_ros.experiments.runner import archive_dir  # noqa: PLC0415 - the runner imports torch lazily only
+
+    return archive_dir(out) / WALKS
+
+
+def walk_grid(runs: list[Any], out: Path, *, steps: int, seed: int = 0) -> list[Walk]:
+    """Walk every task of ``runs`` that has built vocabularies with each of :func:`walk_sets`; a walk
+    already kept is read back, not repeated. Returns the walks in task order."""
+    from sas_ros.experiments.runner import vocab_path  # noqa: PLC0415
+    from sas_ros.skills import Vocabulary  # noqa: PLC0415
+
+    folder = walks_dir(out)
+    kept = {(w.task, w.actions, w.seed, w.env_steps): w for w, _ in load_walks(folder)}
+    walks = []
+    tasks = {r.task.name: r.task for r in runs}
+    for name, task in tasks.items():
+        specs = sorted({r.vocab for r in runs if r.vocab is not None and r.task.name == name}, key=lambda v: v.name)
+        vocabs = {s.name: Vocabulary.load(vocab_path(out, s)) for s in specs if vocab_path(out, s).exists()}
+        for actions, skills in walk_sets(vocabs):
+            walk = kept.get((name, actions, seed, steps))
+            if walk is None:
+                walk, visits = random_walk(task, skills, actions, steps=steps, seed=seed)
+                save_walk(folder, walk, visits)
+            print(f"{name}: {actions}: {walk.episodes} episodes, coverage {walk.coverage:.2f}, "  # noqa: T201
+                  f"reach {walk.reach_median_m:.1f} m (median; max {walk.reach_max_m:.1f}), goal hits "
+                  f"{walk.goal_hits}" + ("" if walk.upside_down is None else f", upside down {walk.upside_down:.0%}"),
+                  flush=True)
+            walks.append(walk)
+    return walks
