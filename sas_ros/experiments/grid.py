@@ -288,9 +288,19 @@ PAPER_TASKS: dict[str, TaskSpec] = {
                                         200_000, D4RL_DEMOS, eval_every=20_000, eval_episodes=10,
                                         final_eval_episodes=100),
 }
+LONG_EPISODE_STEPS = 1_400
+"""D4RL's AntMaze-UMaze episode in simulated time (700 steps of 0.1 s: frame skip 5 at 0.02 s) in steps of
+gymnasium-robotics's ant (frame skip 5 at 0.01 s: 0.05 s), whose 700 steps give half of it."""
+PAPER_TASKS["antmaze-umaze-diverse-1400"] = replace(PAPER_TASKS["antmaze-umaze-diverse"],
+                                                    name="antmaze-umaze-diverse-1400",
+                                                    max_episode_steps=LONG_EPISODE_STEPS)
 """The paper-scale tasks: D4RL-sized demonstrations, budgets of millions of steps."""
+LONG_EPISODES = f"episodes of {LONG_EPISODE_STEPS:,} steps (D4RL's 70 s)"
+"""The labelled variant for the time limit (a deviation in steps, D4RL's own limit in simulated time): from the
+start cell the scripted expert itself needs about 870–1,050 of the ant's 0.05 s steps to reach the goal, more
+than the 700 the task gives, so no policy built from its demonstrations can be expected to within 700."""
 PAPER_SEEDS = {"umaze": 5, "medium": 3, "baselines": 3, "tuned": 3, "agent-size": 3, "robust": 3, "returns": 3,
-               "exploration": 3}
+               "exploration": 3, "time-limit": 3}
 EXPLORATION = f"{RELEASE_RETURNS}, target entropy 0.2·log|V|"
 """The labelled variant for both collapses the paper rows show on AntMaze: the release's returns (no short-skill
 collapse) and a target entropy above zero (under −log|V| the temperature only falls, to a policy of near-zero
@@ -305,8 +315,8 @@ updates/s with 4 x 256) 2 CPU-hours fit less than 200k for both, so both get 200
 
 
 def _paper_runs() -> list[RunSpec]:
-    umaze, medium, large = (PAPER_TASKS[k] for k in ("antmaze-umaze-diverse", "antmaze-medium-diverse",
-                                                     "pointmaze-large-diverse"))
+    umaze, medium, large, long_umaze = (PAPER_TASKS[k] for k in (
+        "antmaze-umaze-diverse", "antmaze-medium-diverse", "pointmaze-large-diverse", "antmaze-umaze-diverse-1400"))
     seeds = {k: range(n) for k, n in PAPER_SEEDS.items()}
     record = min(1.0, 1_000_000 / umaze.budget)  # visitation over the first 1M steps
     runs: list[RunSpec] = []
@@ -334,6 +344,10 @@ def _paper_runs() -> list[RunSpec]:
         runs += [RunSpec("exploration", umaze, method, s, VocabSpec(umaze.name, method=method.removeprefix("sas-"),
                                                                       n_max=AUTO_N_MAX), EXPLORATION, explores,
                          rank=1, record_fraction=record) for s in seeds["exploration"]]
+        runs += [RunSpec("time-limit", long_umaze, method, s,
+                         VocabSpec(umaze.name, method=method.removeprefix("sas-"), n_max=AUTO_N_MAX),
+                         f"{LONG_EPISODES}, {EXPLORATION}", explores, rank=1, record_fraction=record)
+                 for s in seeds["time-limit"]]
     runs += [RunSpec("paper", medium, "sas-dist", s, VocabSpec(medium.name, n_max=AUTO_N_MAX), "paper settings",
                      PAPER_AGENT, rank=2, record_fraction=record) for s in seeds["medium"]]
     primitives = VocabSpec(umaze.name, n_max=AUTO_N_MAX)  # its k-means centroids

@@ -358,6 +358,14 @@ def write_paper_report(out: Path) -> list[Path]:
         "## The exploration variant (labelled: the release's returns and a target entropy of 0.2·log|V|, α₀ 0.05)",
         "",
         rep.study("exploration"),
+        "## The time-limit variant (labelled: episodes of 1,400 steps, D4RL's 70 s of simulated time)",
+        "",
+        "gymnasium-robotics's ant steps 0.05 s where D4RL's steps 0.1 s, so the 700 steps of the paper's "
+        "AntMaze-UMaze episode are half of D4RL's 70 s here; from the start cell the scripted expert itself needs "
+        "more than 700 steps to reach the goal (the walks above). These rows give the episode D4RL's simulated time, "
+        "with the exploration variant's agent.",
+        "",
+        rep.study("time-limit"),
         "## SaS-dist robustness (a labelled deviation: a minimum occurrence count for merges)",
         "",
         rep.study("robust"),

@@ -54,7 +54,7 @@ def test_the_paper_grid_has_the_issue_rows_with_distinct_ids() -> None:
 def test_the_release_returns_rows_are_labelled_variants_beside_the_defaults() -> None:
     grid = build_grid("paper")
     release = [r for r in grid if r.agent.authors_release_returns]
-    assert {r.group for r in release} == {"agent-size", "robust", "returns", "exploration"}
+    assert {r.group for r in release} == {"agent-size", "robust", "returns", "exploration", "time-limit"}
     assert all(r.run_id.endswith(f"-release__s{r.seed}") and "release" in r.variant for r in release)
     # the paper rows keep Σ γ^t r_t and γ^L, and their ids (their checkpoints are keyed by them)
     paper = _run("paper", "sas-dist")
@@ -69,6 +69,12 @@ def test_the_release_returns_rows_are_labelled_variants_beside_the_defaults() ->
     assert {(r.method, r.seed) for r in explores} == {(m, s) for m in ("sas-dist", "sas-freq") for s in range(3)}
     assert all(r.agent == replace(umaze[0].agent, target_entropy_scale=0.2, initial_alpha=0.05)
                and r.task == umaze[0].task and r.priority[0] == umaze[0].priority[0] for r in explores)
+    # the time-limit variant: the exploration agent on the same task with D4RL's 70 s per episode
+    longer = [r for r in release if r.group == "time-limit"]
+    assert {(r.method, r.seed) for r in longer} == {(r.method, r.seed) for r in explores}
+    assert all(r.agent == explores[0].agent and r.task == replace(umaze[0].task, name=r.task.name,
+                                                                  max_episode_steps=1400)
+               and r.vocab in {e.vocab for e in explores} for r in longer)
 
 
 def test_estimates_follow_the_rates(tmp_path: Path) -> None:

@@ -20,6 +20,7 @@ PINNED = {
         "pointmaze-large-diverse__sas-freq__pointmaze-large-diverse-freq-len10__b200000__te0.2-a0.05-u1-h256x256-release__s0",
         "antmaze-umaze-diverse__sas-dist__antmaze-umaze-diverse-dist-len10__b2000000__te-1-a1-u1-h256x256x256x256-release__s0",
         "antmaze-umaze-diverse__sas-freq__antmaze-umaze-diverse-freq-len10__b2000000__te0.2-a0.05-u1-h256x256x256x256-release__s0",
+        "antmaze-umaze-diverse-1400__sas-freq__antmaze-umaze-diverse-freq-len10__b2000000__te0.2-a0.05-u1-h256x256x256x256-release__s0",
     ],
     "reduced": [
         "pointmaze-large__sas-dist__pointmaze-large-dist__b20000__te0.2-a0.05-u8__s1",
@@ -34,7 +35,7 @@ PINNED = {
 }
 # sha256 of each grid's run ids in order, one per line: every id of every grid, not only the ones above
 DIGESTS = {
-    "paper": "c7f24dae685b921887b03401326e5fc0c442293b475c3f45f65fcf13d88c3f0f",
+    "paper": "69d3a9fc906026f94d3e9e031d9fbc4f8744d14700324b55852141024bdc8649",
     "reduced": "a1771c069b245b496a50b87bf55c195106999af1eb9c58dc07076c9de0ef1df2",
     "quick": "e56f61f77576ca90e1a437a166c28442639dc5986a450e0eeeebb6be48f5f016",
     "full": "9183b6e7428c297cdd22f6c2ed5788f88911132e027142cae0f1b0a4880c3300",
