@@ -164,7 +164,9 @@ class PaperReport(Report):
                      + ("—" if walk.flip_step_median is None else f"{walk.flip_step_median:.0f}"))
             rows.append([walk.task, walk.actions, f"{walk.env_steps:,}", f"{walk.episodes:,}",
                          f"{walk.steps_per_decision:.1f}", f"{walk.coverage:.2f}",
-                         f"{walk.reach_median_m:.1f} / {walk.reach_max_m:.1f}", flips, f"{walk.goal_hits}"])
+                         f"{walk.reach_median_m:.1f} / {walk.reach_max_m:.1f}", flips,
+                         f"{walk.goal_hits}" + ("" if walk.goal_step_median is None
+                                                else f" (after {walk.goal_step_median:,.0f} steps)")])
         for task in dict.fromkeys(w.task for w, _ in kept):
             mine = [(w, v) for w, v in kept if w.task == task]
             fig, axes = plt.subplots(1, len(mine), figsize=(max(2.8 * len(mine), 7.0), 3.2), squeeze=False)
@@ -177,7 +179,8 @@ class PaperReport(Report):
             paths.append(self.save(fig, f"paper_walks_{task}.png"))
         return _table(["task", "actions (one uniform choice per decision)", "env steps", "episodes",
                        "steps per decision", "free cells visited", "reach per episode, m (median / max)",
-                       "ant upside down: steps; episodes; median step of the flip", "goal hits"], rows), paths
+                       "ant upside down: steps; episodes; median step of the flip",
+                       "goal hits (median episode length)"], rows), paths
 
     def study(self, group: str) -> str:
         rows = []
@@ -334,7 +337,8 @@ def write_paper_report(out: Path) -> list[Path]:
         "found, this walk is all a learner sees. The reach is the largest distance from the start within an "
         "episode; on AntMaze-UMaze the goal is 8 m from the start as the crow flies and 24 m along the corridor, whose far "
         "corner is 11.3 m from the start: a walk that reaches the goal passes a reach of 11.3 m. "
-        "An ant whose torso turns upside down stays so: nothing in the maze rights it and the episode runs on.",
+        "An ant whose torso turns upside down stays so: nothing in the maze rights it and the episode runs on. "
+        "The scripted expert's row is no walk but the demonstrator itself from the same start, for scale.",
         "",
         walks_table,
         *(f"![{p.stem}](figures/{p.name})" for p in walk_figures),

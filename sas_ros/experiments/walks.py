@@ -32,6 +32,10 @@ UNIFORM = "uniform actions"
 """The walk of SAC's warm-up: a uniform action of the env's box at every step."""
 PRIMITIVES = "primitives"
 """The walk of SAC-discrete's action space: the k-means primitives of a vocabulary, one per decision."""
+EXPERT = "scripted expert (closed loop, no noise)"
+"""Not random: the demonstrations' expert from the task's start cell, as a bound on what the task asks for."""
+EXPERT_EPISODES = 20
+"""The expert's walk is this many episodes long (at most): it varies little from one to the next."""
 
 
 @dataclass(frozen=True)
@@ -60,6 +64,8 @@ class Walk:
     """AntMaze: median env step of an episode's first upside-down step, over the episodes that flipped."""
     seconds: float
     cpu_model: str
+    goal_step_median: float | None = None
+    """Median length of the episodes that reached the goal."""
 
     @property
     def steps_per_decision(self) -> float:
@@ -69,9 +75,11 @@ class Walk:
 def random_walk(task: TaskSpec, skills: list[np.ndarray] | None, actions: str, *, steps: int, seed: int = 0,
                 progress: bool = True) -> tuple[Walk, Visits]:
     """Step ``task`` for ``steps`` env steps, each decision a uniform choice among ``skills`` (each an
-    (L, action_dim) array run open loop), or with ``skills`` None a uniform action of the box per step."""
+    (L, action_dim) array run open loop), or with ``skills`` None a uniform action of the box per step;
+    with ``actions`` :data:`EXPERT`, the scripted expert acts instead."""
     from tqdm import tqdm  # noqa: PLC0415
 
+    from sas_ros.collection.experts import make_expert  # noqa: PLC0415
     from sas_ros.sim.mazes import make_env, reset_options  # noqa: PLC0415
 
     maze = maze_task(task)
@@ -83,13 +91,20 @@ def random_walk(task: TaskSpec, skills: list[np.ndarray] | None, actions: str, *
     xy: list[np.ndarray] = []
     reaches: list[float] = []
     flips: list[int] = []
+    goal_steps: list[int] = []
     decisions = episodes = hits = upside_down = done = 0
     start = time.perf_counter()
     bar = tqdm(total=steps, desc=f"walk {task.name}: {actions}", unit="step", disable=not progress, leave=False)
+    expert = make_expert(env, rng=rng) if actions == EXPERT else None
     obs, _ = env.reset(seed=seed, options=options)
     origin, reach, step, flip = np.asarray(obs["achieved_goal"], dtype=np.float64)[:2], 0.0, 0, None
+    if expert is not None:
+        expert.reset(obs)
     while done < steps:
-        plan = skills[int(rng.integers(len(skills)))] if skills else rng.uniform(low, high)[None]
+        if expert is not None:
+            plan = expert.act(obs)[None]
+        else:
+            plan = skills[int(rng.integers(len(skills)))] if skills else rng.uniform(low, high)[None]
         decisions += 1
         for action in plan:
             obs, _, terminated, truncated, info = env.step(action)
@@ -106,10 +121,13 @@ def random_walk(task: TaskSpec, skills: list[np.ndarray] | None, actions: str, *
             if terminated or truncated or done >= steps:
                 episodes += 1
                 hits += int(bool(info.get("success", False)))
+                goal_steps.extend([step] if info.get("success", False) else [])
                 reaches.append(reach)
                 flips.extend([] if flip is None else [flip])
                 obs, _ = env.reset(options=options)
                 origin, reach, step, flip = np.asarray(obs["achieved_goal"], dtype=np.float64)[:2], 0.0, 0, None
+                if expert is not None:
+                    expert.reset(obs)
                 break
         bar.update(len(xy) - bar.n)
     bar.close()
@@ -121,7 +139,8 @@ def random_walk(task: TaskSpec, skills: list[np.ndarray] | None, actions: str, *
                 reach_max_m=float(np.max(reaches)), upside_down=None if ant is None else upside_down / done,
                 flipped_episodes=None if ant is None else len(flips) / episodes,
                 flip_step_median=float(np.median(flips)) if flips else None,
-                seconds=time.perf_counter() - start, cpu_model=cpu_model())
+                seconds=time.perf_counter() - start, cpu_model=cpu_model(),
+                goal_step_median=float(np.median(goal_steps)) if goal_steps else None)
     return walk, visits
 
 
@@ -146,8 +165,8 @@ def load_walks(folder: Path) -> list[tuple[Walk, Visits]]:
 
 
 def walk_sets(vocabs: dict[str, Any]) -> list[tuple[str, list[np.ndarray] | None]]:
-    """The action sets to walk for one task: each vocabulary's skills, the primitives of the first, and
-    uniform actions. ``vocabs`` maps a vocabulary's name to the loaded vocabulary."""
+    """The action sets to walk for one task: each vocabulary's skills, the primitives of the first, uniform
+    actions, and the scripted expert for comparison. ``vocabs`` maps a vocabulary's name to the loaded vocabulary."""
     from sas_ros.rl.skill_env import primitive_skills, skill_actions  # noqa: PLC0415
 
     sets: list[tuple[str, list[np.ndarray] | None]] = [(name, skill_actions(v)) for name, v in vocabs.items()]
@@ -155,6 +174,7 @@ def walk_sets(vocabs: dict[str, Any]) -> list[tuple[str, list[np.ndarray] | None
         name, first = next(iter(vocabs.items()))
         sets.append((f"{PRIMITIVES} ({name})", primitive_skills(first)))
     sets.append((UNIFORM, None))
+    sets.append((EXPERT, None))
     return sets
 
 
@@ -178,9 +198,10 @@ def walk_grid(runs: list[Any], out: Path, *, steps: int, seed: int = 0) -> list[
         specs = sorted({r.vocab for r in runs if r.vocab is not None and r.task.name == name}, key=lambda v: v.name)
         vocabs = {s.name: Vocabulary.load(vocab_path(out, s)) for s in specs if vocab_path(out, s).exists()}
         for actions, skills in walk_sets(vocabs):
-            walk = kept.get((name, actions, seed, steps))
+            n = min(steps, EXPERT_EPISODES * task.max_episode_steps) if actions == EXPERT else steps
+            walk = kept.get((name, actions, seed, n))
             if walk is None:
-                walk, visits = random_walk(task, skills, actions, steps=steps, seed=seed)
+                walk, visits = random_walk(task, skills, actions, steps=n, seed=seed)
                 save_walk(folder, walk, visits)
             print(f"{name}: {actions}: {walk.episodes} episodes, coverage {walk.coverage:.2f}, "  # noqa: T201
                   f"reach {walk.reach_median_m:.1f} m (median; max {walk.reach_max_m:.1f}), goal hits "

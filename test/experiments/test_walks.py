@@ -10,7 +10,7 @@ import pytest
 
 from sas_ros.experiments import walks
 from sas_ros.experiments.grid import PAPER_TASKS, TASKS
-from sas_ros.experiments.walks import UNIFORM, load_walks, random_walk, save_walk
+from sas_ros.experiments.walks import EXPERT, UNIFORM, load_walks, random_walk, save_walk
 
 
 def test_a_walk_counts_decisions_episodes_and_how_far_it_went(tmp_path: Path) -> None:
@@ -43,8 +43,10 @@ def test_walk_grid_reads_a_kept_walk_back_instead_of_walking_again(tmp_path: Pat
                                                                     monkeypatch: pytest.MonkeyPatch) -> None:
     task = replace(TASKS["pointmaze-medium"], max_episode_steps=50)
     walk, visits = random_walk(task, None, UNIFORM, steps=100, progress=False)
+    expert, expert_visits = random_walk(task, None, EXPERT, steps=100, progress=False)
     monkeypatch.setattr(walks, "walks_dir", lambda out: tmp_path)
     save_walk(tmp_path, walk, visits)
+    save_walk(tmp_path, expert, expert_visits)
 
     class Run:  # walk_grid reads a run's task and vocabulary only
         def __init__(self) -> None:
@@ -54,4 +56,12 @@ def test_walk_grid_reads_a_kept_walk_back_instead_of_walking_again(tmp_path: Pat
         raise AssertionError("walked again")
 
     monkeypatch.setattr(walks, "random_walk", refuse)
-    assert walks.walk_grid([Run()], tmp_path, steps=100) == [walk]
+    assert walks.walk_grid([Run()], tmp_path, steps=100) == [walk, expert]
+
+
+def test_the_expert_walk_reaches_a_near_goal_and_says_after_how_many_steps() -> None:
+    task = replace(TASKS["pointmaze-medium"], start_cell=(1, 1), goal_cell=(1, 2), max_episode_steps=300)
+    walk, _ = random_walk(task, None, EXPERT, steps=600, progress=False)
+    assert walk.goal_hits == walk.episodes - 1 >= 2  # the last episode is cut by the budget
+    assert walk.goal_step_median is not None and walk.goal_step_median < 300
+    assert walk.decisions == walk.env_steps
