@@ -55,7 +55,7 @@ def _update_rate(hidden: tuple[int, ...], batch_size: int, obs_dim: int, seconds
     from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete  # noqa: PLC0415
 
     threads = torch.get_num_threads()
-    torch.set_num_threads(1)  # as the learner of a pipelined run
+    torch.set_num_threads(1)  # a pipelined run's learner, less the gain of its second thread (it shares the actor's core)
     try:
         agent = SacDiscrete(obs_dim, 16, SacConfig(hidden=hidden, batch_size=batch_size))
         buf = ReplayBuffer(obs_dim, 10_000)

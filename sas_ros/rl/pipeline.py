@@ -52,6 +52,9 @@ from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env
 FloatArray = npt.NDArray[np.float64]
 ROUND_DECISIONS = 64
 """Skill decisions per round: long enough that a barrier's cost vanishes, short against the run."""
+LEARNER_THREADS = 2
+"""torch threads of the learner beside an actor process: the actor's core waits on the learner most of a round,
+and a second learner thread takes that time (docs/benchmarks.md, the AntMaze loops)."""
 EVAL_SEED_OFFSET = 7_919  # the serial trainer's evaluation seeds
 
 
@@ -505,7 +508,7 @@ class PipelineTrainer:
         self._wall_before = float(st["wall_s"])
         threads = torch.get_num_threads()
         if isinstance(self.actor, ActorProcess):
-            torch.set_num_threads(1)  # the other core is the actor's
+            torch.set_num_threads(LEARNER_THREADS)
         bar = None
         if cfg.progress_bar:
             from tqdm import tqdm  # noqa: PLC0415
