@@ -16,7 +16,7 @@ import numpy as np
 
 from sas_ros.experiments.grid import PAPER_TASKS, RunSpec, VocabSpec, build_grid
 from sas_ros.experiments.results import COLORS, LABELS, Report, _mean_std, _table
-from sas_ros.experiments.runner import load_visits, read_curve, runs_dir, unique_runs, vocab_path
+from sas_ros.experiments.runner import load_snapshot, load_visits, read_curve, runs_dir, unique_runs, vocab_path
 from sas_ros.experiments.walks import load_walks, walks_dir
 from sas_ros.skills import Vocabulary
 from sas_ros.skills.paths import direction_counts
@@ -129,15 +129,18 @@ class PaperReport(Report):
                 continue
             result = self.results.get(run.run_id)
             lengths = [skill.length for skill in Vocabulary.load(vocab_path(self.out, run.vocab)).skills]
+            snapshot = load_snapshot(self.out, run)
             if (folder / "checkpoint.json").exists():
                 choice = skill_choice(folder, lengths)
+                state = "finished" if result else f"at {json.loads((folder / 'checkpoint.json').read_text())['step']:,}"
             elif result is not None and result.get("skill_choice") is not None:  # archived at its finish
-                choice = SkillChoice(**result["skill_choice"])
+                choice, state = SkillChoice(**result["skill_choice"]), "finished"
+            elif result is None and snapshot is not None and snapshot.get("skill_choice") is not None:
+                choice, state = SkillChoice(**snapshot["skill_choice"]), f"at {snapshot['step']:,} (snapshot)"
             else:
                 continue
             if choice is None:
                 continue
-            state = "finished" if result else f"at {json.loads((folder / 'checkpoint.json').read_text())['step']:,}"
             hits = "—" if result is None else f"{result.get('train_goal_hits', '?')}"
             xy = load_visits(self.out, run)
             coverage = "—" if xy is None else f"{self.geometry(run.task).coverage(xy):.2f}"
@@ -208,6 +211,8 @@ class PaperReport(Report):
                 curves[run.run_id] = self.results[run.run_id]["curve"]
             elif progress.exists() and (curve := read_curve(progress)):
                 curves[run.run_id] = curve
+            elif (snapshot := load_snapshot(self.out, run)) is not None and snapshot["curve"]:
+                curves[run.run_id] = snapshot["curve"]  # the machine that ran it is gone
         return curves
 
     def figures_of(self, task: str) -> list[Path]:

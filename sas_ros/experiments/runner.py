@@ -41,6 +41,9 @@ POSITIONS = "positions.npy"
 VISITS = "visits.npz"
 """In an archived run's folder: its positions binned (:meth:`MazeGeometry.binned`)."""
 ARCHIVE = "archive"
+SNAPSHOT = "snapshot.json"
+"""In an unfinished run's archive folder: where it stood at its last checkpoint (step, evaluations, skill choice;
+its visits so far beside it), so that a report still shows it once the machine holding the run is gone."""
 RUNNING = "running.json"
 """In a run's folder while a worker trains it: the worker's pid and start time."""
 
@@ -349,11 +352,51 @@ def archive_run(out: Path, run: RunSpec) -> Path:
             result["skill_choice"] = None if choice is None else asdict(choice)
     positions = run_dir / POSITIONS
     if positions.exists():
-        binned = MazeGeometry(run.task).binned(Visits.of(np.load(positions)))
-        with (folder / VISITS).open("wb") as f:
-            np.savez_compressed(f, xy=binned.xy.astype(np.float32), weight=binned.weight.astype(np.int64))
+        _save_visits(folder, run, np.load(positions))
     _write_json(folder / RESULT, result)  # last: a folder with its result is complete
+    (folder / SNAPSHOT).unlink(missing_ok=True)
     return folder
+
+
+def _save_visits(folder: Path, run: RunSpec, xy: np.ndarray) -> None:
+    binned = MazeGeometry(run.task).binned(Visits.of(xy))
+    with (folder / VISITS).open("wb") as f:
+        np.savez_compressed(f, xy=binned.xy.astype(np.float32), weight=binned.weight.astype(np.int64))
+
+
+def archive_snapshot(out: Path, run: RunSpec) -> Path:
+    """Archive where an unfinished run stands at its last checkpoint (:data:`SNAPSHOT`, its visits so far)."""
+    from sas_ros.experiments.diagnosis import skill_choice  # noqa: PLC0415 - loads torch
+    from sas_ros.skills import Vocabulary  # noqa: PLC0415
+
+    run_dir = runs_dir(out) / run.run_id
+    meta = json.loads((run_dir / "checkpoint.json").read_text())
+    folder = archive_dir(out) / run.run_id
+    folder.mkdir(parents=True, exist_ok=True)
+    snapshot: dict[str, Any] = {"run_id": run.run_id, "step": meta["step"], "cpu_model": cpu_model(),
+                                "curve": read_curve(run_dir / "progress.csv") if (run_dir / "progress.csv").exists()
+                                else []}
+    if run.method.startswith("sas-") and run.vocab is not None:
+        choice = skill_choice(run_dir, [s.length for s in Vocabulary.load(vocab_path(out, run.vocab)).skills])
+        snapshot["skill_choice"] = None if choice is None else asdict(choice)
+    positions = recorded_positions(run_dir / POSITIONS)
+    if positions is not None:
+        _save_visits(folder, run, positions)
+    _write_json(folder / SNAPSHOT, snapshot)
+    return folder
+
+
+def archive_snapshots(out: Path, runs: list[RunSpec]) -> list[Path]:
+    """Snapshot every unfinished run with a checkpoint under runs/ (see :func:`archive_snapshot`)."""
+    todo = [r for r in unique_runs(runs) if (runs_dir(out) / r.run_id / "checkpoint.json").exists()
+            and not result_path(out, r).exists()]
+    return [folder for r in todo if (folder := _archive_or_say(r.run_id, partial(archive_snapshot, out, r)))]
+
+
+def load_snapshot(out: Path, run: RunSpec) -> dict[str, Any] | None:
+    """The archived snapshot of an unfinished run, or None."""
+    path = archive_dir(out) / run.run_id / SNAPSHOT
+    return json.loads(path.read_text()) if path.exists() else None
 
 
 def archive_vocab(out: Path, vocab: VocabSpec) -> Path:

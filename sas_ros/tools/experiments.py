@@ -51,7 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--quick", action="store_true")
     rep.add_argument("--force", action="store_true",
                      help="rewrite even if that drops finished runs runs.csv lists and this machine lacks")
-    arc = sub.add_parser("archive", help="archive the finished runs not archived yet (run does it as they finish)")
+    arc = sub.add_parser("archive", help="archive the finished runs not archived yet (run does it as they finish) "
+                         "and snapshot the unfinished ones at their last checkpoint")
     arc.add_argument("--out", type=Path, default=Path("results"))
     arc.add_argument("--grid", choices=GRID_CHOICES, default="reduced", help=GRID_HELP)
     walk = sub.add_parser("walk", help="step each task with uniformly random skills, primitives and actions "
@@ -90,10 +91,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             walk_grid(select(grid, args.only), args.out, steps=args.steps, seed=args.seed)
             return 0
         if args.command == "archive":
-            from sas_ros.experiments.runner import archive_finished  # noqa: PLC0415
+            from sas_ros.experiments.runner import archive_finished, archive_snapshots  # noqa: PLC0415
 
             for folder in archive_finished(args.out, grid):
                 print(f"archived {folder}")  # noqa: T201
+            for folder in archive_snapshots(args.out, grid):
+                print(f"snapshot of the unfinished run in {folder}")  # noqa: T201
             return 0
         if args.command == "run":
             from sas_ros.experiments.runner import run_grid  # noqa: PLC0415

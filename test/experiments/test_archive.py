@@ -25,3 +25,54 @@ def test_a_run_that_cannot_be_archived_is_named_and_skipped(tmp_path: Path, caps
     assert lines[1].startswith(f"{run.run_id}: not archived (SkillVocabError")
     assert not (archive_dir(tmp_path) / run.run_id / "result.json").exists()
     assert result_path(tmp_path, run) == folder / "result.json"  # still finished: the grid skips it
+
+
+def test_an_unfinished_runs_snapshot_outlives_its_run_folder(tmp_path: Path) -> None:
+    """What a report shows of a running run (its evaluations, skill choice and visits so far) is kept in
+    the archive, and read from there once the machine that ran it, and the run folder, are gone."""
+    import shutil
+
+    import numpy as np
+
+    from sas_ros.experiments.grid import TASKS
+    from sas_ros.experiments.paper_report import PaperReport
+    from sas_ros.experiments.runner import (
+        POSITIONS,
+        archive_snapshots,
+        ensure_vocab,
+        load_snapshot,
+        load_visits,
+    )
+    from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete
+    from sas_ros.skills import Vocabulary
+
+    run = next(r for r in build_grid("quick") if r.method == "sas-dist")
+    assert run.vocab is not None
+    n_skills = len(Vocabulary.load(ensure_vocab(tmp_path, run.vocab, TASKS)).skills)
+    folder = runs_dir(tmp_path) / run.run_id
+    folder.mkdir(parents=True)
+    agent = SacDiscrete(4, n_skills, SacConfig(hidden=(16, 16)), seed=0)
+    replay = ReplayBuffer(4, 100, seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        replay.add(rng.normal(size=4), int(rng.integers(n_skills)), 0.0, 0.9, rng.normal(size=4))
+    agent.save(folder / "checkpoint.pt", replay)
+    (folder / "checkpoint.json").write_text(json.dumps({"step": 400, "transitions": 50}))
+    (folder / "progress.csv").write_text("step,episodes,updates,success_rate,mean_return,mean_length,wall_s\n"
+                                         "300,2,10,0.0,0.0,150.0,1.5\n")
+    xy = rng.uniform(-1.0, 1.0, size=(400, 2)).astype(np.float32)
+    np.save(folder / POSITIONS, xy)
+    [kept] = archive_snapshots(tmp_path, [run])
+    before = load_visits(tmp_path, run)
+    shutil.rmtree(folder)
+
+    snapshot = load_snapshot(tmp_path, run)
+    assert snapshot is not None and snapshot["step"] == 400 and snapshot["curve"][0]["step"] == 300
+    assert snapshot["skill_choice"]["steps_per_decision"] == 8.0
+    after = load_visits(tmp_path, run)
+    assert before is not None and after is not None and after.steps == before.steps == 400
+    assert not result_path(tmp_path, run).exists()  # a snapshot is no finished run
+    report = PaperReport([run], tmp_path, "quick")
+    assert report.curves_of(run.task.name) == {run.run_id: snapshot["curve"]}
+    assert "at 400 (snapshot)" in report.skill_choices()
+    assert kept == archive_dir(tmp_path) / run.run_id
