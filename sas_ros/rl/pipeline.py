@@ -52,9 +52,16 @@ from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env
 FloatArray = npt.NDArray[np.float64]
 ROUND_DECISIONS = 64
 """Skill decisions per round: long enough that a barrier's cost vanishes, short against the run."""
-LEARNER_THREADS = 2
-"""torch threads of the learner beside an actor process: the actor's core waits on the learner most of a round,
-and a second learner thread takes that time (docs/benchmarks.md, the AntMaze loops)."""
+SECOND_THREAD_MIN_WEIGHTS = 100_000
+"""Hidden-to-hidden weights from which the learner beside an actor process runs a second torch thread: a
+learner that slow leaves the actor's core waiting most of a round, and the second thread takes that time;
+below, the thread costs the actor more than it gives (docs/benchmarks.md, the AntMaze loops)."""
+
+
+def learner_threads(hidden: tuple[int, ...]) -> int:
+    """torch threads of the learner beside an actor process, for an agent with these hidden layers."""
+    weights = sum(a * b for a, b in zip(hidden, hidden[1:]))
+    return 2 if weights >= SECOND_THREAD_MIN_WEIGHTS else 1
 EVAL_SEED_OFFSET = 7_919  # the serial trainer's evaluation seeds
 
 
@@ -508,7 +515,7 @@ class PipelineTrainer:
         self._wall_before = float(st["wall_s"])
         threads = torch.get_num_threads()
         if isinstance(self.actor, ActorProcess):
-            torch.set_num_threads(LEARNER_THREADS)
+            torch.set_num_threads(learner_threads(self.agent.config.hidden))
         bar = None
         if cfg.progress_bar:
             from tqdm import tqdm  # noqa: PLC0415

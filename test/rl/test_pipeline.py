@@ -155,3 +155,10 @@ def test_a_wall_time_budget_ends_the_run_with_a_final_evaluation(tmp_path: Path)
     assert rows[-1]["step"] == trainer.state["step"] and rows[-1]["wall_s"] >= 1.5
     assert (tmp_path / "checkpoint.pt").exists()
     assert json.loads((tmp_path / "checkpoint.json").read_text())["step"] == trainer.state["step"]
+
+
+def test_a_second_learner_thread_only_for_an_agent_slow_enough_to_leave_the_actor_waiting() -> None:
+    from sas_ros.rl.pipeline import learner_threads
+
+    assert learner_threads((256, 256, 256, 256)) == 2  # the authors' agent: learner-bound
+    assert learner_threads((256, 256)) == learner_threads((128, 128)) == learner_threads((512,)) == 1
