@@ -17,7 +17,7 @@ import numpy as np
 from sas_ros.experiments.grid import PAPER_TASKS, RunSpec, VocabSpec, build_grid
 from sas_ros.experiments.results import COLORS, LABELS, Report, _mean_std, _table
 from sas_ros.experiments.runner import load_snapshot, load_visits, read_curve, runs_dir, unique_runs, vocab_path
-from sas_ros.experiments.walks import load_walks, walks_dir
+from sas_ros.experiments.walks import EXPERT_EPISODES, load_walks, walks_dir
 from sas_ros.skills import Vocabulary
 from sas_ros.skills.paths import direction_counts
 
@@ -176,8 +176,9 @@ class PaperReport(Report):
             for ax, (walk, visits) in zip(axes.flat, mine):
                 self.geometry(PAPER_TASKS[task]).draw(ax, visits, walk.actions.replace(" (", "\n("))
                 ax.title.set_fontsize(7)
-            fig.suptitle(f"{task}: where uniformly random actions go ({mine[0][0].env_steps:,} env steps each, "
-                         "log density)", fontsize=10)
+            steps = max(w.env_steps for w, _ in mine)
+            fig.suptitle(f"{task}: where uniformly random actions go ({steps:,} env steps each; the scripted expert "
+                         f"{EXPERT_EPISODES} episodes; log density)", fontsize=10)
             fig.tight_layout()
             paths.append(self.save(fig, f"paper_walks_{task}.png"))
         return _table(["task", "actions (one uniform choice per decision)", "env steps", "episodes",
