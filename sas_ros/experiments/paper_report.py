@@ -9,6 +9,7 @@ many of them have; a verdict without its runs is "pending", never guessed.
 from __future__ import annotations
 
 import json
+import textwrap
 from pathlib import Path
 from typing import Any
 
@@ -241,8 +242,8 @@ class PaperReport(Report):
         for ax in list(axes.flat)[len(panels):]:
             ax.set_axis_off()
         recorded = " or ".join(f"{n:,}" for n in sorted({int(r.record_fraction * r.task.budget) for r in runs}))
-        fig.suptitle(f"{task}: state visitation over the first {recorded} env steps, per run (log density)",
-                     fontsize=10)
+        title = f"{task}: state visitation over the first {recorded} env steps, per run (log density)"
+        fig.suptitle(textwrap.fill(title, width=int(fig.get_figwidth() * 9)), fontsize=10)  # ~9 characters an inch
         fig.tight_layout()
         paths.append(self.save(fig, f"paper_visitation_{task}.png"))
         variants = list(dict.fromkeys(r.variant for r in runs))
