@@ -65,3 +65,16 @@ def test_the_expert_walk_reaches_a_near_goal_and_says_after_how_many_steps() -> 
     assert walk.goal_hits == walk.episodes - 1 >= 2  # the last episode is cut by the budget
     assert walk.goal_step_median is not None and walk.goal_step_median < 300
     assert walk.decisions == walk.env_steps
+
+
+def test_the_paper_report_tables_and_draws_the_kept_walks(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from sas_ros.experiments.paper_report import PaperReport
+
+    task = replace(PAPER_TASKS["pointmaze-large-diverse"], max_episode_steps=50)
+    monkeypatch.setattr("sas_ros.experiments.paper_report.walks_dir", lambda out: tmp_path / "walks")
+    for actions in (UNIFORM, EXPERT):
+        save_walk(tmp_path / "walks", *random_walk(task, None, actions, steps=100, progress=False))
+    table, [figure] = PaperReport([], tmp_path, "paper").walks()
+    rows = [line for line in table.splitlines() if line.startswith(f"| {task.name} |")]
+    assert [row.split(" | ")[1] for row in rows] == [EXPERT, UNIFORM]
+    assert figure.name == f"paper_walks_{task.name}.png" and figure.stat().st_size > 0
