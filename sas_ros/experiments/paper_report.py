@@ -344,7 +344,7 @@ def write_paper_report(out: Path) -> list[Path]:
         "found, this walk is all a learner sees. The reach is the largest distance from the start within an "
         "episode; on AntMaze-UMaze the goal is 8 m from the start as the crow flies and 24 m along the corridor, whose far "
         "corner is 11.3 m from the start: a walk that reaches the goal passes a reach of 11.3 m. "
-        "An ant whose torso turns upside down stays so: nothing in the maze rights it and the episode runs on. "
+        "An ant that turns upside down almost never rights itself, and its episode runs on to the limit. "
         "The scripted expert's row is no walk but the demonstrator itself from the same start, for scale.",
         "",
         walks_table,

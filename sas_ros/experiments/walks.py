@@ -23,6 +23,7 @@ import numpy as np
 
 from sas_ros.experiments.geometry import MazeGeometry, Visits, maze_task
 from sas_ros.experiments.grid import TaskSpec
+from sas_ros.experiments.runner import archive_dir, vocab_path
 from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
 
@@ -44,7 +45,7 @@ class Walk:
 
     task: str
     actions: str
-    """A vocabulary's name, ``primitives (<vocabulary>)`` or :data:`UNIFORM`."""
+    """A vocabulary's name, ``primitives (<vocabulary>)``, :data:`UNIFORM` or :data:`EXPERT`."""
     seed: int
     env_steps: int
     decisions: int
@@ -59,7 +60,7 @@ class Walk:
     upside_down: float | None
     """AntMaze: share of env steps with the torso upside down (its up axis pointing below the horizon)."""
     flipped_episodes: float | None
-    """AntMaze: share of episodes in which the ant turned upside down (no action of a maze's ant rights it)."""
+    """AntMaze: share of episodes in which the ant turned upside down."""
     flip_step_median: float | None
     """AntMaze: median env step of an episode's first upside-down step, over the episodes that flipped."""
     seconds: float
@@ -179,15 +180,12 @@ def walk_sets(vocabs: dict[str, Any]) -> list[tuple[str, list[np.ndarray] | None
 
 
 def walks_dir(out: Path) -> Path:
-    from sas_ros.experiments.runner import archive_dir  # noqa: PLC0415 - the runner imports torch lazily only
-
     return archive_dir(out) / WALKS
 
 
 def walk_grid(runs: list[Any], out: Path, *, steps: int, seed: int = 0) -> list[Walk]:
-    """Walk every task of ``runs`` that has built vocabularies with each of :func:`walk_sets`; a walk
-    already kept is read back, not repeated. Returns the walks in task order."""
-    from sas_ros.experiments.runner import vocab_path  # noqa: PLC0415
+    """Walk every task of ``runs`` with each of :func:`walk_sets` (of its built vocabularies); a walk already
+    kept is read back, not repeated. Returns the walks in task order."""
     from sas_ros.skills import Vocabulary  # noqa: PLC0415
 
     folder = walks_dir(out)
