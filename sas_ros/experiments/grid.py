@@ -288,17 +288,17 @@ PAPER_TASKS: dict[str, TaskSpec] = {
                                         200_000, D4RL_DEMOS, eval_every=20_000, eval_episodes=10,
                                         final_eval_episodes=100),
 }
+"""The paper-scale tasks: D4RL-sized demonstrations, budgets of millions of steps."""
 LONG_EPISODE_STEPS = 1_400
 """D4RL's AntMaze-UMaze episode in simulated time (700 steps of 0.1 s: frame skip 5 at 0.02 s) in steps of
 gymnasium-robotics's ant (frame skip 5 at 0.01 s: 0.05 s), whose 700 steps give half of it."""
 PAPER_TASKS["antmaze-umaze-diverse-1400"] = replace(PAPER_TASKS["antmaze-umaze-diverse"],
                                                     name="antmaze-umaze-diverse-1400",
-                                                    max_episode_steps=LONG_EPISODE_STEPS)
-"""The paper-scale tasks: D4RL-sized demonstrations, budgets of millions of steps."""
+                                                    max_episode_steps=LONG_EPISODE_STEPS)  # the time-limit rows' task
 LONG_EPISODES = f"episodes of {LONG_EPISODE_STEPS:,} steps (D4RL's 70 s)"
 """The labelled variant for the time limit (a deviation in steps, D4RL's own limit in simulated time): from the
-start cell the scripted expert itself needs about 870–1,050 of the ant's 0.05 s steps to reach the goal, more
-than the 700 the task gives, so no policy built from its demonstrations can be expected to within 700."""
+start cell the scripted expert itself needs more than the task's 700 steps to reach the goal (results/paper.md,
+the walks), so no policy built from its demonstrations can be expected to within 700."""
 PAPER_SEEDS = {"umaze": 5, "medium": 3, "baselines": 3, "tuned": 3, "agent-size": 3, "robust": 3, "returns": 3,
                "exploration": 3, "time-limit": 3}
 EXPLORATION = f"{RELEASE_RETURNS}, target entropy 0.2·log|V|"

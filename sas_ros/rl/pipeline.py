@@ -56,13 +56,13 @@ SECOND_THREAD_MIN_WEIGHTS = 100_000
 """Hidden-to-hidden weights from which the learner beside an actor process runs a second torch thread: a
 learner that slow leaves the actor's core waiting most of a round, and the second thread takes that time;
 below, the thread costs the actor more than it gives (docs/benchmarks.md, the AntMaze loops)."""
+EVAL_SEED_OFFSET = 7_919  # the serial trainer's evaluation seeds
 
 
 def learner_threads(hidden: tuple[int, ...]) -> int:
     """torch threads of the learner beside an actor process, for an agent with these hidden layers."""
     weights = sum(a * b for a, b in zip(hidden, hidden[1:]))
     return 2 if weights >= SECOND_THREAD_MIN_WEIGHTS else 1
-EVAL_SEED_OFFSET = 7_919  # the serial trainer's evaluation seeds
 
 
 # ---------------------------------------------------------------------------------------------
