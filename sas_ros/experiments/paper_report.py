@@ -160,7 +160,7 @@ class PaperReport(Report):
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt  # noqa: PLC0415
 
-        kept = load_walks(walks_dir(self.out))
+        kept = [(w, v) for w, v in load_walks(walks_dir(self.out)) if w.task in PAPER_TASKS]  # not the small grids'
         rows, paths = [], []
         for walk, _ in kept:
             flips = ("—" if walk.upside_down is None else
