@@ -374,7 +374,9 @@ def write_paper_report(out: Path) -> list[Path]:
         "gymnasium-robotics's ant steps 0.05 s where D4RL's steps 0.1 s, so the 700 steps of the paper's "
         "AntMaze-UMaze episode are half of D4RL's 70 s here; from the start cell the scripted expert itself needs "
         "more than 700 steps to reach the goal (the walks above). These rows give the episode D4RL's simulated time, "
-        "with the exploration variant's agent. The two ants differ in force too: gymnasium's motors have gear 150 "
+        "with the exploration variant's agent. AntMaze-Medium's 1,000 steps are likewise half of D4RL's 100 s, and "
+        "the expert reaches its goal in none of its walk's episodes; no Medium row runs the longer episode yet. "
+        "The two ants differ in force too: gymnasium's motors have gear 150 "
         "for actions in [−1, 1], D4RL's torques reach 30, and no variant here runs D4RL's ant (the scripted "
         "expert's gains are tuned for gymnasium's).",
         "",
