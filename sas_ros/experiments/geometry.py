@@ -7,12 +7,15 @@ gives the same coverage and the same heatmap at a few kilobytes.
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from sas_ros.experiments.grid import TaskSpec
+from sas_ros.files import atomic_write
 from sas_ros.sim.mazes import MazeTask, make_env
 
 BINS_PER_CELL = 8
@@ -48,6 +51,17 @@ class Visits:
     @property
     def steps(self) -> int:
         return int(self.weight.sum())
+
+    def save(self, path: Path) -> Path:
+        """Write ``path`` (npz: float32 positions, whole-number weights) atomically; returns it."""
+        buffer = io.BytesIO()
+        np.savez_compressed(buffer, xy=self.xy.astype(np.float32), weight=self.weight.astype(np.int64))
+        return atomic_write(path, buffer.getvalue())
+
+    @classmethod
+    def load(cls, path: Path) -> Visits:
+        with np.load(path) as data:
+            return cls(data["xy"].astype(np.float64), data["weight"].astype(np.float64))
 
 
 class MazeGeometry:

@@ -359,9 +359,7 @@ def archive_run(out: Path, run: RunSpec) -> Path:
 
 
 def _save_visits(folder: Path, run: RunSpec, xy: np.ndarray) -> None:
-    binned = MazeGeometry(run.task).binned(Visits.of(xy))
-    with (folder / VISITS).open("wb") as f:
-        np.savez_compressed(f, xy=binned.xy.astype(np.float32), weight=binned.weight.astype(np.int64))
+    MazeGeometry(run.task).binned(Visits.of(xy)).save(folder / VISITS)
 
 
 def archive_snapshot(out: Path, run: RunSpec) -> Path:
@@ -441,10 +439,7 @@ def load_visits(out: Path, run: RunSpec) -> Visits | None:
     if positions is not None:
         return Visits.of(positions)
     binned = archive_dir(out) / run.run_id / VISITS
-    if binned.exists():
-        with np.load(binned) as data:
-            return Visits(data["xy"].astype(np.float64), data["weight"].astype(np.float64))
-    return None
+    return Visits.load(binned) if binned.exists() else None
 
 
 def _worker(run: RunSpec, out: str) -> tuple[str, float, str | None]:

@@ -12,7 +12,6 @@ A walk keeps one result file and its visits binned (:meth:`MazeGeometry.binned`)
 
 from __future__ import annotations
 
-import io
 import json
 import time
 from dataclasses import asdict, dataclass
@@ -149,9 +148,7 @@ def save_walk(folder: Path, walk: Walk, visits: Visits) -> Path:
     """``<name>.npz`` (the binned visits), then ``<name>.json`` (the walk) last: a walk with its json is whole."""
     folder.mkdir(parents=True, exist_ok=True)
     name = f"{walk.task}__{walk.actions.replace(' ', '-').replace('(', '').replace(')', '')}"
-    buffer = io.BytesIO()
-    np.savez_compressed(buffer, xy=visits.xy.astype(np.float32), weight=visits.weight.astype(np.int64))
-    atomic_write(folder / f"{name}.npz", buffer.getvalue())
+    visits.save(folder / f"{name}.npz")
     return atomic_write(folder / f"{name}.json", json.dumps(asdict(walk), indent=1) + "\n")
 
 
@@ -159,9 +156,7 @@ def load_walks(folder: Path) -> list[tuple[Walk, Visits]]:
     """Every whole walk in ``folder``, by task and actions."""
     out = []
     for path in sorted(folder.glob("*.json")) if folder.exists() else []:
-        walk = Walk(**json.loads(path.read_text()))
-        with np.load(path.with_suffix(".npz")) as data:
-            out.append((walk, Visits(data["xy"].astype(np.float64), data["weight"].astype(np.float64))))
+        out.append((Walk(**json.loads(path.read_text())), Visits.load(path.with_suffix(".npz"))))
     return out
 
 
