@@ -28,3 +28,17 @@ AntMaze_Large-v5:
   start_cell: [7, 1]
   goal_cell: [1, 10]
   max_episode_steps: 1000
+# The same mazes with D4RL's ant (sas_ros.sim.mazes.D4RL_ANT: steps of 0.1 s, torques up to 30 N·m),
+# the same cells and D4RL's step limits: 70 s for UMaze, 100 s for Medium and Large.
+AntMaze_UMaze_D4RL-v5:
+  start_cell: [3, 1]
+  goal_cell: [1, 1]
+  max_episode_steps: 700
+AntMaze_Medium_D4RL-v5:
+  start_cell: [6, 1]
+  goal_cell: [1, 6]
+  max_episode_steps: 1000
+AntMaze_Large_D4RL-v5:
+  start_cell: [7, 1]
+  goal_cell: [1, 10]
+  max_episode_steps: 1000

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any, Protocol
 
 import numpy as np
@@ -184,7 +184,8 @@ class PointMazeExpert:
 
 @dataclass(frozen=True)
 class AntExpertConfig:
-    """The AntMaze gait, its joint PD loop and the steering rule (defaults tuned on Ant-v5, see the module doc)."""
+    """The AntMaze gait, its joint PD loop and the steering rule (defaults tuned on Ant-v5, see the module doc;
+    D4RL's ant: :data:`ANT_GAITS`)."""
 
     frequency_hz: float = 2.0
     """Gait cycle frequency."""
@@ -213,6 +214,24 @@ class AntExpertConfig:
         if self.frequency_hz <= 0 or self.kp <= 0 or self.kd < 0 or self.noise < 0 or self.switch_radius <= 0:
             msg = f"AntExpertConfig: frequency, kp, switch_radius must be > 0 and kd, noise >= 0, got {asdict(self)}"
             raise ConfigError(msg)
+
+
+ANT_GAITS: dict[float, AntExpertConfig] = {
+    150.0: AntExpertConfig(),
+    30.0: AntExpertConfig(frequency_hz=1.25, hip_amplitude=0.45, kp=40.0, kd=3.0),
+}
+"""The gait of each ant, by its motors' gear: gymnasium's Ant-v5 (150) and D4RL's (30, steps of 0.1 s;
+tuned there on UMaze from the start cell: the goal in 333-792 steps, no flips). The weaker motors need
+gains in proportion and a longer, slower stride than gymnasium's 2 Hz (at 1.5 Hz it flipped)."""
+
+
+def ant_gait(gear: float) -> AntExpertConfig:
+    """The :data:`ANT_GAITS` entry of an ant whose motors have ``gear``."""
+    for known, config in ANT_GAITS.items():
+        if math.isclose(gear, known):
+            return config
+    msg = f"no scripted ant gait for motors of gear {gear:g} (known: {', '.join(f'{g:g}' for g in ANT_GAITS)})"
+    raise ConfigError(msg)
 
 
 class AntMazeExpert:
@@ -261,10 +280,12 @@ class AntMazeExpert:
 
     @classmethod
     def for_env(cls, env: Any, config: AntExpertConfig | None = None, *, rng: np.random.Generator) -> AntMazeExpert:  # noqa: ANN401
-        """Build for a gymnasium AntMaze env, reading the actuator→joint map from its MuJoCo model."""
+        """Build for a gymnasium AntMaze env, reading the actuator→joint map and the motors' gear (the
+        default gait: :func:`ant_gait`) from its MuJoCo model."""
         unwrapped = env.unwrapped
         model = unwrapped.ant_env.model
         joints = np.asarray([int(model.jnt_qposadr[j]) - 7 for j in model.actuator_trnid[:, 0]], dtype=np.int64)
+        config = config or ant_gait(float(model.actuator_gear[0, 0]))
         return cls(unwrapped.maze, joints, float(unwrapped.ant_env.dt), config, rng=rng)
 
     def params(self) -> dict[str, Any]:
@@ -323,7 +344,8 @@ def make_expert(env: Any, *, noise: float = 0.0, rng: np.random.Generator) -> Po
     """The expert for a gymnasium PointMaze_* or AntMaze_* env, with default gains."""
     unwrapped = env.unwrapped
     if hasattr(unwrapped, "ant_env"):
-        return AntMazeExpert.for_env(env, AntExpertConfig(noise=noise), rng=rng)
+        gait = ant_gait(float(unwrapped.ant_env.model.actuator_gear[0, 0]))
+        return AntMazeExpert.for_env(env, replace(gait, noise=noise), rng=rng)
     if hasattr(unwrapped, "point_env"):
         return PointMazeExpert(unwrapped.maze, PointExpertConfig(noise=noise), rng=rng)
     msg = f"no scripted expert for {type(unwrapped).__name__}: use a PointMaze_* or AntMaze_* env"

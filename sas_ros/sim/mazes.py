@@ -8,12 +8,21 @@ x, y (qpos[0:2]) and the goal: D4RL's 29 antmaze values (reordered) plus the goa
 Start and goal cells are fixed per task, as in the paper's sparse tasks (bottom-left
 to top-right), unless a reset overrides them; each maze's defaults are in
 config/maze_tasks.yaml.
+
+``AntMaze_{UMaze,Medium,Large}_D4RL-v5`` are the same mazes with D4RL's ant
+(d4rl/locomotion/assets/ant.xml) in place of gymnasium's: torques of at most 30 N·m
+(gear 30, gymnasium's 150), a physics step of 0.02 s (gymnasium's 0.01) and so env
+steps of 0.1 s (gymnasium's 0.05; frame skip 5 in both), and D4RL's contact softness.
+D4RL's AntMaze time limits (700, 1000 steps) are then D4RL's 70 and 100 s.
 """
 
 from __future__ import annotations
 
 import functools
+import hashlib
 import sys
+import tempfile
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,6 +34,7 @@ import yaml
 
 from sas_ros.config import reject_unknown_keys
 from sas_ros.errors import ConfigError
+from sas_ros.files import atomic_write
 from sas_ros.interfaces import TaskState
 
 FloatArray = npt.NDArray[np.float64]
@@ -104,8 +114,44 @@ def maze_defaults(env_id: str) -> tuple[Cell, Cell, int]:
     raise ConfigError(msg)
 
 
+D4RL_ANT = {"timestep": "0.02", "gear": "30", "solref": ".02 1", "solimp": ".8 .8 .01"}
+"""What D4RL's ant.xml sets differently from gymnasium's Ant-v5 model (same bodies, joints and masses):
+the physics step, the motors' torque per unit action (D4RL's ctrlrange ±30 behind its [-1, 1]
+action normalisation) and the contact softness of every geom."""
+D4RL_ANT_MAZES = {"UMaze": ("U_MAZE", 700), "Medium": ("MEDIUM_MAZE", 1000), "Large": ("LARGE_MAZE", 1000)}
+"""AntMaze_<maze>_D4RL-v5: gymnasium-robotics's maze map and D4RL's step limit (the same as gymnasium's)."""
+
+
+def d4rl_ant_xml() -> Path:
+    """gymnasium's Ant-v5 model with :data:`D4RL_ANT`'s values, written once per content under the temp folder."""
+    from gymnasium.envs.mujoco import ant_v5  # noqa: PLC0415
+
+    source = Path(ant_v5.__file__).parent / "assets" / "ant.xml"
+    root = ET.fromstring(source.read_text(encoding="utf-8"))
+    option, geom = root.find("option"), root.find("default/geom")
+    if option is None or geom is None or not root.findall("actuator/motor"):
+        msg = f"{source}: not the Ant model sas_ros patches (no option, default geom or motors)"
+        raise ConfigError(msg)
+    option.set("timestep", D4RL_ANT["timestep"])
+    geom.set("solref", D4RL_ANT["solref"])
+    geom.set("solimp", D4RL_ANT["solimp"])
+    for motor in root.findall("actuator/motor"):
+        motor.set("gear", D4RL_ANT["gear"])
+    text = ET.tostring(root, encoding="unicode")
+    path = Path(tempfile.gettempdir()) / f"sas_ros_ant_d4rl_{hashlib.sha256(text.encode()).hexdigest()[:12]}.xml"
+    if not path.is_file():
+        atomic_write(path, text)
+    return path
+
+
+def _d4rl_ant_maze(**kwargs: Any) -> gym.Env[Any, Any]:  # noqa: ANN401
+    from gymnasium_robotics.envs.maze.ant_maze_v5 import AntMazeEnv  # noqa: PLC0415
+
+    return AntMazeEnv(xml_file=str(d4rl_ant_xml()), **kwargs)
+
+
 def register_envs() -> None:
-    """Register the gymnasium-robotics environments (once per process)."""
+    """Register the gymnasium-robotics environments and the D4RL-ant mazes (once per process)."""
     global _registered  # noqa: PLW0603 - gymnasium's registry is process-global anyway
     if not _registered:
         try:  # an Adroit-hand notice printed on every import; sas_ros uses no Adroit env
@@ -117,6 +163,11 @@ def register_envs() -> None:
         import gymnasium_robotics  # noqa: PLC0415
 
         gym.register_envs(gymnasium_robotics)
+        from gymnasium_robotics.envs.maze import maps  # noqa: PLC0415
+
+        for maze, (layout, steps) in D4RL_ANT_MAZES.items():
+            gym.register(f"AntMaze_{maze}_D4RL-v5", entry_point=_d4rl_ant_maze, max_episode_steps=steps,
+                         kwargs={"maze_map": getattr(maps, layout), "reward_type": "sparse"})
         _registered = True
 
 

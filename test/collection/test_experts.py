@@ -6,10 +6,12 @@ import numpy as np
 import pytest
 
 from sas_ros.collection.experts import (
+    ANT_GAITS,
     AntExpertConfig,
     AntMazeExpert,
     PointExpertConfig,
     PointMazeExpert,
+    ant_gait,
     free_cells,
     make_expert,
     plan_waypoints,
@@ -108,3 +110,25 @@ def test_ant_expert_gait_targets_stay_in_joint_ranges() -> None:
             targets = expert.joint_targets(error)
             assert np.all(targets >= ranges[:, 0] - 1e-9) and np.all(targets <= ranges[:, 1] + 1e-9)
     env.close()
+
+
+def test_ant_gait_follows_the_motors_and_d4rls_ant_reaches_the_umaze_goal_in_d4rls_700_steps() -> None:
+    with pytest.raises(ConfigError, match="no scripted ant gait for motors of gear 75"):
+        ant_gait(75.0)
+    task = MazeTask(env_id="AntMaze_UMaze_D4RL-v5")
+    env = make_env(task)
+    expert = make_expert(env, rng=np.random.default_rng(0))
+    assert isinstance(expert, AntMazeExpert)
+    assert expert.config == ANT_GAITS[30.0] != ANT_GAITS[150.0]
+    assert task.max_episode_steps == 700  # D4RL's 70 s
+    reached = []
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed, options=reset_options(task))
+        expert.reset(obs)
+        for _ in range(task.max_episode_steps):
+            obs, _, terminated, truncated, info = env.step(expert.act(obs))
+            if terminated or truncated:
+                break
+        reached.append(bool(info["success"]))
+    env.close()
+    assert sum(reached) >= 2  # 9 of 12 episodes from the start cell

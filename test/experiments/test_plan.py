@@ -54,7 +54,8 @@ def test_the_paper_grid_has_the_issue_rows_with_distinct_ids() -> None:
 def test_the_release_returns_rows_are_labelled_variants_beside_the_defaults() -> None:
     grid = build_grid("paper")
     release = [r for r in grid if r.agent.authors_release_returns]
-    assert {r.group for r in release} == {"agent-size", "robust", "returns", "exploration", "time-limit"}
+    assert {r.group for r in release} == {"agent-size", "robust", "returns", "exploration", "time-limit",
+                                          "d4rl-ant"}
     assert all(r.run_id.endswith(f"-release__s{r.seed}") and "release" in r.variant for r in release)
     # the paper rows keep Σ γ^t r_t and γ^L, and their ids (their checkpoints are keyed by them)
     paper = _run("paper", "sas-dist")
@@ -75,6 +76,13 @@ def test_the_release_returns_rows_are_labelled_variants_beside_the_defaults() ->
     assert all(r.agent == explores[0].agent and r.task == replace(umaze[0].task, name=r.task.name,
                                                                   max_episode_steps=1400)
                and r.vocab in {e.vocab for e in explores} for r in longer)
+    # the D4RL-ant variant: the exploration agent on the same maze, cells and 700 steps with D4RL's ant, and
+    # vocabularies of its own demonstrations
+    d4rl = [r for r in release if r.group == "d4rl-ant"]
+    assert {(r.method, r.seed) for r in d4rl} == {(r.method, r.seed) for r in explores}
+    assert all(r.agent == explores[0].agent and r.task == replace(umaze[0].task, name=r.task.name,
+                                                                  env_id="AntMaze_UMaze_D4RL-v5")
+               and r.vocab is not None and r.vocab.source_task == r.task.name for r in d4rl)
 
 
 def test_estimates_follow_the_rates(tmp_path: Path) -> None:

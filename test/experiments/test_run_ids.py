@@ -35,7 +35,7 @@ PINNED = {
 }
 # sha256 of each grid's run ids in order, one per line: every id of every grid, not only the ones above
 DIGESTS = {
-    "paper": "69d3a9fc906026f94d3e9e031d9fbc4f8744d14700324b55852141024bdc8649",
+    "paper": "3868878db61af0f8eabee8d6505857dcf40ed43ea4628d51b00f4e663f85804c",
     "reduced": "a1771c069b245b496a50b87bf55c195106999af1eb9c58dc07076c9de0ef1df2",
     "quick": "e56f61f77576ca90e1a437a166c28442639dc5986a450e0eeeebb6be48f5f016",
     "full": "9183b6e7428c297cdd22f6c2ed5788f88911132e027142cae0f1b0a4880c3300",

@@ -13,6 +13,8 @@ from sas_ros.experiments.grid import TASKS
 from sas_ros.sim.mazes import (
     MAZE_DEFAULT,
     MazeTask,
+    control_dt,
+    d4rl_ant_xml,
     flatten_observation,
     make_env,
     maze_defaults,
@@ -24,7 +26,8 @@ from sas_ros.sim.mazes import (
 
 REPO = Path(__file__).resolve().parents[2]
 MAZES = ("PointMaze_UMaze-v3", "PointMaze_Medium-v3", "PointMaze_Large-v3",
-         "AntMaze_UMaze-v5", "AntMaze_Medium-v5", "AntMaze_Large-v5")
+         "AntMaze_UMaze-v5", "AntMaze_Medium-v5", "AntMaze_Large-v5",
+         "AntMaze_UMaze_D4RL-v5", "AntMaze_Medium_D4RL-v5", "AntMaze_Large_D4RL-v5")
 
 
 def test_every_maze_has_its_task_in_the_one_config_file() -> None:
@@ -59,7 +62,7 @@ def test_given_cells_and_steps_win_and_none_lets_the_env_draw() -> None:
 @pytest.mark.parametrize(("env_id", "match"), [
     ("AntMaze_Huge-v5", r"env_id 'AntMaze_Huge-v5': Environment `AntMaze_Huge` doesn't exist\. Did you mean: `AntMaze_Large`"),
     ("PointMaze_Open-v3", r"env_id 'PointMaze_Open-v3' has no default start/goal cells .*maze_tasks\.yaml \(it has "
-                          r"PointMaze_UMaze-v3, .*AntMaze_Large-v5\): give the cells and max_episode_steps"),
+                          r"PointMaze_UMaze-v3, .*AntMaze_Large_D4RL-v5\): give the cells and max_episode_steps"),
 ])
 def test_a_maze_without_defaults_is_a_config_error_naming_it(env_id: str, match: str) -> None:
     with pytest.raises(ConfigError, match=match):
@@ -92,3 +95,24 @@ def test_antmaze_observation_is_d4rls_29_and_the_goal_by_default() -> None:
         assert flatten_observation(obs).shape == (109,)  # the option: + 78 contact forces
     finally:
         forces.close()
+
+
+def test_d4rl_ant_mazes_are_gymnasiums_with_d4rls_ant() -> None:
+    """The same maze and bodies; D4RL's physics step, motor gear and contact softness (its ant.xml)."""
+    ours, theirs = (make_env(MazeTask(env_id=f"AntMaze_UMaze{suffix}-v5")) for suffix in ("_D4RL", ""))
+    try:
+        model, reference = ours.unwrapped.ant_env.model, theirs.unwrapped.ant_env.model
+        assert ours.unwrapped.maze.maze_map == theirs.unwrapped.maze.maze_map
+        np.testing.assert_array_equal(model.body_mass, reference.body_mass)
+        assert (model.opt.timestep, reference.opt.timestep) == (0.02, 0.01)
+        assert (control_dt(ours), control_dt(theirs)) == (pytest.approx(0.1), pytest.approx(0.05))
+        np.testing.assert_array_equal(model.actuator_gear[:, 0], np.full(8, 30.0))
+        np.testing.assert_array_equal(reference.actuator_gear[:, 0], np.full(8, 150.0))
+        torso = model.geom("torso_geom").id
+        np.testing.assert_allclose(model.geom_solimp[torso][:3], [0.8, 0.8, 0.01])
+        np.testing.assert_allclose(model.geom_solref[torso], [0.02, 1.0])
+        assert ours.observation_space["observation"].shape == (27,)
+    finally:
+        ours.close()
+        theirs.close()
+    assert d4rl_ant_xml() == d4rl_ant_xml()  # written once per content
