@@ -4,7 +4,8 @@ A *walk* steps a grid task (its start cell, goal and episode length) with a unif
 every decision: a skill of one of the grid's vocabularies, one of its k-means primitives (SAC-discrete's
 action space), or a uniform action of the env's box (SAC's warm-up). Before a sparse reward is first
 found, soft Q-learning has nothing but this walk to learn from, so a walk that never leaves the start arm
-within an episode says the action space, not the learner, bounds what training can find.
+within an episode says the action space, not the learner, bounds what training can find. For scale, the
+scripted expert and each finished run's trained policy walk the same task too.
 
 A walk keeps one result file and its visits binned (:meth:`MazeGeometry.binned`) under
 ``<out>/archive/walks/``, for git and for the report.
@@ -12,10 +13,12 @@ A walk keeps one result file and its visits binned (:meth:`MazeGeometry.binned`)
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -34,6 +37,8 @@ PRIMITIVES = "primitives"
 """The walk of SAC-discrete's action space: the k-means primitives of a vocabulary, one per decision."""
 EXPERT = "scripted expert (closed loop, no noise)"
 """Not random: the demonstrations' expert from the task's start cell, as a bound on what the task asks for."""
+POLICY = "final policy, deterministic"
+"""Not random either: a finished run's trained policy, from the task's start cell, as it is evaluated."""
 EXPERT_EPISODES = 20
 """The expert's walk is this many episodes long (at most): it varies little from one to the next."""
 
@@ -44,7 +49,8 @@ class Walk:
 
     task: str
     actions: str
-    """A vocabulary's name, ``primitives (<vocabulary>)``, :data:`UNIFORM` or :data:`EXPERT`."""
+    """A vocabulary's name, ``primitives (<vocabulary>)``, :data:`UNIFORM`, :data:`EXPERT` or a run's policy
+    (:func:`policy_walk_name`)."""
     seed: int
     env_steps: int
     decisions: int
@@ -73,14 +79,15 @@ class Walk:
 
 
 def random_walk(task: TaskSpec, skills: list[np.ndarray] | None, actions: str, *, steps: int, seed: int = 0,
-                progress: bool = True) -> tuple[Walk, Visits]:
+                progress: bool = True, policy: Callable[[np.ndarray], int] | None = None) -> tuple[Walk, Visits]:
     """Step ``task`` for ``steps`` env steps, each decision a uniform choice among ``skills`` (each an
     (L, action_dim) array run open loop), or with ``skills`` None a uniform action of the box per step;
-    with ``actions`` :data:`EXPERT`, the scripted expert acts instead."""
+    with ``actions`` :data:`EXPERT`, the scripted expert acts instead; with ``policy`` (the flat
+    observation to a skill's index), a trained policy chooses among ``skills``."""
     from tqdm import tqdm  # noqa: PLC0415
 
     from sas_ros.collection.experts import make_expert  # noqa: PLC0415
-    from sas_ros.sim.mazes import make_env, reset_options  # noqa: PLC0415
+    from sas_ros.sim.mazes import flatten_observation, make_env, reset_options  # noqa: PLC0415
 
     maze = maze_task(task)
     env = make_env(maze)
@@ -103,6 +110,8 @@ def random_walk(task: TaskSpec, skills: list[np.ndarray] | None, actions: str, *
     while done < steps:
         if expert is not None:
             plan = expert.act(obs)[None]
+        elif policy is not None and skills:
+            plan = skills[policy(flatten_observation(obs))]
         else:
             plan = skills[int(rng.integers(len(skills)))] if skills else rng.uniform(low, high)[None]
         decisions += 1
@@ -201,4 +210,38 @@ def walk_grid(runs: list[Any], out: Path, *, steps: int, seed: int = 0) -> list[
                   f"{walk.goal_hits}" + ("" if walk.upside_down is None else f", upside down {walk.upside_down:.0%}"),
                   flush=True)
             walks.append(walk)
+        walks += policy_walks([r for r in runs if r.task.name == name], out, kept, seed=seed)
+    return walks
+
+
+def policy_walk_name(run: Any) -> str:  # noqa: ANN401 - a RunSpec
+    return f"{POLICY} ({run.group} {run.method} s{run.seed})"
+
+
+def policy_walks(runs: list[Any], out: Path, kept: dict[tuple[str, str, int, int], Walk], *,
+                 seed: int = 0) -> list[Walk]:
+    """The deterministic final policy of each finished SaS run of ``runs`` whose weights are still under
+    runs/, from the start cell for :data:`EXPERT_EPISODES` episodes: where training's result goes."""
+    from sas_ros.experiments.runner import runs_dir  # noqa: PLC0415
+    from sas_ros.rl.sac_discrete import SkillPolicy  # noqa: PLC0415
+    from sas_ros.rl.skill_env import skill_actions  # noqa: PLC0415
+    from sas_ros.skills import Vocabulary  # noqa: PLC0415
+
+    walks = []
+    for run in runs:
+        folder = runs_dir(out) / run.run_id
+        weights = folder / "checkpoint.policy.npz"
+        if not (run.method.startswith("sas-") and (folder / "result.json").exists() and weights.exists()):
+            continue
+        name, n = policy_walk_name(run), EXPERT_EPISODES * run.task.max_episode_steps
+        walk = kept.get((run.task.name, name, seed, n))
+        if walk is None:
+            policy = SkillPolicy.from_file(weights)
+            walk, visits = random_walk(run.task, skill_actions(Vocabulary.load(vocab_path(out, run.vocab))), name,
+                                       steps=n, seed=seed, policy=functools.partial(policy.act, deterministic=True))
+            save_walk(walks_dir(out), walk, visits)
+        print(f"{run.task.name}: {name}: coverage {walk.coverage:.2f}, reach {walk.reach_median_m:.1f} m, goal hits "  # noqa: T201
+              f"{walk.goal_hits}" + ("" if walk.upside_down is None else f", upside down {walk.upside_down:.0%}"),
+              flush=True)
+        walks.append(walk)
     return walks

@@ -48,9 +48,9 @@ def test_walk_grid_reads_a_kept_walk_back_instead_of_walking_again(tmp_path: Pat
     save_walk(tmp_path, walk, visits)
     save_walk(tmp_path, expert, expert_visits)
 
-    class Run:  # walk_grid reads a run's task and vocabulary only
+    class Run:  # walk_grid reads a run's task, vocabulary, method and id only
         def __init__(self) -> None:
-            self.task, self.vocab = task, None
+            self.task, self.vocab, self.method, self.run_id = task, None, "sac", "a-baseline"
 
     def refuse(*args: object, **kwargs: object) -> None:
         raise AssertionError("walked again")
@@ -78,3 +78,36 @@ def test_the_paper_report_tables_and_draws_the_kept_walks(tmp_path: Path, monkey
     rows = [line for line in table.splitlines() if line.startswith(f"| {task.name} |")]
     assert [row.split(" | ")[1] for row in rows] == [EXPERT, UNIFORM]
     assert figure.name == f"paper_walks_{task.name}.png" and figure.stat().st_size > 0
+
+
+def test_a_finished_runs_policy_walks_from_the_start_and_a_run_without_weights_is_skipped(tmp_path: Path) -> None:
+    from sas_ros.config import SacConfig
+    from sas_ros.data.demos import Demonstrations, Episode
+    from sas_ros.experiments.grid import build_grid
+    from sas_ros.experiments.runner import runs_dir, vocab_path
+    from sas_ros.rl.sac_discrete import SacDiscrete, policy_weights_path
+    from sas_ros.skills import VocabConfig, build_vocabulary
+
+    grid = [replace(r, task=replace(r.task, max_episode_steps=30)) for r in build_grid("paper")
+            if r.group == "robust" and r.task.name == "pointmaze-large-diverse"][:2]
+    finished, unfinished = grid
+    rng = np.random.default_rng(0)
+    pushes = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    episodes = [Episode(actions=np.repeat(pushes[rng.integers(4, size=20)], 5, axis=0),
+                        observations=rng.normal(size=(100, 4))) for _ in range(4)]
+    vocab = build_vocabulary(Demonstrations(tuple(episodes)), VocabConfig(k=4, n_min=6, n_max=8))
+    vocab.save(vocab_path(tmp_path, finished.vocab))
+    agent = SacDiscrete(8, len(vocab.skills), SacConfig(hidden=(16,)), seed=0)
+    for run in grid:
+        (runs_dir(tmp_path) / run.run_id).mkdir(parents=True)
+    folder = runs_dir(tmp_path) / finished.run_id
+    (folder / "result.json").write_text("{}")
+    policy_weights_path(folder / "checkpoint.pt").write_bytes(agent.policy_weights())
+    [walk] = walks.policy_walks(grid, tmp_path, {})
+    assert walk.actions == walks.policy_walk_name(finished) == f"{walks.POLICY} (robust sas-dist s0)"
+    assert walk.episodes == walks.EXPERT_EPISODES and walk.env_steps == walks.EXPERT_EPISODES * 30
+    assert walk.decisions < walk.env_steps  # skills of several steps, one decision each
+    assert unfinished.run_id not in walk.actions
+    # kept: read back, not walked again
+    assert walks.policy_walks(grid, tmp_path, {(walk.task, walk.actions, 0, walk.env_steps): walk}) == [walk]
+    assert [w.actions for w, _ in load_walks(walks.walks_dir(tmp_path))] == [walk.actions]
