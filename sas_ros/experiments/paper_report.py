@@ -345,7 +345,9 @@ def write_paper_report(out: Path) -> list[Path]:
         "episode; on AntMaze-UMaze the goal is 8 m from the start as the crow flies and 24 m along the corridor, whose far "
         "corner is 11.3 m from the start: a walk that reaches the goal passes a reach of 11.3 m. "
         "An ant that turns upside down almost never rights itself, and its episode runs on to the limit. "
-        "The scripted expert's row is no walk but the demonstrator itself from the same start, for scale.",
+        "The scripted expert's row is no walk but the demonstrator itself from the same start, for scale; a "
+        "`final policy` row is a finished run's trained policy, deterministic as it is evaluated, for 20 episodes: "
+        "where training took it.",
         "",
         walks_table,
         *(f"![{p.stem}](figures/{p.name})" for p in walk_figures),
