@@ -225,6 +225,11 @@ tuned there on UMaze from the start cell: the goal in 333-792 steps, no flips). 
 gains in proportion and a longer, slower stride than gymnasium's 2 Hz (at 1.5 Hz it flipped)."""
 
 
+def motor_gear(env: Any) -> float:  # noqa: ANN401 - a gymnasium AntMaze env
+    """The gear of the ant's motors (all alike) in ``env``'s MuJoCo model."""
+    return float(env.unwrapped.ant_env.model.actuator_gear[0, 0])
+
+
 def ant_gait(gear: float) -> AntExpertConfig:
     """The :data:`ANT_GAITS` entry of an ant whose motors have ``gear``."""
     for known, config in ANT_GAITS.items():
@@ -285,7 +290,7 @@ class AntMazeExpert:
         unwrapped = env.unwrapped
         model = unwrapped.ant_env.model
         joints = np.asarray([int(model.jnt_qposadr[j]) - 7 for j in model.actuator_trnid[:, 0]], dtype=np.int64)
-        config = config or ant_gait(float(model.actuator_gear[0, 0]))
+        config = config or ant_gait(motor_gear(env))
         return cls(unwrapped.maze, joints, float(unwrapped.ant_env.dt), config, rng=rng)
 
     def params(self) -> dict[str, Any]:
@@ -344,8 +349,7 @@ def make_expert(env: Any, *, noise: float = 0.0, rng: np.random.Generator) -> Po
     """The expert for a gymnasium PointMaze_* or AntMaze_* env, with default gains."""
     unwrapped = env.unwrapped
     if hasattr(unwrapped, "ant_env"):
-        gait = ant_gait(float(unwrapped.ant_env.model.actuator_gear[0, 0]))
-        return AntMazeExpert.for_env(env, replace(gait, noise=noise), rng=rng)
+        return AntMazeExpert.for_env(env, replace(ant_gait(motor_gear(env)), noise=noise), rng=rng)
     if hasattr(unwrapped, "point_env"):
         return PointMazeExpert(unwrapped.maze, PointExpertConfig(noise=noise), rng=rng)
     msg = f"no scripted expert for {type(unwrapped).__name__}: use a PointMaze_* or AntMaze_* env"

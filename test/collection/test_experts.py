@@ -119,7 +119,7 @@ def test_ant_gait_follows_the_motors_and_d4rls_ant_reaches_the_umaze_goal_in_d4r
     env = make_env(task)
     expert = make_expert(env, rng=np.random.default_rng(0))
     assert isinstance(expert, AntMazeExpert)
-    assert expert.config == ANT_GAITS[30.0] != ANT_GAITS[150.0]
+    assert expert.config == ANT_GAITS[30.0] != ANT_GAITS[150.0] == AntExpertConfig()  # gymnasium's unchanged
     assert task.max_episode_steps == 700  # D4RL's 70 s
     reached = []
     for seed in range(3):
