@@ -300,13 +300,16 @@ LONG_EPISODES = f"episodes of {LONG_EPISODE_STEPS:,} steps (D4RL's 70 s)"
 start cell the scripted expert itself needs more than the task's 700 steps to reach the goal (results/paper.md,
 the walks), so no policy built from its demonstrations can be expected to within 700."""
 PAPER_TASKS["antmaze-umaze-d4rl"] = replace(PAPER_TASKS["antmaze-umaze-diverse"], name="antmaze-umaze-d4rl",
-                                            env_id="AntMaze_UMaze_D4RL-v5")  # the d4rl-ant rows' task
+                                            env_id="AntMaze_UMaze_D4RL-v5")  # the d4rl-ant rows' tasks
+PAPER_TASKS["antmaze-medium-d4rl"] = replace(PAPER_TASKS["antmaze-medium-diverse"], name="antmaze-medium-d4rl",
+                                             env_id="AntMaze_Medium_D4RL-v5")
 D4RL_ANT = "D4RL's ant (steps of 0.1 s, torques up to 30 N·m)"
 """The labelled variant for the ant itself (a deviation from gymnasium-robotics's task towards D4RL's): in
 gymnasium's ant (gear 150, steps of 0.05 s) random actions turn the ant over in most steps and the expert
 needs more than 700 steps from the start cell; in D4RL's (sas_ros.sim.mazes.D4RL_ANT) random actions do not
-turn it over and the expert reaches the goal within 700 (results/paper.md, the walks). Its own 1M
-demonstrations and vocabularies; the exploration variant's agent, as its control row on gymnasium's ant."""
+turn it over and the expert reaches the goal within 700 (results/paper.md, the walks), and Medium's within
+1,000 in 5 of 12 episodes, where gymnasium's reaches it in none. Its own 1M demonstrations and vocabularies
+per maze; the exploration variant's agent, as its control row on gymnasium's ant."""
 PAPER_SEEDS = {"umaze": 5, "medium": 3, "baselines": 3, "tuned": 3, "agent-size": 3, "robust": 3, "returns": 3,
                "exploration": 3, "time-limit": 3, "d4rl-ant": 3}
 EXPLORATION = f"{RELEASE_RETURNS}, target entropy 0.2·log|V|"
@@ -323,9 +326,9 @@ updates/s with 4 x 256) 2 CPU-hours fit less than 200k for both, so both get 200
 
 
 def _paper_runs() -> list[RunSpec]:
-    umaze, medium, large, long_umaze, d4rl_umaze = (PAPER_TASKS[k] for k in (
+    umaze, medium, large, long_umaze, d4rl_umaze, d4rl_medium = (PAPER_TASKS[k] for k in (
         "antmaze-umaze-diverse", "antmaze-medium-diverse", "pointmaze-large-diverse", "antmaze-umaze-diverse-1400",
-        "antmaze-umaze-d4rl"))
+        "antmaze-umaze-d4rl", "antmaze-medium-d4rl"))
     seeds = {k: range(n) for k, n in PAPER_SEEDS.items()}
     record = min(1.0, 1_000_000 / umaze.budget)  # visitation over the first 1M steps
     runs: list[RunSpec] = []
@@ -340,16 +343,16 @@ def _paper_runs() -> list[RunSpec]:
     for agent, label in ((FAST_AGENT, "2x256"), (replace(FAST_AGENT, hidden=PAPER_AGENT.hidden), "4x256")):
         runs.append(RunSpec("returns", large, "sas-freq", 0, large_freq, f"{label}, Σ γ^t r_t and γ^L", agent,
                             rank=6))
+    release = replace(PAPER_AGENT, authors_release_returns=True)
+    explores = replace(release, target_entropy_scale=TUNED_AGENT.target_entropy_scale,
+                       initial_alpha=TUNED_AGENT.initial_alpha)
     for method in ("sas-dist", "sas-freq"):
         runs += [RunSpec("paper", umaze, method, s, VocabSpec(umaze.name, method=method.removeprefix("sas-"),
                                                                 n_max=AUTO_N_MAX), "paper settings", PAPER_AGENT,
                          rank=1, record_fraction=record) for s in seeds["umaze"]]
-        release = replace(PAPER_AGENT, authors_release_returns=True)
         runs += [RunSpec("returns", umaze, method, s, VocabSpec(umaze.name, method=method.removeprefix("sas-"),
                                                                   n_max=AUTO_N_MAX), RELEASE_RETURNS, release,
                          rank=1, record_fraction=record) for s in seeds["returns"]]
-        explores = replace(release, target_entropy_scale=TUNED_AGENT.target_entropy_scale,
-                           initial_alpha=TUNED_AGENT.initial_alpha)
         runs += [RunSpec("exploration", umaze, method, s, VocabSpec(umaze.name, method=method.removeprefix("sas-"),
                                                                       n_max=AUTO_N_MAX), EXPLORATION, explores,
                          rank=1, record_fraction=record) for s in seeds["exploration"]]
@@ -363,6 +366,8 @@ def _paper_runs() -> list[RunSpec]:
                  for s in seeds["d4rl-ant"]]
     runs += [RunSpec("paper", medium, "sas-dist", s, VocabSpec(medium.name, n_max=AUTO_N_MAX), "paper settings",
                      PAPER_AGENT, rank=2, record_fraction=record) for s in seeds["medium"]]
+    runs += [RunSpec("d4rl-ant", d4rl_medium, "sas-dist", s, VocabSpec(d4rl_medium.name, n_max=AUTO_N_MAX),
+                     f"{D4RL_ANT}, {EXPLORATION}", explores, rank=2, record_fraction=record) for s in seeds["medium"]]
     primitives = VocabSpec(umaze.name, n_max=AUTO_N_MAX)  # its k-means centroids
     for method in ("sac-discrete", "sac"):
         source = primitives if method == "sac-discrete" else None

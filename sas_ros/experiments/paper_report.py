@@ -381,15 +381,16 @@ def write_paper_report(out: Path) -> list[Path]:
         "The two ants differ in force too: the next variant runs D4RL's.",
         "",
         rep.study("time-limit"),
-        "## The D4RL-ant variant (labelled: D4RL's ant in the same maze, 700 steps of 0.1 s)",
+        "## The D4RL-ant variant (labelled: D4RL's ant in the same mazes, steps of 0.1 s)",
         "",
         "The task `AntMaze_UMaze_D4RL-v5` is gymnasium-robotics's AntMaze-UMaze, its cells and its 700 steps, with "
         "the three settings in which D4RL's ant.xml differs from gymnasium's: a physics step of 0.02 s (so env steps "
         "of 0.1 s and D4RL's 70 s per episode), motors of gear 30 for actions in [−1, 1] (D4RL's ±30 behind its "
         "action normalisation; gymnasium's gear is 150) and D4RL's contact softness. With five times weaker motors "
         "random actions seldom turn the ant over (the walks above), and the scripted expert, with its gait for this "
-        "ant (1.25 Hz, gains in proportion), reaches the goal from the start cell within the 700 steps. The rows "
-        "have their own 1M demonstrations (`make_demos --env AntMaze_UMaze_D4RL-v5`) and vocabularies, and the "
+        "ant (1.25 Hz, gains in proportion), reaches the goal from the start cell within the 700 steps. "
+        "`AntMaze_Medium_D4RL-v5` is Medium's likewise, with SaS-dist as the paper's Medium rows. The rows have "
+        "their own 1M demonstrations per maze (`make_demos --env AntMaze_UMaze_D4RL-v5`) and vocabularies, and the "
         "exploration variant's agent: the exploration rows are their control on gymnasium's ant.",
         "",
         rep.study("d4rl-ant"),

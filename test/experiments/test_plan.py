@@ -76,13 +76,16 @@ def test_the_release_returns_rows_are_labelled_variants_beside_the_defaults() ->
     assert all(r.agent == explores[0].agent and r.task == replace(umaze[0].task, name=r.task.name,
                                                                   max_episode_steps=1400)
                and r.vocab in {e.vocab for e in explores} for r in longer)
-    # the D4RL-ant variant: the exploration agent on the same maze, cells and 700 steps with D4RL's ant, and
-    # vocabularies of its own demonstrations
+    # the D4RL-ant variant: the exploration agent on the same mazes, cells and step limits with D4RL's ant, and
+    # vocabularies of its own demonstrations; UMaze as the exploration rows, Medium as the paper's SaS-dist rows
     d4rl = [r for r in release if r.group == "d4rl-ant"]
-    assert {(r.method, r.seed) for r in d4rl} == {(r.method, r.seed) for r in explores}
-    assert all(r.agent == explores[0].agent and r.task == replace(umaze[0].task, name=r.task.name,
-                                                                  env_id="AntMaze_UMaze_D4RL-v5")
-               and r.vocab is not None and r.vocab.source_task == r.task.name for r in d4rl)
+    medium = [r for r in grid if r.group == "paper" and r.task.name == "antmaze-medium-diverse"]
+    assert {(r.task.env_id, r.method, r.seed) for r in d4rl} == (
+        {("AntMaze_UMaze_D4RL-v5", r.method, r.seed) for r in explores}
+        | {("AntMaze_Medium_D4RL-v5", r.method, r.seed) for r in medium})
+    assert all(r.agent == explores[0].agent and r.vocab is not None and r.vocab.source_task == r.task.name
+               and r.task == replace((umaze if "UMaze" in r.task.env_id else medium)[0].task, name=r.task.name,
+                                     env_id=r.task.env_id) for r in d4rl)
 
 
 def test_estimates_follow_the_rates(tmp_path: Path) -> None:

@@ -35,7 +35,7 @@ PINNED = {
 }
 # sha256 of each grid's run ids in order, one per line: every id of every grid, not only the ones above
 DIGESTS = {
-    "paper": "3868878db61af0f8eabee8d6505857dcf40ed43ea4628d51b00f4e663f85804c",
+    "paper": "69c5d65302f89bb867d9f423462f52df36e40cd8012ea9220c0f3d53c38264fc",
     "reduced": "a1771c069b245b496a50b87bf55c195106999af1eb9c58dc07076c9de0ef1df2",
     "quick": "e56f61f77576ca90e1a437a166c28442639dc5986a450e0eeeebb6be48f5f016",
     "full": "9183b6e7428c297cdd22f6c2ed5788f88911132e027142cae0f1b0a4880c3300",
