@@ -16,6 +16,12 @@ from sas_ros.experiments.results import LABELS, Report
 from sas_ros.experiments.runner import load_visits
 
 
+
+PAPER_POINTER = ("The paper-scale grid (AntMaze with ~1M demonstrations per maze, millions of env steps, equal-compute "
+                 "baselines, and the diagnosis of its zeros) has its own report: [paper.md](paper.md), written by "
+                 "`experiments report --grid paper`.")
+"""The line under this report's heading that points at the paper grid's."""
+
 def _img(path: Path, out: Path) -> str:
     rel = path.relative_to(out)
     return f"![{rel.stem}]({rel.as_posix()})"
@@ -145,7 +151,8 @@ def narrative(rep: Report, *, grid_name: str, tables: dict[str, str], setup: str
         f"finished runs) on {now}: **{n_done} of the {n_grid} runs of the "
         f"{'quick' if grid_name == 'quick' else 'full 5-seed'} grid have finished**; the command ran the "
         f"`{grid_name}` grid. Every number "
-        "below comes from those runs (`runs.csv` lists them one per row); nothing is typed in by hand.\n",
+        "below comes from those runs (`runs.csv` lists them one per row); nothing is typed in by hand.\n\n",
+        f"{PAPER_POINTER}\n",
         "## What was run\n\n",
         setup,
         f"\nFinished runs add up to {sum(r['train_wall_s'] for r in rep.results.values()) / 60:.0f} minutes of "
