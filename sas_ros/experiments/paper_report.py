@@ -377,7 +377,7 @@ def write_paper_report(out: Path) -> list[Path]:
         "AntMaze-UMaze episode are half of D4RL's 70 s here; from the start cell the scripted expert itself needs "
         "more than 700 steps to reach the goal (the walks above). These rows give the episode D4RL's simulated time, "
         "with the exploration variant's agent. AntMaze-Medium's 1,000 steps are likewise half of D4RL's 100 s, and "
-        "the expert reaches its goal in none of its walk's episodes; no Medium row runs the longer episode yet. "
+        "the expert reaches its goal in none of its walk's episodes; the D4RL-ant rows below run Medium in D4RL's 100 s. "
         "The two ants differ in force too: the next variant runs D4RL's.",
         "",
         rep.study("time-limit"),
