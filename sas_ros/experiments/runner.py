@@ -213,11 +213,13 @@ def dedupe_curve(rows: list[dict[str, float]]) -> list[dict[str, float]]:
 
 
 def read_curve(csv_path: Path) -> list[dict[str, float]]:
-    """A run's evaluations from its progress.csv (a running run's so far), one row per step."""
+    """A run's evaluations from its progress.csv (a running run's so far), one row per step; a column a
+    row leaves empty (the agent's, where it has none) is left out of that row."""
     import csv  # noqa: PLC0415
 
     with csv_path.open() as f:
-        return dedupe_curve([{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)])
+        return dedupe_curve([{k: float(v) for k, v in row.items() if v not in ("", None)}
+                             for row in csv.DictReader(f)])
 
 
 def training_goal_hits(run_dir: Path, method: str) -> int:

@@ -46,7 +46,14 @@ from sas_ros.rl.sac_discrete import SacConfig, SacDiscrete, SkillPolicy
 from sas_ros.rl.schedule import UpdateSchedule
 from sas_ros.rl.skill_env import SkillEnv, skill_actions
 from sas_ros.rl.smdp import smdp_return
-from sas_ros.rl.trainer import CHECKPOINT_NAME, RunLogger, TrainConfig, episode_success, evaluate
+from sas_ros.rl.trainer import (
+    CHECKPOINT_NAME,
+    RunLogger,
+    TrainConfig,
+    agent_columns,
+    episode_success,
+    evaluate,
+)
 from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env
 
 FloatArray = npt.NDArray[np.float64]
@@ -592,7 +599,7 @@ class PipelineTrainer:
 
     def _log_evaluation(self, result: dict[str, float], step: int, updates: int, start: float) -> dict[str, float]:
         row = {"step": step, "episodes": self.state["episodes"], "updates": updates, **result,
-               "wall_s": self._wall_s(start)}
+               "wall_s": self._wall_s(start), **agent_columns(self.agent)}
         self.logger.scalars({"charts/updates": updates}, step)
         self.logger.evaluation(row)
         row["sps"] = self.state["step"] / max(row["wall_s"], 1e-9)

@@ -299,6 +299,8 @@ class SacDiscrete:
         self.optimizer = torch.optim.Adam([self.actor.flat, self.critic.flat, self.log_alpha], lr=cfg.lr, fused=fused)
         self.sample_gen = torch.Generator(device=self.device).manual_seed(self.seed + 1)
         self.num_updates = 0
+        self.last_metrics: dict[str, float] = {}
+        """The latest :meth:`update`'s metrics (empty before the first one of this process)."""
 
     # -- acting -------------------------------------------------------------------------------
     @property
@@ -364,7 +366,8 @@ class SacDiscrete:
             if self.config.autotune:
                 self.log_alpha.grad = alpha_loss.reshape(())
             self._step()
-            return _metrics(qf_losses[0], qf_losses[1], actor_loss, alpha, alpha_loss, entropy, q_taken)
+            self.last_metrics = _metrics(qf_losses[0], qf_losses[1], actor_loss, alpha, alpha_loss, entropy, q_taken)
+            return self.last_metrics
 
     def update_autograd(self, batch: Batch) -> dict[str, float]:
         """:meth:`update` with the same losses written plainly and differentiated by autograd, CleanRL style.

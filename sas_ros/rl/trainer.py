@@ -11,6 +11,7 @@ checkpoint holds the agent, its optimisers, the replay buffer and the loop count
 from __future__ import annotations
 
 import csv
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -28,7 +29,17 @@ from sas_ros.rl.skill_env import SkillEnv
 from sas_ros.rl.smdp import smdp_return
 from sas_ros.settings import param
 
-EVAL_FIELDS = ("step", "episodes", "updates", "success_rate", "mean_return", "mean_length", "wall_s")
+EVAL_FIELDS = ("step", "episodes", "updates", "success_rate", "mean_return", "mean_length", "wall_s", "alpha",
+               "policy_entropy")
+"""progress.csv's columns. The last two are the agent's at the evaluation (:func:`agent_columns`): the
+temperature and the policy's entropy (nats) at the latest update's batch; empty where a run has none (SB3
+SAC, rows of files written before they existed, an evaluation before this process's first update)."""
+
+
+def agent_columns(agent: SacDiscrete) -> dict[str, float]:
+    """progress.csv's temperature and policy-entropy columns for ``agent`` now."""
+    return {"alpha": agent.alpha, "policy_entropy": agent.last_metrics.get("losses/entropy", math.nan)}
+
 CHECKPOINT_NAME = "checkpoint.pt"
 
 
@@ -86,6 +97,10 @@ class TrainConfig:
             raise ConfigError(msg)
 
 
+def _is_nan(value: object) -> bool:
+    return isinstance(value, float) and math.isnan(value)
+
+
 class RunLogger:
     """progress.csv (one row per evaluation) plus optional TensorBoard scalars.
 
@@ -102,7 +117,7 @@ class RunLogger:
             with self.csv_path.open(newline="") as f:
                 kept = [row for row in csv.DictReader(f) if float(row["step"]) <= resume_step]
         self._csv = self.csv_path.open("w", newline="")
-        self._writer = csv.DictWriter(self._csv, fieldnames=EVAL_FIELDS, extrasaction="ignore")
+        self._writer = csv.DictWriter(self._csv, fieldnames=EVAL_FIELDS, restval="", extrasaction="ignore")
         self._writer.writeheader()
         self._writer.writerows(kept)
         self._csv.flush()
@@ -118,7 +133,7 @@ class RunLogger:
                 self._tb.add_scalar(key, value, step)
 
     def evaluation(self, row: dict[str, float]) -> None:
-        self._writer.writerow({k: row[k] for k in EVAL_FIELDS})
+        self._writer.writerow({k: row[k] for k in EVAL_FIELDS if k in row and not _is_nan(row[k])})
         self._csv.flush()
         self.scalars({"eval/success_rate": row["success_rate"], "eval/mean_return": row["mean_return"]},
                      int(row["step"]))
@@ -279,7 +294,7 @@ class DiscreteTrainer:
         result = evaluate(self.eval_env, lambda o: int(self.agent.predict(o, deterministic=True)),
                           episodes or self.config.eval_episodes, seed=self.config.seed + 7_919, reset_options=self.reset_options)
         row = {"step": st["step"], "episodes": st["episodes"], "updates": self.agent.num_updates,
-               **result, "wall_s": self._wall_s(start)}
+               **result, "wall_s": self._wall_s(start), **agent_columns(self.agent)}
         elapsed = max(row["wall_s"], 1e-9)
         self.logger.scalars({"charts/updates": self.agent.num_updates}, st["step"])
         self.logger.evaluation(row)

@@ -76,3 +76,22 @@ def test_an_unfinished_runs_snapshot_outlives_its_run_folder(tmp_path: Path) -> 
     assert report.curves_of(run.task.name) == {run.run_id: snapshot["curve"]}
     assert "at 400 (snapshot)" in report.skill_choices()
     assert kept == archive_dir(tmp_path) / run.run_id
+
+
+def test_a_curve_reads_progress_rows_written_before_and_after_the_agent_columns(tmp_path: Path) -> None:
+    """A run resumed under a trainer that logs the agent's temperature and entropy keeps its older rows,
+    whose cells for those columns are empty: each row has the columns it has values for."""
+    from sas_ros.experiments.runner import read_curve
+    from sas_ros.rl.trainer import EVAL_FIELDS, RunLogger
+
+    old = tmp_path / "progress.csv"
+    old.write_text("step,episodes,updates,success_rate,mean_return,mean_length,wall_s\n"
+                   "100000,10,900,0.0,0.0,700.0,300.0\n200000,20,1900,0.0,0.0,700.0,600.0\n")
+    logger = RunLogger(tmp_path, tensorboard=False, resume_step=150_000)
+    logger.evaluation({"step": 200_000, "episodes": 21, "updates": 1950, "success_rate": 0.1, "mean_return": 0.1,
+                       "mean_length": 650.0, "wall_s": 610.0, "alpha": 0.02, "policy_entropy": float("nan")})
+    logger.close()
+    assert old.read_text().splitlines()[0] == ",".join(EVAL_FIELDS)
+    first, second = read_curve(old)
+    assert "alpha" not in first and first["success_rate"] == 0.0
+    assert second["alpha"] == 0.02 and "policy_entropy" not in second and second["episodes"] == 21

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import math
 import dataclasses
 import shutil
 from pathlib import Path
@@ -60,8 +61,13 @@ def test_resume_continues_counters_and_log(chain_env: type, chain_skills: list, 
     second.close()
     assert rows[0]["step"] >= 4_000 and second.agent.num_updates > updates
     with (tmp_path / "run" / "progress.csv").open() as f:
-        steps = [int(float(r["step"])) for r in csv.DictReader(f)]
+        logged = list(csv.DictReader(f))
+    steps = [int(float(r["step"])) for r in logged]
     assert steps == sorted(steps) and len(steps) == 2
+    # the agent's temperature and policy entropy at each evaluation, the resumed process's too
+    assert float(logged[-1]["alpha"]) == pytest.approx(second.agent.alpha)
+    assert 0.0 <= float(logged[-1]["policy_entropy"]) <= math.log(len(chain_skills)) + 1e-6
+    assert all(float(r["alpha"]) > 0 for r in logged)
 
 
 def test_resume_after_a_crash_rewrites_the_evaluations_after_the_checkpoint(
