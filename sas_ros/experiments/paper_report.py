@@ -270,6 +270,26 @@ class PaperReport(Report):
         fig.suptitle(f"{task}: success against env steps and against CPU time", fontsize=10)
         fig.tight_layout(rect=(0, 0.05 * rows_of_legend / (1 + 0.05 * rows_of_legend), 1, 1))
         paths.append(self.save(fig, f"paper_curves_{task}.png"))
+        agents = [r for r in runs if any("alpha" in row for row in curves[r.run_id])]
+        if agents:
+            fig, (temperature, entropy) = plt.subplots(1, 2, figsize=(10, 3.5 + 0.18 * -(-len(agents) // 2)))
+            for run in agents:
+                logged = [row for row in curves[run.run_id] if "alpha" in row]
+                style = STYLES[variants.index(run.variant) % len(STYLES)]
+                label = f"{LABELS[run.method]} s{run.seed}" + ("" if run.group == "paper" else f" ({run.group})")
+                temperature.semilogy([row["step"] for row in logged], [row["alpha"] for row in logged], style,
+                                     color=COLORS[run.method], alpha=0.7, label=label)
+                entropy.plot([row["step"] for row in logged], [row.get("policy_entropy", np.nan) for row in logged],
+                             style, color=COLORS[run.method], alpha=0.7)
+            temperature.set_ylabel("temperature α (log)")
+            entropy.set_ylabel("policy entropy at the latest batch (nats)")
+            for ax in (temperature, entropy):
+                ax.set_xlabel("primitive env steps")
+                ax.xaxis.set_major_formatter(EngFormatter())
+            fig.legend(*temperature.get_legend_handles_labels(), fontsize=7, ncol=2, loc="lower center")
+            fig.suptitle(f"{task}: the agent's temperature and policy entropy at each evaluation", fontsize=10)
+            fig.tight_layout(rect=(0, 0.1, 1, 1))
+            paths.append(self.save(fig, f"paper_agent_{task}.png"))
         return paths
 
 
@@ -362,7 +382,8 @@ def write_paper_report(out: Path) -> list[Path]:
         "−log|V|, below any policy's entropy, the temperature α only falls, and with it the policy's entropy: a "
         "policy near 0 % of the uniform one's picks its skills almost deterministically and explores only as far "
         "as its critics' noise takes it. Read from each run's latest checkpoint (the final policy at its newest "
-        "5,000 replay observations).",
+        "5,000 replay observations); runs that log them at each evaluation draw α and the entropy over training "
+        "in the figures' `paper_agent_<task>.png`.",
         "",
         rep.skill_choices(),
         "## The returns variant (labelled: the authors' release's SMDP returns, not the paper's text)",

@@ -153,7 +153,8 @@ def test_the_paper_report_puts_finished_runs_beside_the_paper(tmp_path: Path) ->
     running = runs.pop()
     folder = runs_dir(tmp_path) / running.run_id  # stopped at 300k: its evaluations and visits so far
     folder.mkdir(parents=True)
-    (folder / "progress.csv").write_text("step,success_rate,wall_s\n100000,0.0,900.0\n300000,0.1,2700.0\n")
+    (folder / "progress.csv").write_text("step,success_rate,wall_s,alpha,policy_entropy\n"
+                                         "100000,0.0,900.0,0.5,2.0\n300000,0.1,2700.0,0.01,\n")
     np.zeros((10, 2), dtype=np.float32).tofile(folder / "positions.f32")
     for run, success in zip(runs, (1.0, 0.6)):
         folder = runs_dir(tmp_path) / run.run_id
@@ -174,6 +175,7 @@ def test_the_paper_report_puts_finished_runs_beside_the_paper(tmp_path: Path) ->
     skills = f"paper_skills_{pointmaze.name}.png"  # a built vocabulary's skills, executed on its maze
     assert f"![paper_skills_{pointmaze.name}](figures/{skills})" in text
     assert skills in {p.name for p in written}
+    assert "paper_agent_antmaze-umaze-diverse.png" in {p.name for p in written}  # the running run's α and entropy
     curves = PaperReport(build_grid("paper"), tmp_path, "paper").curves_of("antmaze-umaze-diverse")
     assert set(curves) == {r.run_id for r in [*runs, running]}  # drawn beside the finished ones
     assert [row["step"] for row in curves[running.run_id]] == [100_000.0, 300_000.0]
