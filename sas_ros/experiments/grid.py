@@ -299,10 +299,11 @@ LONG_EPISODES = f"episodes of {LONG_EPISODE_STEPS:,} steps (D4RL's 70 s)"
 """The labelled variant for the time limit (a deviation in steps, D4RL's own limit in simulated time): from the
 start cell the scripted expert itself needs more than the task's 700 steps to reach the goal (results/paper.md,
 the walks), so no policy built from its demonstrations can be expected to within 700."""
-PAPER_TASKS["antmaze-umaze-d4rl"] = replace(PAPER_TASKS["antmaze-umaze-diverse"], name="antmaze-umaze-d4rl",
-                                            env_id="AntMaze_UMaze_D4RL-v5")  # the d4rl-ant rows' tasks
-PAPER_TASKS["antmaze-medium-d4rl"] = replace(PAPER_TASKS["antmaze-medium-diverse"], name="antmaze-medium-d4rl",
-                                             env_id="AntMaze_Medium_D4RL-v5")
+D4RL_ANT_TASKS = {"antmaze-umaze-d4rl": ("antmaze-umaze-diverse", "AntMaze_UMaze_D4RL-v5"),
+                  "antmaze-medium-d4rl": ("antmaze-medium-diverse", "AntMaze_Medium_D4RL-v5")}
+"""The d4rl-ant rows' tasks: each the paper task it runs with D4RL's ant (the paper benchmark's own), in its env."""
+for _name, (_paper_task, _env_id) in D4RL_ANT_TASKS.items():
+    PAPER_TASKS[_name] = replace(PAPER_TASKS[_paper_task], name=_name, env_id=_env_id)
 D4RL_ANT = "D4RL's ant (steps of 0.1 s, torques up to 30 N·m)"
 """The labelled variant for the ant itself (a deviation from gymnasium-robotics's task towards D4RL's): in
 gymnasium's ant (gear 150, steps of 0.05 s) random actions turn the ant over in most steps and the expert
@@ -316,6 +317,8 @@ EXPLORATION = f"{RELEASE_RETURNS}, target entropy 0.2·log|V|"
 """The labelled variant for both collapses the paper rows show on AntMaze: the release's returns (no short-skill
 collapse) and a target entropy above zero (under −log|V| the temperature only falls, to a policy of near-zero
 entropy that explores no further), with the tuned α₀ 0.05; the paper's agent otherwise."""
+D4RL_ANT_VARIANT = f"{D4RL_ANT}, {EXPLORATION}"
+"""The d4rl-ant rows' variant: D4RL's ant with the exploration variant's agent."""
 ROBUST_MIN_OCCURRENCES = 10
 """The SaS-dist robustness deviation: a subword must occur this often in the demonstrations to be merged,
 where Algorithm 1 merges pairs seen once (every SaS-dist skill of the 150-episode UMaze set occurred once)."""
@@ -362,12 +365,12 @@ def _paper_runs() -> list[RunSpec]:
                  for s in seeds["time-limit"]]
         runs += [RunSpec("d4rl-ant", d4rl_umaze, method, s,
                          VocabSpec(d4rl_umaze.name, method=method.removeprefix("sas-"), n_max=AUTO_N_MAX),
-                         f"{D4RL_ANT}, {EXPLORATION}", explores, rank=1, record_fraction=record)
+                         D4RL_ANT_VARIANT, explores, rank=1, record_fraction=record)
                  for s in seeds["d4rl-ant"]]
     runs += [RunSpec("paper", medium, "sas-dist", s, VocabSpec(medium.name, n_max=AUTO_N_MAX), "paper settings",
                      PAPER_AGENT, rank=2, record_fraction=record) for s in seeds["medium"]]
     runs += [RunSpec("d4rl-ant", d4rl_medium, "sas-dist", s, VocabSpec(d4rl_medium.name, n_max=AUTO_N_MAX),
-                     f"{D4RL_ANT}, {EXPLORATION}", explores, rank=2, record_fraction=record) for s in seeds["medium"]]
+                     D4RL_ANT_VARIANT, explores, rank=2, record_fraction=record) for s in seeds["medium"]]
     primitives = VocabSpec(umaze.name, n_max=AUTO_N_MAX)  # its k-means centroids
     for method in ("sac-discrete", "sac"):
         source = primitives if method == "sac-discrete" else None

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from sas_ros.experiments.grid import PAPER_TASKS, RunSpec, VocabSpec, build_grid
+from sas_ros.experiments.grid import D4RL_ANT_TASKS, D4RL_ANT_VARIANT, PAPER_TASKS, RunSpec, VocabSpec, build_grid
 from sas_ros.experiments.results import COLORS, LABELS, Report, _mean_std, _table
 from sas_ros.experiments.runner import load_snapshot, load_visits, read_curve, runs_dir, unique_runs, vocab_path
 from sas_ros.experiments.walks import EXPERT_EPISODES, load_walks, walks_dir
@@ -57,6 +57,8 @@ class PaperReport(Report):
         for group, task, method, variant in (
             ("paper", "antmaze-umaze-diverse", "sas-dist", None), ("paper", "antmaze-umaze-diverse", "sas-freq", None),
             ("paper", "antmaze-medium-diverse", "sas-dist", None),
+            ("d4rl-ant", "antmaze-umaze-d4rl", "sas-dist", None), ("d4rl-ant", "antmaze-umaze-d4rl", "sas-freq", None),
+            ("d4rl-ant", "antmaze-medium-d4rl", "sas-dist", None),
             ("baselines", "antmaze-umaze-diverse", "sac-discrete", "equal CPU time"),
             ("baselines", "antmaze-umaze-diverse", "sac-discrete", None),
             ("baselines", "antmaze-umaze-diverse", "sac", "equal CPU time"),
@@ -71,7 +73,7 @@ class PaperReport(Report):
             first = runs[0]
             budget = (self.steps_reached(runs) + " (= SaS-dist's CPU time)" if first.equal_time_as
                       else f"{first.task.budget:,} env steps")
-            paper = PAPER_SUCCESS.get((task, method))
+            paper = PAPER_SUCCESS.get((D4RL_ANT_TASKS.get(task, (task,))[0], method))
             rows.append([f"{LABELS[method]} ({group}, {first.variant})", task, budget, text,
                          "—" if paper is None or group == "tuned" else f"{paper[0]:.2f} ± {paper[1]:.2f}"])
             finals[f"{group}/{task}/{method}/{first.variant}"] = (values, len(runs))
@@ -322,6 +324,10 @@ def write_paper_report(out: Path) -> list[Path]:
         ("SaS-dist partly solves AntMaze-Medium (paper 0.40 ± 0.55)",
          _verdict(*finals.get("paper/antmaze-medium-diverse/sas-dist/paper settings", none), paper=0.40)),
         ("Flat SAC and SAC-discrete score 0 on AntMaze-UMaze (paper 0)", _verdict(flat, flat_runs, paper=0.0)),
+        ("With D4RL's ant (the d4rl-ant variant), SaS-dist solves sparse AntMaze-UMaze (paper 0.76 ± 0.43)",
+         _verdict(*finals.get(f"d4rl-ant/antmaze-umaze-d4rl/sas-dist/{D4RL_ANT_VARIANT}", none), paper=0.76)),
+        ("With D4RL's ant (the d4rl-ant variant), SaS-dist partly solves AntMaze-Medium (paper 0.40 ± 0.55)",
+         _verdict(*finals.get(f"d4rl-ant/antmaze-medium-d4rl/sas-dist/{D4RL_ANT_VARIANT}", none), paper=0.40)),
     ]
     text = "\n".join([
         "# The paper grid: AntMaze at the paper's scale",
