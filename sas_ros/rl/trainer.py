@@ -29,11 +29,12 @@ from sas_ros.rl.skill_env import SkillEnv
 from sas_ros.rl.smdp import smdp_return
 from sas_ros.settings import param
 
-EVAL_FIELDS = ("step", "episodes", "updates", "success_rate", "mean_return", "mean_length", "wall_s", "alpha",
-               "policy_entropy")
-"""progress.csv's columns. The last two are the agent's at the evaluation (:func:`agent_columns`): the
-temperature and the policy's entropy (nats) at the latest update's batch; empty where a run has none (SB3
-SAC, rows of files written before they existed, an evaluation before this process's first update)."""
+AGENT_FIELDS = ("alpha", "policy_entropy")
+"""progress.csv's columns of the agent at the evaluation (:func:`agent_columns`): the temperature and the
+policy's entropy (nats) at the latest update's batch; empty where a run has none (SB3 SAC, rows of files
+written before they existed, an evaluation before this process's first update)."""
+EVAL_FIELDS = ("step", "episodes", "updates", "success_rate", "mean_return", "mean_length", "wall_s", *AGENT_FIELDS)
+"""progress.csv's columns."""
 
 
 def agent_columns(agent: SacDiscrete) -> dict[str, float]:
@@ -133,7 +134,8 @@ class RunLogger:
                 self._tb.add_scalar(key, value, step)
 
     def evaluation(self, row: dict[str, float]) -> None:
-        self._writer.writerow({k: row[k] for k in EVAL_FIELDS if k in row and not _is_nan(row[k])})
+        self._writer.writerow({k: row[k] for k in EVAL_FIELDS
+                               if k not in AGENT_FIELDS or (k in row and not _is_nan(row[k]))})
         self._csv.flush()
         self.scalars({"eval/success_rate": row["success_rate"], "eval/mean_return": row["mean_return"]},
                      int(row["step"]))
