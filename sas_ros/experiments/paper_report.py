@@ -73,7 +73,8 @@ class PaperReport(Report):
             first = runs[0]
             budget = (self.steps_reached(runs) + " (= SaS-dist's CPU time)" if first.equal_time_as
                       else f"{first.task.budget:,} env steps")
-            paper = PAPER_SUCCESS.get((D4RL_ANT_TASKS.get(task, (task,))[0], method))
+            paper_task = D4RL_ANT_TASKS[task][0] if task in D4RL_ANT_TASKS else task  # D4RL's ant: the paper's task
+            paper = PAPER_SUCCESS.get((paper_task, method))
             rows.append([f"{LABELS[method]} ({group}, {first.variant})", task, budget, text,
                          "—" if paper is None or group == "tuned" else f"{paper[0]:.2f} ± {paper[1]:.2f}"])
             finals[f"{group}/{task}/{method}/{first.variant}"] = (values, len(runs))

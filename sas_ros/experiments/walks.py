@@ -205,13 +205,17 @@ def walk_grid(runs: list[Any], out: Path, *, steps: int, seed: int = 0) -> list[
             if walk is None:
                 walk, visits = random_walk(task, skills, actions, steps=n, seed=seed)
                 save_walk(folder, walk, visits)
-            print(f"{name}: {actions}: {walk.episodes} episodes, coverage {walk.coverage:.2f}, "  # noqa: T201
-                  f"reach {walk.reach_median_m:.1f} m (median; max {walk.reach_max_m:.1f}), goal hits "
-                  f"{walk.goal_hits}" + ("" if walk.upside_down is None else f", upside down {walk.upside_down:.0%}"),
-                  flush=True)
+            print(summary(walk), flush=True)  # noqa: T201
             walks.append(walk)
         walks += policy_walks([r for r in runs if r.task.name == name], out, kept, seed=seed)
     return walks
+
+
+def summary(walk: Walk) -> str:
+    """One line of what a walk measured, as ``experiments walk`` prints it."""
+    return (f"{walk.task}: {walk.actions}: {walk.episodes} episodes, coverage {walk.coverage:.2f}, reach "
+            f"{walk.reach_median_m:.1f} m (median; max {walk.reach_max_m:.1f}), goal hits {walk.goal_hits}"
+            + ("" if walk.upside_down is None else f", upside down {walk.upside_down:.0%}"))
 
 
 def policy_walk_name(run: Any) -> str:  # noqa: ANN401 - a RunSpec
@@ -240,8 +244,6 @@ def policy_walks(runs: list[Any], out: Path, kept: dict[tuple[str, str, int, int
             walk, visits = random_walk(run.task, skill_actions(Vocabulary.load(vocab_path(out, run.vocab))), name,
                                        steps=n, seed=seed, policy=functools.partial(policy.act, deterministic=True))
             save_walk(walks_dir(out), walk, visits)
-        print(f"{run.task.name}: {name}: coverage {walk.coverage:.2f}, reach {walk.reach_median_m:.1f} m, goal hits "  # noqa: T201
-              f"{walk.goal_hits}" + ("" if walk.upside_down is None else f", upside down {walk.upside_down:.0%}"),
-              flush=True)
+        print(summary(walk), flush=True)  # noqa: T201
         walks.append(walk)
     return walks
