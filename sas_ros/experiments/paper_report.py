@@ -250,16 +250,14 @@ class PaperReport(Report):
         fig.tight_layout()
         paths.append(self.save(fig, f"paper_visitation_{task}.png"))
         variants = list(dict.fromkeys(r.variant for r in runs))
-        rows_of_legend = -(-len(runs) // 2)
-        fig, (by_steps, by_time) = plt.subplots(1, 2, figsize=(10, 3.5 + 0.18 * rows_of_legend))
+        legend = _legend_space([_legend_label(r) for r in runs])
+        fig, (by_steps, by_time) = plt.subplots(1, 2, figsize=(10, 3.5 + legend))
         for run in runs:
             curve = curves[run.run_id]
             steps = [row["step"] for row in curve]
             hours = [row["wall_s"] * (1 if run.method == "sac" else 2) / 3600 for row in curve]
             success = [row["success_rate"] for row in curve]
-            label = f"{LABELS[run.method]} s{run.seed}" + (
-                "" if run.group in ("paper", "baselines") else f" ({run.group}: {run.variant})") + (
-                "" if run.run_id in self.results else ", running")
+            label = _legend_label(run) + ("" if run.run_id in self.results else ", running")
             style = STYLES[variants.index(run.variant) % len(STYLES)]
             by_steps.plot(steps, success, style, color=COLORS[run.method], alpha=0.7, label=label)
             by_time.plot(hours, success, style, color=COLORS[run.method], alpha=0.7, label=label)
@@ -271,15 +269,16 @@ class PaperReport(Report):
             ax.set_ylim(-0.05, 1.05)
         fig.legend(*by_steps.get_legend_handles_labels(), fontsize=7, ncol=2, loc="lower center")
         fig.suptitle(f"{task}: success against env steps and against CPU time", fontsize=10)
-        fig.tight_layout(rect=(0, 0.05 * rows_of_legend / (1 + 0.05 * rows_of_legend), 1, 1))
+        fig.tight_layout(rect=(0, legend / (3.5 + legend), 1, 1))
         paths.append(self.save(fig, f"paper_curves_{task}.png"))
         agents = [r for r in runs if any("alpha" in row for row in curves[r.run_id])]
         if agents:
-            fig, (temperature, entropy) = plt.subplots(1, 2, figsize=(10, 3.5 + 0.18 * -(-len(agents) // 2)))
+            legend = _legend_space([_legend_label(r) for r in agents])
+            fig, (temperature, entropy) = plt.subplots(1, 2, figsize=(10, 3.5 + legend))
             for run in agents:
                 logged = [row for row in curves[run.run_id] if "alpha" in row]
                 style = STYLES[variants.index(run.variant) % len(STYLES)]
-                label = f"{LABELS[run.method]} s{run.seed}" + ("" if run.group == "paper" else f" ({run.group})")
+                label = _legend_label(run)
                 temperature.semilogy([row["step"] for row in logged], [row["alpha"] for row in logged], style,
                                      color=COLORS[run.method], alpha=0.7, label=label)
                 entropy.plot([row["step"] for row in logged], [row.get("policy_entropy", np.nan) for row in logged],
@@ -291,9 +290,27 @@ class PaperReport(Report):
                 ax.xaxis.set_major_formatter(EngFormatter())
             fig.legend(*temperature.get_legend_handles_labels(), fontsize=7, ncol=2, loc="lower center")
             fig.suptitle(f"{task}: the agent's temperature and policy entropy at each evaluation", fontsize=10)
-            fig.tight_layout(rect=(0, 0.1, 1, 1))
+            fig.tight_layout(rect=(0, legend / (3.5 + legend), 1, 1))
             paths.append(self.save(fig, f"paper_agent_{task}.png"))
         return paths
+
+
+LEGEND_CHARACTERS = 80
+"""Characters per line of a legend entry: two columns of them fit a 10-inch figure at font size 7."""
+
+
+def _legend_label(run: RunSpec) -> str:
+    """A run in a figure's legend, its variant's label wrapped to fit one of two columns."""
+    label = f"{LABELS[run.method]} s{run.seed}" + (
+        "" if run.group in ("paper", "baselines") else f" ({run.group}: {run.variant})")
+    return textwrap.fill(label, width=LEGEND_CHARACTERS)
+
+
+def _legend_space(labels: list[str]) -> float:
+    """Inches a two-column legend of ``labels`` takes below the plots."""
+    lines = [label.count("\n") + 1 for label in labels]
+    first = -(-len(lines) // 2)  # matplotlib fills the first column first
+    return 0.15 * max(sum(lines[:first]), sum(lines[first:])) + 0.15
 
 
 def _entropy(nats: float, n_skills: int) -> str:
