@@ -239,8 +239,10 @@ class PaperReport(Report):
         cols = min(len(panels), PANELS_PER_ROW)
         rows = -(-len(panels) // cols)
         fig, axes = plt.subplots(rows, cols, figsize=(max(2.8 * cols, 7.0), 3.0 * rows), squeeze=False)
+        width = int(fig.get_figwidth() / cols * PANEL_CHARACTERS_PER_INCH)
         for ax, (title, run) in zip(axes.flat, panels):
-            self.geometry(spec).draw(ax, load_visits(self.out, run), title)
+            wrapped = "\n".join(textwrap.fill(line, width=width) for line in title.split("\n"))
+            self.geometry(spec).draw(ax, load_visits(self.out, run), wrapped)
             ax.title.set_fontsize(7)
         for ax in list(axes.flat)[len(panels):]:
             ax.set_axis_off()
@@ -295,6 +297,8 @@ class PaperReport(Report):
         return paths
 
 
+PANEL_CHARACTERS_PER_INCH = 14
+"""Characters of a panel's title (font size 7) per inch of panel width, with room between panels."""
 LEGEND_CHARACTERS = 80
 """Characters per line of a legend entry: two columns of them fit a 10-inch figure at font size 7."""
 
