@@ -35,6 +35,9 @@ class SkillChoice:
     """The temperature at the checkpoint."""
     policy_entropy: float = float("nan")
     """The final policy's mean entropy there, in nats (log|V| at most: uniform); NaN where not measured."""
+    goal_hits: int | None = None
+    """Training episodes that have reached the goal so far (the replay's rewarded transitions; fewer once the
+    replay has wrapped); None where not measured."""
 
 
 def skill_choice(run_dir: Path, skill_lengths: Sequence[int]) -> SkillChoice | None:
@@ -67,4 +70,5 @@ def skill_choice(run_dir: Path, skill_lengths: Sequence[int]) -> SkillChoice | N
     return SkillChoice(steps_per_decision=meta["step"] / meta["transitions"],
                        vocab_mean_length=float(lengths.mean()),
                        policy_mean_length=float((pi @ lengths).mean()),
-                       q_length_correlation=corr, alpha=agent.alpha, policy_entropy=entropy)
+                       q_length_correlation=corr, alpha=agent.alpha, policy_entropy=entropy,
+                       goal_hits=int((replay.reward[: replay.size] > 0).sum()))

@@ -145,7 +145,8 @@ class PaperReport(Report):
                 continue
             if choice is None:
                 continue
-            hits = "—" if result is None else f"{result.get('train_goal_hits', '?')}"
+            hits = (f"{result.get('train_goal_hits', '?')}" if result is not None
+                    else "—" if choice.goal_hits is None else f"{choice.goal_hits} so far")
             xy = load_visits(self.out, run)
             coverage = "—" if xy is None else f"{self.geometry(run.task).coverage(xy):.2f}"
             rows.append([f"{run.group}: {run.variant}", f"{LABELS[run.method]} s{run.seed}", state,

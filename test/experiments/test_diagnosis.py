@@ -16,8 +16,9 @@ from sas_ros.rl.smdp import smdp_return
 LENGTHS = (1, 2, 3, 5, 8, 13, 21)
 
 
-def _run(tmp_path: Path, *, authors_release: bool) -> tuple[Path, SacDiscrete, ReplayBuffer]:
-    """A reward-free SMDP (the sparse task before its first goal), learned for a few hundred updates."""
+def _run(tmp_path: Path, *, authors_release: bool, goals: int = 0) -> tuple[Path, SacDiscrete, ReplayBuffer]:
+    """A reward-free SMDP (the sparse task before its first goal), learned for a few hundred updates; with
+    ``goals``, that many of its last transitions reach the goal (reward 1, terminal)."""
     tmp_path.mkdir(exist_ok=True)
     lengths = LENGTHS
     cfg = SacConfig(hidden=(32, 32), batch_size=64, learning_starts=0, target_entropy_scale=0.2,
@@ -26,9 +27,12 @@ def _run(tmp_path: Path, *, authors_release: bool) -> tuple[Path, SacDiscrete, R
     replay = ReplayBuffer(3, 2_000, seed=0)
     rng = np.random.default_rng(0)
     steps = 0
-    for _ in range(1_000):
+    for i in range(1_000):
         obs, action = rng.normal(size=3), int(rng.integers(len(lengths)))
-        reward, discount = smdp_return(np.zeros(lengths[action]), cfg.gamma, False, authors_release=authors_release)
+        goal = i >= 1_000 - goals
+        rewards = np.zeros(lengths[action])
+        rewards[-1] = float(goal)
+        reward, discount = smdp_return(rewards, cfg.gamma, goal, authors_release=authors_release)
         replay.add(obs, action, reward, discount, rng.normal(size=3))
         steps += lengths[action]
     agent.learn(replay, 300)
@@ -57,6 +61,12 @@ def test_skill_choice_reads_the_policy_and_critics_at_the_newest_observations(tm
     assert 0.0 < choice.policy_entropy <= np.log(len(LENGTHS)) + 1e-9
     assert choice.steps_per_decision == pytest.approx(json.loads((run_dir / "checkpoint.json").read_text())["step"]
                                                       / 1_000)
+    assert choice.goal_hits == 0
+
+
+def test_goal_hits_count_the_training_episodes_that_reached_the_goal(tmp_path: Path) -> None:
+    choice = skill_choice(_run(tmp_path, authors_release=True, goals=7)[0], LENGTHS)
+    assert choice is not None and choice.goal_hits == 7
 
 
 def test_under_gamma_to_the_length_q_falls_with_skill_length(tmp_path: Path) -> None:
