@@ -84,7 +84,10 @@ class PaperReport(Report):
 
     def table2(self) -> str:
         rows = []
-        for name, (mean, std) in PAPER_LENGTH.items():
+        tasks = [(name, name) for name in PAPER_LENGTH]
+        tasks += [(name, paper_task) for name, (paper_task, _) in D4RL_ANT_TASKS.items()]
+        for name, paper_task in tasks:
+            mean, std = PAPER_LENGTH[paper_task]
             row = [name]
             for method in ("dist", "freq"):
                 stats = self.vocab_stats(VocabSpec(name, method=method, n_max=0))
