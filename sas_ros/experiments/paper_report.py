@@ -32,7 +32,7 @@ PANELS_PER_ROW = 5
 STYLES = ("-", "--", ":", "-.")
 """Line style per variant in the curves (colour is the method)."""
 SUCCESS_MARGIN = 0.2
-"""How far apart two success rates may be and still "agree" (5 seeds of a 0/1-heavy rate are noisy)."""
+"""How far below the paper's success rate ours may be and still "agree" (5 seeds of a 0/1-heavy rate are noisy)."""
 
 
 class PaperReport(Report):
@@ -329,7 +329,10 @@ def _verdict(ours: list[float], expected_runs: int, *, paper: float) -> str:
     if not ours:
         return "pending: no run finished"
     mean = float(np.mean(ours))
-    word = "agrees" if abs(mean - paper) <= SUCCESS_MARGIN else ("partly" if mean > 0 and paper > 0 else "disagrees")
+    if paper > 0:  # a claim of success: above the paper's rate agrees with it too
+        word = "agrees" if mean >= paper - SUCCESS_MARGIN else "partly" if mean > 0 else "disagrees"
+    else:  # a claim of failure
+        word = "agrees" if mean <= SUCCESS_MARGIN else "disagrees"
     suffix = "" if len(ours) == expected_runs else f" (so far: {len(ours)} of {expected_runs} runs)"
     return f"{word}: ours {mean:.2f} against the paper's {paper:.2f}{suffix}"
 
