@@ -138,8 +138,8 @@ class RunSpec:
     record_fraction: float = 0.25
     """Positions of the first this-fraction of the budget are kept for the heatmaps."""
     equal_time_as: str | None = None
-    """An equal-compute baseline: train for the mean wall time of this method's finished ``paper`` runs
-    on the same task (``task.budget`` is then only a cap), and report the steps reached."""
+    """An equal-compute baseline: train for the mean wall time of this method's finished runs of
+    :attr:`equal_time_group` on the same task (``task.budget`` is then only a cap), and report the steps reached."""
     rank: int = 0
     """Scheduling rank within the grid (lower first); not part of the run id."""
 
@@ -150,6 +150,12 @@ class RunSpec:
         agent = f"__{tag}" if tag else ""
         budget = f"b{self.task.budget}" if self.equal_time_as is None else f"eqtime-{self.equal_time_as}"
         return f"{self.task.name}__{self.method}__{vocab}__{budget}{agent}__s{self.seed}"
+
+    @property
+    def equal_time_group(self) -> str:
+        """The group whose runs of ``equal_time_as`` set an equal-compute baseline's wall time: the paper rows
+        for the ``baselines`` group, a variant's own SaS rows for a variant's baselines."""
+        return "paper" if self.group == "baselines" else self.group
 
     @property
     def cost(self) -> float:
@@ -319,6 +325,10 @@ collapse) and a target entropy above zero (under −log|V| the temperature only 
 entropy that explores no further), with the tuned α₀ 0.05; the paper's agent otherwise."""
 D4RL_ANT_VARIANT = f"{D4RL_ANT}, {EXPLORATION}"
 """The d4rl-ant rows' variant: D4RL's ant with the exploration variant's agent."""
+D4RL_ANT_EQUAL_TIME = f"{D4RL_ANT}, equal CPU time"
+"""The d4rl-ant rows' SB3 SAC baseline: the CPU time of the d4rl-ant SaS-dist rows on the same task."""
+D4RL_ANT_EQUAL_TIME_DISCRETE = f"{D4RL_ANT_VARIANT}, equal CPU time"
+"""The d4rl-ant rows' SAC-discrete baseline: their agent over the k-means primitives, at the same CPU time."""
 ROBUST_MIN_OCCURRENCES = 10
 """The SaS-dist robustness deviation: a subword must occur this often in the demonstrations to be merged,
 where Algorithm 1 merges pairs seen once (every SaS-dist skill of the 150-episode UMaze set occurred once)."""
@@ -367,6 +377,12 @@ def _paper_runs() -> list[RunSpec]:
                          VocabSpec(d4rl_umaze.name, method=method.removeprefix("sas-"), n_max=AUTO_N_MAX),
                          D4RL_ANT_VARIANT, explores, rank=1, record_fraction=record)
                  for s in seeds["d4rl-ant"]]
+    # the flat baselines with D4RL's ant at the CPU time of its SaS-dist rows: does its ant make any learner solve it?
+    d4rl_primitives = VocabSpec(d4rl_umaze.name, n_max=AUTO_N_MAX)  # its k-means centroids
+    runs += [RunSpec("d4rl-ant", d4rl_umaze, "sac-discrete", s, d4rl_primitives, D4RL_ANT_EQUAL_TIME_DISCRETE, explores,
+                     equal_time_as="sas-dist", rank=1, record_fraction=record) for s in seeds["d4rl-ant"]]
+    runs += [RunSpec("d4rl-ant", d4rl_umaze, "sac", s, None, D4RL_ANT_EQUAL_TIME, PAPER_AGENT,
+                     equal_time_as="sas-dist", rank=1, record_fraction=record) for s in seeds["d4rl-ant"]]
     runs += [RunSpec("paper", medium, "sas-dist", s, VocabSpec(medium.name, n_max=AUTO_N_MAX), "paper settings",
                      PAPER_AGENT, rank=2, record_fraction=record) for s in seeds["medium"]]
     runs += [RunSpec("d4rl-ant", d4rl_medium, "sas-dist", s, VocabSpec(d4rl_medium.name, n_max=AUTO_N_MAX),

@@ -15,7 +15,16 @@ from typing import Any
 
 import numpy as np
 
-from sas_ros.experiments.grid import D4RL_ANT_TASKS, D4RL_ANT_VARIANT, PAPER_TASKS, RunSpec, VocabSpec, build_grid
+from sas_ros.experiments.grid import (
+    D4RL_ANT_EQUAL_TIME,
+    D4RL_ANT_EQUAL_TIME_DISCRETE,
+    D4RL_ANT_TASKS,
+    D4RL_ANT_VARIANT,
+    PAPER_TASKS,
+    RunSpec,
+    VocabSpec,
+    build_grid,
+)
 from sas_ros.experiments.results import COLORS, LABELS, Report, _mean_std, _table
 from sas_ros.experiments.runner import load_snapshot, load_visits, read_curve, runs_dir, unique_runs, vocab_path
 from sas_ros.experiments.walks import EXPERT_EPISODES, load_walks, walks_dir
@@ -59,6 +68,8 @@ class PaperReport(Report):
             ("paper", "antmaze-medium-diverse", "sas-dist", None),
             ("d4rl-ant", "antmaze-umaze-d4rl", "sas-dist", None), ("d4rl-ant", "antmaze-umaze-d4rl", "sas-freq", None),
             ("d4rl-ant", "antmaze-medium-d4rl", "sas-dist", None),
+            ("d4rl-ant", "antmaze-umaze-d4rl", "sac-discrete", D4RL_ANT_EQUAL_TIME_DISCRETE),
+            ("d4rl-ant", "antmaze-umaze-d4rl", "sac", D4RL_ANT_EQUAL_TIME),
             ("baselines", "antmaze-umaze-diverse", "sac-discrete", "equal CPU time"),
             ("baselines", "antmaze-umaze-diverse", "sac-discrete", None),
             ("baselines", "antmaze-umaze-diverse", "sac", "equal CPU time"),
@@ -203,8 +214,9 @@ class PaperReport(Report):
                 done = self.done(runs)
                 hits = f"{sum(d.get('train_goal_hits', 0) for d in done)} in {len(done)} runs" if done else "—"
                 best = _mean_std([max(row["success_rate"] for row in d["curve"]) for d in done]) if done else "—"
-                rows.append([variant, task, LABELS[method], f"{runs[0].task.budget:,}", self.cell(runs)[0], best,
-                             hits])
+                budget = (f"{self.steps_reached(runs)} (= {LABELS[runs[0].equal_time_as]}'s CPU time)"
+                          if runs[0].equal_time_as else f"{runs[0].task.budget:,}")
+                rows.append([variant, task, LABELS[method], budget, self.cell(runs)[0], best, hits])
         return _table(["variant", "task", "method", "budget (env steps)", "deterministic success",
                        "best evaluation during training", "goal reached in training (episodes)"], rows)
 
@@ -347,6 +359,10 @@ def write_paper_report(out: Path) -> list[Path]:
     none: tuple[list[float], int] = ([], 0)
     flat = [v for key, (values, _) in finals.items() if key.startswith("baselines/") for v in values]
     flat_runs = sum(expected for key, (_, expected) in finals.items() if key.startswith("baselines/"))
+    d4rl_flat_keys = [f"d4rl-ant/antmaze-umaze-d4rl/sac-discrete/{D4RL_ANT_EQUAL_TIME_DISCRETE}",
+                      f"d4rl-ant/antmaze-umaze-d4rl/sac/{D4RL_ANT_EQUAL_TIME}"]
+    d4rl_flat = [v for key in d4rl_flat_keys for v in finals.get(key, none)[0]]
+    d4rl_flat_runs = sum(finals.get(key, none)[1] for key in d4rl_flat_keys)
     claims = [
         ("SaS-dist solves sparse AntMaze-UMaze (paper 0.76 ± 0.43)",
          _verdict(*finals.get("paper/antmaze-umaze-diverse/sas-dist/paper settings", none), paper=0.76)),
@@ -357,6 +373,8 @@ def write_paper_report(out: Path) -> list[Path]:
          _verdict(*finals.get(f"d4rl-ant/antmaze-umaze-d4rl/sas-dist/{D4RL_ANT_VARIANT}", none), paper=0.76)),
         ("With D4RL's ant (the d4rl-ant variant), SaS-dist partly solves AntMaze-Medium (paper 0.40 ± 0.55)",
          _verdict(*finals.get(f"d4rl-ant/antmaze-medium-d4rl/sas-dist/{D4RL_ANT_VARIANT}", none), paper=0.40)),
+        ("With D4RL's ant, flat SAC and SAC-discrete at SaS-dist's CPU time score 0 on AntMaze-UMaze (paper 0)",
+         _verdict(d4rl_flat, d4rl_flat_runs, paper=0.0)),
     ]
     text = "\n".join([
         "# The paper grid: AntMaze at the paper's scale",
@@ -447,7 +465,9 @@ def write_paper_report(out: Path) -> list[Path]:
         "ant (1.25 Hz, gains in proportion), reaches the goal from the start cell within the 700 steps. "
         "`AntMaze_Medium_D4RL-v5` is Medium's likewise, with SaS-dist as the paper's Medium rows. The rows have "
         "their own 1M demonstrations per maze (`make_demos --env AntMaze_UMaze_D4RL-v5`) and vocabularies, and the "
-        "exploration variant's agent: the exploration rows are their control on gymnasium's ant.",
+        "exploration variant's agent: the exploration rows are their control on gymnasium's ant. Their flat "
+        "baselines, SAC-discrete over the same k-means primitives with the same agent and SB3 SAC, train on "
+        "UMaze for the CPU time of its SaS-dist rows: does this ant let a learner without skills solve it too?",
         "",
         rep.study("d4rl-ant"),
         "## SaS-dist robustness (a labelled deviation: a minimum occurrence count for merges)",

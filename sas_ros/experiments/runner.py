@@ -237,15 +237,16 @@ def training_goal_hits(run_dir: Path, method: str) -> int:
 
 
 def equal_time_budget(out: Path, run: RunSpec) -> float:
-    """The mean training wall time of the finished ``paper`` runs of ``run.equal_time_as`` on its task."""
+    """The mean training wall time of the finished runs of ``run.equal_time_as`` in ``run.equal_time_group``
+    on its task."""
     walls = {}
     for folder in (archive_dir(out), runs_dir(out)):  # a working copy wins over its archive
         for path in folder.glob(f"{run.task.name}__{run.equal_time_as}__*/{RESULT}"):
             result = json.loads(path.read_text())
-            if result["spec"]["group"] == "paper":
+            if result["spec"]["group"] == run.equal_time_group:
                 walls[result["run_id"]] = float(result["train_wall_s"])
     if not walls:
-        msg = (f"{run.run_id}: no finished paper run of {run.equal_time_as} on {run.task.name} "
+        msg = (f"{run.run_id}: no finished {run.equal_time_group} run of {run.equal_time_as} on {run.task.name} "
                "to take its wall time from (they run first)")
         raise ConfigError(msg)
     return float(np.mean(list(walls.values())))

@@ -43,12 +43,17 @@ def test_the_paper_grid_has_the_issue_rows_with_distinct_ids() -> None:
     assert {(r.method, r.equal_time_as is not None) for r in baselines} == {
         ("sac", True), ("sac", False), ("sac-discrete", True), ("sac-discrete", False)}
     assert all(r.task.budget >= 200_000 for r in baselines)
+    # D4RL's ant has its own flat baselines, at the CPU time of its own SaS-dist rows
+    d4rl = [r for r in grid if r.group == "d4rl-ant" and r.equal_time_as]
+    assert {(r.method, r.task.name, r.seed) for r in d4rl} == {
+        (m, "antmaze-umaze-d4rl", s) for m in ("sac", "sac-discrete") for s in range(3)}
+    assert all(r.equal_time_group == "d4rl-ant" for r in d4rl)
+    assert all(r.equal_time_group == "paper" for r in baselines)
     # every run that borrows a wall time runs after the runs it borrows it from
-    for run in baselines:
-        if run.equal_time_as:
-            refs = [r for r in grid if r.group == "paper" and r.method == run.equal_time_as
-                    and r.task.name == run.task.name]
-            assert refs and all(r.priority < run.priority for r in refs)
+    for run in (r for r in grid if r.equal_time_as):
+        refs = [r for r in grid if r.group == run.equal_time_group and r.method == run.equal_time_as
+                and r.task.name == run.task.name]
+        assert refs and all(r.priority < run.priority for r in refs)
 
 
 def test_the_release_returns_rows_are_labelled_variants_beside_the_defaults() -> None:
@@ -78,7 +83,7 @@ def test_the_release_returns_rows_are_labelled_variants_beside_the_defaults() ->
                and r.vocab in {e.vocab for e in explores} for r in longer)
     # the D4RL-ant variant: the exploration agent on the same mazes, cells and step limits with D4RL's ant, and
     # vocabularies of its own demonstrations; UMaze as the exploration rows, Medium as the paper's SaS-dist rows
-    d4rl = [r for r in release if r.group == "d4rl-ant"]
+    d4rl = [r for r in release if r.group == "d4rl-ant" and r.equal_time_as is None]  # its SaS rows
     medium = [r for r in grid if r.group == "paper" and r.task.name == "antmaze-medium-diverse"]
     assert {(r.task.env_id, r.method, r.seed) for r in d4rl} == (
         {("AntMaze_UMaze_D4RL-v5", r.method, r.seed) for r in explores}

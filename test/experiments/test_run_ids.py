@@ -21,6 +21,8 @@ PINNED = {
         "antmaze-umaze-diverse__sas-dist__antmaze-umaze-diverse-dist-len10__b2000000__te-1-a1-u1-h256x256x256x256-release__s0",
         "antmaze-umaze-diverse__sas-freq__antmaze-umaze-diverse-freq-len10__b2000000__te0.2-a0.05-u1-h256x256x256x256-release__s0",
         "antmaze-umaze-diverse-1400__sas-freq__antmaze-umaze-diverse-freq-len10__b2000000__te0.2-a0.05-u1-h256x256x256x256-release__s0",
+        "antmaze-umaze-d4rl__sas-dist__antmaze-umaze-d4rl-dist-len10__b2000000__te0.2-a0.05-u1-h256x256x256x256-release__s0",
+        "antmaze-umaze-d4rl__sas-freq__antmaze-umaze-d4rl-freq-len10__b2000000__te0.2-a0.05-u1-h256x256x256x256-release__s0",
     ],
     "reduced": [
         "pointmaze-large__sas-dist__pointmaze-large-dist__b20000__te0.2-a0.05-u8__s1",
@@ -35,7 +37,7 @@ PINNED = {
 }
 # sha256 of each grid's run ids in order, one per line: every id of every grid, not only the ones above
 DIGESTS = {
-    "paper": "69c5d65302f89bb867d9f423462f52df36e40cd8012ea9220c0f3d53c38264fc",
+    "paper": "4b52a388db0319a1097239412cc660cef82cfaef035d1fc83512c59966ac116f",
     "reduced": "a1771c069b245b496a50b87bf55c195106999af1eb9c58dc07076c9de0ef1df2",
     "quick": "e56f61f77576ca90e1a437a166c28442639dc5986a450e0eeeebb6be48f5f016",
     "full": "9183b6e7428c297cdd22f6c2ed5788f88911132e027142cae0f1b0a4880c3300",
