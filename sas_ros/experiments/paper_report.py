@@ -61,6 +61,13 @@ class PaperReport(Report):
         steps = [d["final"]["step"] for d in done]
         return f"{np.mean(steps):,.0f} env steps reached"
 
+    def budget(self, runs: list[RunSpec]) -> str:
+        """A row's budget: its env steps, or for an equal-compute baseline the steps its finished runs reached."""
+        first = runs[0]
+        if first.equal_time_as:
+            return f"{self.steps_reached(runs)} (= {LABELS[first.equal_time_as]}'s CPU time)"
+        return f"{first.task.budget:,} env steps"
+
     def success_table(self) -> tuple[str, dict[str, Any]]:
         rows, finals = [], {}
         for group, task, method, variant in (
@@ -82,8 +89,7 @@ class PaperReport(Report):
                 continue
             text, values = self.cell(runs)
             first = runs[0]
-            budget = (self.steps_reached(runs) + " (= SaS-dist's CPU time)" if first.equal_time_as
-                      else f"{first.task.budget:,} env steps")
+            budget = self.budget(runs)
             paper_task = D4RL_ANT_TASKS[task][0] if task in D4RL_ANT_TASKS else task  # D4RL's ant: the paper's task
             paper = PAPER_SUCCESS.get((paper_task, method))
             rows.append([f"{LABELS[method]} ({group}, {first.variant})", task, budget, text,
@@ -214,10 +220,8 @@ class PaperReport(Report):
                 done = self.done(runs)
                 hits = f"{sum(d.get('train_goal_hits', 0) for d in done)} in {len(done)} runs" if done else "—"
                 best = _mean_std([max(row["success_rate"] for row in d["curve"]) for d in done]) if done else "—"
-                budget = (f"{self.steps_reached(runs)} (= {LABELS[runs[0].equal_time_as]}'s CPU time)"
-                          if runs[0].equal_time_as else f"{runs[0].task.budget:,}")
-                rows.append([variant, task, LABELS[method], budget, self.cell(runs)[0], best, hits])
-        return _table(["variant", "task", "method", "budget (env steps)", "deterministic success",
+                rows.append([variant, task, LABELS[method], self.budget(runs), self.cell(runs)[0], best, hits])
+        return _table(["variant", "task", "method", "budget", "deterministic success",
                        "best evaluation during training", "goal reached in training (episodes)"], rows)
 
     def curves_of(self, task: str) -> dict[str, list[dict[str, float]]]:
