@@ -202,9 +202,10 @@ class PaperReport(Report):
                 self.geometry(PAPER_TASKS[task]).draw(ax, visits, walk.actions.replace(" (", "\n("))
                 ax.title.set_fontsize(7)
             steps = max(w.env_steps for w, _ in mine)
-            fig.suptitle(f"{task}: where uniformly random actions go ({steps:,} env steps each; the scripted expert "
-                         f"{EXPERT_EPISODES} episodes; log density)", fontsize=10)
-            fig.tight_layout()
+            fig.suptitle(f"{task}: where uniformly random actions go ({steps:,} env steps each), and the scripted "
+                         f"expert and each finished run's final policy ({EXPERT_EPISODES} episodes; log density)",
+                         fontsize=10)
+            fig.tight_layout(rect=(0, 0, 1, 0.92))  # room for the title above the panels' two-line titles
             paths.append(self.save(fig, f"paper_walks_{task}.png"))
         return _table(["task", "actions (one uniform choice per decision)", "env steps", "episodes",
                        "steps per decision", "free cells visited", "reach per episode, m (median / max)",
