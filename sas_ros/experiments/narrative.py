@@ -18,9 +18,8 @@ from sas_ros.experiments.runner import load_visits
 
 
 PAPER_POINTER = ("The paper-scale grid (AntMaze with ~1M demonstrations per maze, millions of env steps, equal-compute "
-                 "baselines, the diagnosis of its zeros and its first solved row) has its own report: [paper.md](paper.md), "
-                 "written by "
-                 "`experiments report --grid paper`.")
+                 "baselines, the diagnosis of its zeros and its first solved row) has its own report: "
+                 "[paper.md](paper.md), written by `experiments report --grid paper`.")
 """The line under this report's heading that points at the paper grid's."""
 
 def _img(path: Path, out: Path) -> str:
