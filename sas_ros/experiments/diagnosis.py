@@ -71,4 +71,4 @@ def skill_choice(run_dir: Path, skill_lengths: Sequence[int]) -> SkillChoice | N
                        vocab_mean_length=float(lengths.mean()),
                        policy_mean_length=float((pi @ lengths).mean()),
                        q_length_correlation=corr, alpha=agent.alpha, policy_entropy=entropy,
-                       goal_hits=int((replay.reward[: replay.size] > 0).sum()))
+                       goal_hits=replay.rewarded())

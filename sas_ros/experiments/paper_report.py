@@ -90,8 +90,7 @@ class PaperReport(Report):
             text, values = self.cell(runs)
             first = runs[0]
             budget = self.budget(runs)
-            paper_task = D4RL_ANT_TASKS[task][0] if task in D4RL_ANT_TASKS else task  # D4RL's ant: the paper's task
-            paper = PAPER_SUCCESS.get((paper_task, method))
+            paper = PAPER_SUCCESS.get((_paper_task(task), method))
             rows.append([f"{LABELS[method]} ({group}, {first.variant})", task, budget, text,
                          "—" if paper is None or group == "tuned" else f"{paper[0]:.2f} ± {paper[1]:.2f}"])
             finals[f"{group}/{task}/{method}/{first.variant}"] = (values, len(runs))
@@ -101,10 +100,8 @@ class PaperReport(Report):
 
     def table2(self) -> str:
         rows = []
-        tasks = [(name, name) for name in PAPER_LENGTH]
-        tasks += [(name, paper_task) for name, (paper_task, _) in D4RL_ANT_TASKS.items()]
-        for name, paper_task in tasks:
-            mean, std = PAPER_LENGTH[paper_task]
+        for name in [*PAPER_LENGTH, *D4RL_ANT_TASKS]:
+            mean, std = PAPER_LENGTH[_paper_task(name)]
             row = [name]
             for method in ("dist", "freq"):
                 stats = self.vocab_stats(VocabSpec(name, method=method, n_max=0))
@@ -322,6 +319,11 @@ PANEL_CHARACTERS_PER_INCH = 14
 """Characters of a panel's title (font size 7) per inch of panel width, with room between panels."""
 LEGEND_CHARACTERS = 80
 """Characters per line of a legend entry: two columns of them fit a 10-inch figure at font size 7."""
+
+
+def _paper_task(task: str) -> str:
+    """The paper's task a grid task stands for: itself, or for a D4RL-ant task the one it runs with D4RL's ant."""
+    return D4RL_ANT_TASKS[task][0] if task in D4RL_ANT_TASKS else task
 
 
 def _legend_label(run: RunSpec) -> str:

@@ -233,7 +233,7 @@ def training_goal_hits(run_dir: Path, method: str) -> int:
     from sas_ros.rl.sac_discrete import SacDiscrete  # noqa: PLC0415
 
     _, replay, _ = SacDiscrete.load_with_extra(run_dir / "checkpoint.pt", device="cpu")
-    return 0 if replay is None else int((replay.reward[: replay.size] > 0).sum())
+    return 0 if replay is None else replay.rewarded()
 
 
 def equal_time_budget(out: Path, run: RunSpec) -> float:

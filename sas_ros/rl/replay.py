@@ -71,6 +71,10 @@ class ReplayBuffer:
     def __len__(self) -> int:
         return self.size
 
+    def rewarded(self) -> int:
+        """Stored transitions with a positive reward: on a sparse task, the episodes that reached the goal."""
+        return int((self.reward[: self.size] > 0).sum())
+
     def add(
         self,
         obs: npt.ArrayLike,
