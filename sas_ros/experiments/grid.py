@@ -138,8 +138,9 @@ class RunSpec:
     record_fraction: float = 0.25
     """Positions of the first this-fraction of the budget are kept for the heatmaps."""
     equal_time_as: str | None = None
-    """An equal-compute baseline: train for the mean wall time of this method's finished runs of
-    :attr:`equal_time_group` on the same task (``task.budget`` is then only a cap), and report the steps reached."""
+    """An equal-compute baseline: train for the wall time of this method's finished run of
+    :attr:`equal_time_group` on the same task with the same seed (``task.budget`` is then only a cap), and report
+    the steps reached."""
     rank: int = 0
     """Scheduling rank within the grid (lower first); not part of the run id."""
 
@@ -157,6 +158,13 @@ class RunSpec:
         for the ``baselines`` group, a variant's own SaS rows for a variant's baselines."""
         return "paper" if self.group == "baselines" else self.group
 
+    def takes_time_from(self, other: RunSpec) -> bool:
+        """Whether ``other`` is the run whose wall time this equal-compute baseline trains for: one SaS run per
+        baseline seed, so that each seed can start as soon as its own SaS run has finished."""
+        return (self.equal_time_as is not None and other.group == self.equal_time_group
+                and other.method == self.equal_time_as and other.task.name == self.task.name
+                and other.seed == self.seed)
+
     @property
     def cost(self) -> float:
         """Rough relative cost: gradient updates dominate (SaS makes ~1/L as many as the baselines)."""
@@ -165,9 +173,9 @@ class RunSpec:
 
     @property
     def priority(self) -> tuple[int, int, int]:
-        """Scheduling order: by rank, then every cheap SaS run first, then the baselines seed by seed, so
-        that a grid stopped early still has every method with as many seeds as possible."""
-        return (self.rank, 0 if self.method.startswith("sas-") else 1, self.seed)
+        """Scheduling order: by rank, then seed by seed, a seed's SaS runs before the baselines that take their
+        wall time, so that a grid stopped early has every method of a rank with as many seeds as possible."""
+        return (self.rank, self.seed, 0 if self.method.startswith("sas-") else 1)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -339,6 +347,9 @@ updates/s with 4 x 256) 2 CPU-hours fit less than 200k for both, so both get 200
 
 
 def _paper_runs() -> list[RunSpec]:
+    """The paper grid. Its ranks put first the D4RL-ant UMaze rows (the only AntMaze row solved so far, its
+    seeds and its flat baselines), then gymnasium's ant on UMaze, Medium, the paper's baselines, the tuned
+    row, the robust SaS-dist row and the returns check; within a rank, seed by seed (RunSpec.priority)."""
     umaze, medium, large, long_umaze, d4rl_umaze, d4rl_medium = (PAPER_TASKS[k] for k in (
         "antmaze-umaze-diverse", "antmaze-medium-diverse", "pointmaze-large-diverse", "antmaze-umaze-diverse-1400",
         "antmaze-umaze-d4rl", "antmaze-medium-d4rl"))
@@ -355,23 +366,23 @@ def _paper_runs() -> list[RunSpec]:
                          rank=0) for s in seeds["agent-size"]]
     for agent, label in ((FAST_AGENT, "2x256"), (replace(FAST_AGENT, hidden=PAPER_AGENT.hidden), "4x256")):
         runs.append(RunSpec("returns", large, "sas-freq", 0, large_freq, f"{label}, Σ γ^t r_t and γ^L", agent,
-                            rank=6))
+                            rank=7))
     release = replace(PAPER_AGENT, authors_release_returns=True)
     explores = replace(release, target_entropy_scale=TUNED_AGENT.target_entropy_scale,
                        initial_alpha=TUNED_AGENT.initial_alpha)
     for method in ("sas-dist", "sas-freq"):
         runs += [RunSpec("paper", umaze, method, s, VocabSpec(umaze.name, method=method.removeprefix("sas-"),
                                                                 n_max=AUTO_N_MAX), "paper settings", PAPER_AGENT,
-                         rank=1, record_fraction=record) for s in seeds["umaze"]]
+                         rank=2, record_fraction=record) for s in seeds["umaze"]]
         runs += [RunSpec("returns", umaze, method, s, VocabSpec(umaze.name, method=method.removeprefix("sas-"),
                                                                   n_max=AUTO_N_MAX), RELEASE_RETURNS, release,
-                         rank=1, record_fraction=record) for s in seeds["returns"]]
+                         rank=2, record_fraction=record) for s in seeds["returns"]]
         runs += [RunSpec("exploration", umaze, method, s, VocabSpec(umaze.name, method=method.removeprefix("sas-"),
                                                                       n_max=AUTO_N_MAX), EXPLORATION, explores,
-                         rank=1, record_fraction=record) for s in seeds["exploration"]]
+                         rank=2, record_fraction=record) for s in seeds["exploration"]]
         runs += [RunSpec("time-limit", long_umaze, method, s,
                          VocabSpec(umaze.name, method=method.removeprefix("sas-"), n_max=AUTO_N_MAX),
-                         f"{LONG_EPISODES}, {EXPLORATION}", explores, rank=1, record_fraction=record)
+                         f"{LONG_EPISODES}, {EXPLORATION}", explores, rank=2, record_fraction=record)
                  for s in seeds["time-limit"]]
         runs += [RunSpec("d4rl-ant", d4rl_umaze, method, s,
                          VocabSpec(d4rl_umaze.name, method=method.removeprefix("sas-"), n_max=AUTO_N_MAX),
@@ -384,17 +395,17 @@ def _paper_runs() -> list[RunSpec]:
     runs += [RunSpec("d4rl-ant", d4rl_umaze, "sac", s, None, D4RL_ANT_EQUAL_TIME, PAPER_AGENT,
                      equal_time_as="sas-dist", rank=1, record_fraction=record) for s in seeds["d4rl-ant"]]
     runs += [RunSpec("paper", medium, "sas-dist", s, VocabSpec(medium.name, n_max=AUTO_N_MAX), "paper settings",
-                     PAPER_AGENT, rank=2, record_fraction=record) for s in seeds["medium"]]
+                     PAPER_AGENT, rank=3, record_fraction=record) for s in seeds["medium"]]
     runs += [RunSpec("d4rl-ant", d4rl_medium, "sas-dist", s, VocabSpec(d4rl_medium.name, n_max=AUTO_N_MAX),
-                     D4RL_ANT_VARIANT, explores, rank=2, record_fraction=record) for s in seeds["medium"]]
+                     D4RL_ANT_VARIANT, explores, rank=3, record_fraction=record) for s in seeds["medium"]]
     primitives = VocabSpec(umaze.name, n_max=AUTO_N_MAX)  # its k-means centroids
     for method in ("sac-discrete", "sac"):
         source = primitives if method == "sac-discrete" else None
         runs += [RunSpec("baselines", umaze, method, s, source, "equal CPU time", PAPER_AGENT,
-                         equal_time_as="sas-dist", rank=3, record_fraction=record) for s in seeds["baselines"]]
+                         equal_time_as="sas-dist", rank=4, record_fraction=record) for s in seeds["baselines"]]
         fixed = replace(umaze, budget=BASELINE_STEPS[method], eval_every=BASELINE_STEPS[method] // 10)
         runs += [RunSpec("baselines", fixed, method, s, source, f"{BASELINE_STEPS[method] // 1000}k steps",
-                         PAPER_AGENT, rank=3) for s in seeds["baselines"]]
+                         PAPER_AGENT, rank=4) for s in seeds["baselines"]]
     # SaS-dist as Algorithm 1 has it against the labelled deviation, on PointMaze-Large (the fast loop's
     # agent) and AntMaze-UMaze (the paper's agent; its Algorithm-1 row is the paper row above)
     for occurrences in (1, ROBUST_MIN_OCCURRENCES):
@@ -403,11 +414,11 @@ def _paper_runs() -> list[RunSpec]:
                          fast_release, rank=0) for s in seeds["robust"]]
     vocab = VocabSpec(umaze.name, n_max=AUTO_N_MAX, min_occurrences=ROBUST_MIN_OCCURRENCES)
     runs += [RunSpec("robust", umaze, "sas-dist", s, vocab, f">= {ROBUST_MIN_OCCURRENCES} occurrences", PAPER_AGENT,
-                     rank=5, record_fraction=record) for s in seeds["robust"]]
+                     rank=6, record_fraction=record) for s in seeds["robust"]]
     for method in ("sas-dist", "sas-freq"):
         runs += [RunSpec("tuned", umaze, method, s, VocabSpec(umaze.name, method=method.removeprefix("sas-"),
                                                                 n_max=AUTO_N_MAX), "tuned settings", TUNED_AGENT,
-                         rank=4, record_fraction=record) for s in seeds["tuned"]]
+                         rank=5, record_fraction=record) for s in seeds["tuned"]]
     return runs
 
 

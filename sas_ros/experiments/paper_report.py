@@ -65,7 +65,7 @@ class PaperReport(Report):
         """A row's budget: its env steps, or for an equal-compute baseline the steps its finished runs reached."""
         first = runs[0]
         if first.equal_time_as:
-            return f"{self.steps_reached(runs)} (= {LABELS[first.equal_time_as]}'s CPU time)"
+            return f"{self.steps_reached(runs)} (= its seed's {LABELS[first.equal_time_as]} CPU time)"
         return f"{first.task.budget:,} env steps"
 
     def success_table(self) -> tuple[str, dict[str, Any]]:
@@ -474,7 +474,8 @@ def write_paper_report(out: Path) -> list[Path]:
         "their own 1M demonstrations per maze (`make_demos --env AntMaze_UMaze_D4RL-v5`) and vocabularies, and the "
         "exploration variant's agent: the exploration rows are their control on gymnasium's ant. Their flat "
         "baselines, SAC-discrete over the same k-means primitives with the same agent and SB3 SAC, train on "
-        "UMaze for the CPU time of its SaS-dist rows: does this ant let a learner without skills solve it too?",
+        "UMaze for the CPU time of the SaS-dist run of their seed: does this ant let a learner without skills "
+        "solve it too?",
         "",
         rep.study("d4rl-ant"),
         "## SaS-dist robustness (a labelled deviation: a minimum occurrence count for merges)",

@@ -201,8 +201,7 @@ def estimate(run: RunSpec, cal: dict[str, Any], out: Path, runs: list[RunSpec] |
     """Expected wall time of ``run`` from the calibration (an equal-time run: its reference's), at the
     steps per decision its row has shown so far (:func:`mean_length`)."""
     if run.equal_time_as is not None:
-        ref = next((r for r in runs or [] if r.group == run.equal_time_group and r.task.name == run.task.name
-                    and r.method == run.equal_time_as), None)
+        ref = next((r for r in runs or [] if run.takes_time_from(r)), None)
         if ref is not None:
             base = estimate(ref, cal, out, runs)
             return Estimate(base.wall_s, 1 if run.method == "sac" else 2, 1.0)

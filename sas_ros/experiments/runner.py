@@ -237,17 +237,17 @@ def training_goal_hits(run_dir: Path, method: str) -> int:
 
 
 def equal_time_budget(out: Path, run: RunSpec) -> float:
-    """The mean training wall time of the finished runs of ``run.equal_time_as`` in ``run.equal_time_group``
-    on its task."""
+    """The training wall time of the finished run of ``run.equal_time_as`` in ``run.equal_time_group`` on its
+    task with its seed (:meth:`RunSpec.takes_time_from`)."""
     walls = {}
     for folder in (archive_dir(out), runs_dir(out)):  # a working copy wins over its archive
-        for path in folder.glob(f"{run.task.name}__{run.equal_time_as}__*/{RESULT}"):
+        for path in folder.glob(f"{run.task.name}__{run.equal_time_as}__*__s{run.seed}/{RESULT}"):
             result = json.loads(path.read_text())
             if result["spec"]["group"] == run.equal_time_group:
                 walls[result["run_id"]] = float(result["train_wall_s"])
     if not walls:
         msg = (f"{run.run_id}: no finished {run.equal_time_group} run of {run.equal_time_as} on {run.task.name} "
-               "to take its wall time from (they run first)")
+               f"with seed {run.seed} to take its wall time from (it runs first)")
         raise ConfigError(msg)
     return float(np.mean(list(walls.values())))
 
@@ -465,6 +465,15 @@ def unique_runs(runs: list[RunSpec]) -> list[RunSpec]:
     return list(seen.values())
 
 
+def next_ready(queue: list[RunSpec], running: list[RunSpec]) -> RunSpec | None:
+    """The first run of ``queue`` whose equal-time reference is neither queued nor running, so that a baseline
+    starts once the SaS run it takes its wall time from has finished; ``None`` while every queued run waits on
+    a running one."""
+    waiting = queue + running
+    ready = next((r for r in queue if not any(r.takes_time_from(w) for w in waiting)), None)
+    return ready if ready is not None or running else queue[0]
+
+
 def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict[str, Any]:
     """Prepare vocabularies, then train every unfinished run on ``jobs`` workers (default: half the cores).
 
@@ -484,17 +493,22 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict
     todo = [r for r in todo_all if not result_path(out, r).exists()]
     skipped = len(todo_all) - len(todo)
     print(f"{len(todo_all)} runs: {skipped} finished (skipped), {len(todo)} to run on {jobs} process(es)", flush=True)  # noqa: T201
-    todo.sort(key=lambda r: r.priority)  # stable: grid order within a priority
+    queue = sorted(todo, key=lambda r: r.priority)  # stable: grid order within a priority
     failed: list[str] = []
     done = 0
-    if todo:
+    if queue:
         # die_with_parent: a killed runner must not leave workers writing into run directories
-        with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=get_context("spawn"),
+        with ProcessPoolExecutor(max_workers=min(jobs, len(queue)), mp_context=get_context("spawn"),
                                  initializer=die_with_parent) as pool:
-            pending: set[Future[tuple[str, float, str | None]]] = {pool.submit(_worker, r, str(out)) for r in todo}
-            while pending:
-                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            running: dict[Future[tuple[str, float, str | None]], RunSpec] = {}
+            while queue or running:
+                while (queue and len(running) < jobs
+                       and (run := next_ready(queue, list(running.values()))) is not None):
+                    queue.remove(run)
+                    running[pool.submit(_worker, run, str(out))] = run
+                finished, _ = wait(running, return_when=FIRST_COMPLETED)
                 for fut in finished:
+                    del running[fut]
                     run_id, seconds, note = fut.result()
                     done += 1
                     ok = note is not None and note.startswith("success")

@@ -97,8 +97,8 @@ def test_a_curve_reads_progress_rows_written_before_and_after_the_agent_columns(
     assert second["alpha"] == 0.02 and "policy_entropy" not in second and second["episodes"] == 21
 
 
-def test_an_equal_time_baseline_takes_the_wall_time_of_its_own_groups_sas_rows(tmp_path: Path) -> None:
-    """The paper's baselines borrow the paper rows' time, D4RL's ant's borrow its own SaS-dist rows'."""
+def test_an_equal_time_baseline_takes_the_wall_time_of_its_own_groups_sas_row_with_its_seed(tmp_path: Path) -> None:
+    """The paper's baselines borrow the paper rows' time, D4RL's ant's borrow its own SaS-dist rows', seed by seed."""
     from sas_ros.errors import ConfigError
     from sas_ros.experiments.runner import equal_time_budget
 
@@ -110,9 +110,11 @@ def test_an_equal_time_baseline_takes_the_wall_time_of_its_own_groups_sas_rows(t
         folder.mkdir(parents=True)
         (folder / "result.json").write_text(json.dumps({"run_id": run.run_id, "spec": run.to_dict(),
                                                         "train_wall_s": wall + (0 if run.group == "paper" else 7)}))
-    baseline = next(r for r in grid if r.group == "baselines" and r.equal_time_as)
-    d4rl = next(r for r in grid if r.group == "d4rl-ant" and r.equal_time_as)
-    assert equal_time_budget(tmp_path, baseline) == 1500.0
-    assert equal_time_budget(tmp_path, d4rl) == 1507.0
-    with pytest.raises(ConfigError, match="no finished d4rl-ant run of sas-dist on antmaze-umaze-d4rl"):
-        equal_time_budget(tmp_path / "empty", d4rl)
+    for seed in (0, 1):
+        baseline = next(r for r in grid if r.group == "baselines" and r.equal_time_as and r.seed == seed)
+        d4rl = next(r for r in grid if r.group == "d4rl-ant" and r.equal_time_as and r.seed == seed)
+        assert equal_time_budget(tmp_path, baseline) == 1000.0 * (seed + 1)
+        assert equal_time_budget(tmp_path, d4rl) == 1000.0 * (seed + 1) + 7
+    unpaired = next(r for r in grid if r.group == "d4rl-ant" and r.equal_time_as and r.seed == 2)
+    with pytest.raises(ConfigError, match="no finished d4rl-ant run of sas-dist on antmaze-umaze-d4rl with seed 2"):
+        equal_time_budget(tmp_path, unpaired)

@@ -49,11 +49,11 @@ def test_the_paper_grid_has_the_issue_rows_with_distinct_ids() -> None:
         (m, "antmaze-umaze-d4rl", s) for m in ("sac", "sac-discrete") for s in range(3)}
     assert all(r.equal_time_group == "d4rl-ant" for r in d4rl)
     assert all(r.equal_time_group == "paper" for r in baselines)
-    # every run that borrows a wall time runs after the runs it borrows it from
+    # every run that borrows a wall time borrows it from one SaS run, its seed's, which runs before it
     for run in (r for r in grid if r.equal_time_as):
-        refs = [r for r in grid if r.group == run.equal_time_group and r.method == run.equal_time_as
-                and r.task.name == run.task.name]
-        assert refs and all(r.priority < run.priority for r in refs)
+        refs = [r for r in grid if run.takes_time_from(r)]
+        assert len(refs) == 1 and refs[0].seed == run.seed and refs[0].method == run.equal_time_as
+        assert refs[0].group == run.equal_time_group and refs[0].priority < run.priority
 
 
 def test_the_release_returns_rows_are_labelled_variants_beside_the_defaults() -> None:
@@ -221,3 +221,23 @@ def test_a_report_never_silently_drops_finished_runs_this_machine_lacks(tmp_path
                                                     "train_wall_s": 1.0, "inference_ms_per_decision": 0.1,
                                                     "mean_skill_length": 1.0, "train_goal_hits": 1}))
     assert Report(grid, tmp_path, "quick").runs_lost() == []
+
+
+def test_a_baseline_starts_once_the_sas_run_it_takes_its_time_from_has_finished() -> None:
+    from sas_ros.experiments.runner import next_ready
+
+    grid = sorted((r for r in build_grid("paper") if r.group == "d4rl-ant" and r.task.name == "antmaze-umaze-d4rl"),
+                  key=lambda r: r.priority)
+    dist0, freq0, discrete0, sac0, dist1 = grid[:5]
+    assert [(r.method, r.seed) for r in grid[:5]] == [("sas-dist", 0), ("sas-freq", 0), ("sac-discrete", 0),
+                                                      ("sac", 0), ("sas-dist", 1)]
+    queue = list(grid)
+    assert next_ready(queue, []) is dist0
+    queue.remove(dist0)
+    assert next_ready(queue, [dist0]) is freq0
+    queue.remove(freq0)
+    # seed 0's baselines wait for SaS-dist s0, so a third worker takes seed 1's SaS-dist
+    assert next_ready(queue, [dist0, freq0]) is dist1
+    assert next_ready(queue, [freq0]) is discrete0
+    assert next_ready([discrete0, sac0], [dist0]) is None
+    assert next_ready([discrete0], []) is discrete0  # nothing left to wait on: it runs, and names what it lacks
