@@ -137,9 +137,10 @@ class PlainSacDiscrete:
 
 
 # ------------------------------------------------------------------ 1. updates/s
-def bench_updates(rounds: int, window_s: float, *, bf16: bool) -> dict[str, float | None]:
+def bench_updates(timed_s: float, window_s: float, *, bf16: bool) -> dict[str, float | None]:
     """float32 (the headline) and, with ``bf16``, bfloat16 matmuls, each against the plain implementation
-    in the same precision: each variant updates for ``window_s`` per round."""
+    in the same precision: each variant updates for ``window_s`` per round, over as many rounds (at least 3)
+    as fill ``timed_s`` in all, so that the bfloat16 rows do not lengthen the run."""
     cfg = SacConfig()
     rng = np.random.default_rng(0)
     buf = ReplayBuffer(OBS_DIM, 100_000, seed=0)
@@ -165,7 +166,7 @@ def bench_updates(rounds: int, window_s: float, *, bf16: bool) -> dict[str, floa
             if time.perf_counter() - t >= window_s:
                 break
     rates: dict[str, list[float]] = {name: [] for name in variants}
-    for _ in range(rounds):  # interleaved, so background load hits every variant alike
+    for _ in range(max(3, round(timed_s / (window_s * len(variants))))):  # interleaved, so background load hits every variant alike
         for name, update in variants.items():
             n, t = 0, time.perf_counter()
             while (elapsed := time.perf_counter() - t) < window_s:
@@ -340,7 +341,7 @@ class Section:
 
 
 def _updates(quick: bool) -> dict[str, object]:  # noqa: FBT001
-    return bench_updates(rounds=3 if quick else 7, window_s=0.3 if quick else 1.5, bf16=bf16_skip_reason() is None)
+    return bench_updates(timed_s=1.8 if quick else 21, window_s=0.3 if quick else 1.5, bf16=bf16_skip_reason() is None)
 
 
 def _sas_vs_sb3(quick: bool) -> dict[str, object]:  # noqa: FBT001
@@ -356,7 +357,7 @@ def _decision(quick: bool) -> dict[str, object]:  # noqa: FBT001
 
 
 def _antmaze_loops(quick: bool) -> dict[str, object]:  # noqa: FBT001
-    return bench_antmaze_loops(window_s=4 if quick else 25)
+    return bench_antmaze_loops(window_s=4 if quick else 22)
 
 
 # Run in this order; each is time-bounded so that the whole run stays within ~3 minutes on any CPU.

@@ -62,11 +62,22 @@ class PaperReport(Report):
         return f"{np.mean(steps):,.0f} env steps reached"
 
     def budget(self, runs: list[RunSpec]) -> str:
-        """A row's budget: its env steps, or for an equal-compute baseline the steps its finished runs reached."""
+        """A row's budget: its env steps, or for an equal-compute baseline the steps its finished runs reached,
+        and how many of them ran on another CPU than their SaS run (wall time is compute only on one CPU)."""
         first = runs[0]
-        if first.equal_time_as:
-            return f"{self.steps_reached(runs)} (= its seed's {LABELS[first.equal_time_as]} CPU time)"
-        return f"{first.task.budget:,} env steps"
+        if not first.equal_time_as:
+            return f"{first.task.budget:,} env steps"
+        elsewhere = sum(self.on_another_cpu(r) for r in runs)
+        where = f"; {elsewhere} of them on another CPU than it" if elsewhere else ""
+        return f"{self.steps_reached(runs)} (= its seed's {LABELS[first.equal_time_as]} CPU time{where})"
+
+    def on_another_cpu(self, run: RunSpec) -> bool:
+        """Whether a finished equal-compute baseline ran on another CPU model than the run it took its time from."""
+        if run.run_id not in self.results:
+            return False
+        cpu = self.results[run.run_id].get("cpu_model")
+        return any(self.results[r.run_id].get("cpu_model") != cpu for r in self.grid
+                   if run.takes_time_from(r) and r.run_id in self.results)
 
     def success_table(self) -> tuple[str, dict[str, Any]]:
         rows, finals = [], {}
@@ -397,7 +408,10 @@ def write_paper_report(out: Path) -> list[Path]:
         "",
         table1,
         f"The paper's runs used {PAPER_BUDGET:,} env steps; ours use the budgets in the table (what these 2-core "
-        "machines afford; `experiments plan --grid paper` has the CPU-hours).",
+        "machines afford; `experiments plan --grid paper` has the CPU-hours). An equal-compute baseline trains "
+        "for the wall time of the SaS-dist run of its seed. That is equal compute only on one CPU, and the hosts "
+        "these runs share differ by up to about 2× (docs/benchmarks.md), so the budget cell counts the runs that "
+        "ran on another CPU than their SaS run.",
         "",
         "## Verdicts",
         "",

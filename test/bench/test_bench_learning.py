@@ -43,7 +43,7 @@ def test_bf16_skipped_where_emulated(learning, flags: str) -> None:  # noqa: ANN
 def test_update_keys(learning, monkeypatch: pytest.MonkeyPatch, bf16: bool) -> None:  # noqa: ANN001
     small = learning.SacConfig(hidden=(16, 16), batch_size=16)  # the keys, not the rates: keep it fast
     monkeypatch.setattr(learning, "SacConfig", lambda: small)
-    out = learning.bench_updates(rounds=1, window_s=0.02, bf16=bf16)
+    out = learning.bench_updates(timed_s=0.02, window_s=0.02, bf16=bf16)
     assert tuple(out) == learning.UPDATE_KEYS  # skipped bfloat16 rows keep their keys, null
     assert out["updates_per_s"] > 0 and out["plain_updates_per_s"] > 0 and out["speedup"] > 0
     assert all((out[k] is not None) == bf16 for k in out if "bf16" in k)

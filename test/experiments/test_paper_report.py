@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-from sas_ros.experiments.paper_report import _verdict
+from pathlib import Path
+
+from sas_ros.experiments.grid import build_grid
+from sas_ros.experiments.paper_report import PaperReport, _verdict
 
 
 def test_a_success_claim_agrees_at_or_above_the_papers_rate_and_is_partly_met_below_it() -> None:
@@ -20,3 +23,17 @@ def test_a_failure_claim_agrees_only_near_zero() -> None:
 def test_a_verdict_says_how_many_runs_it_rests_on() -> None:
     assert _verdict([], 3, paper=0.76) == "pending: no run finished"
     assert _verdict([0.98], 3, paper=0.76).endswith("(so far: 1 of 3 runs)")
+
+
+def test_an_equal_time_baselines_budget_says_when_it_ran_on_another_cpu(tmp_path: Path) -> None:
+    grid = build_grid("paper")
+    sas = next(r for r in grid if r.group == "d4rl-ant" and r.method == "sas-dist" and r.seed == 0)
+    baselines = [r for r in grid if r.group == "d4rl-ant" and r.method == "sac-discrete" and r.takes_time_from(sas)]
+    rep = PaperReport(grid, tmp_path, "paper")
+    rep.results = {sas.run_id: {"cpu_model": "AMD EPYC", "final": {"step": 2_000_000}}}
+    assert rep.budget(baselines) == "— (= its seed's SaS-dist CPU time)"
+    rep.results[baselines[0].run_id] = {"cpu_model": "AMD EPYC", "final": {"step": 800_000}}
+    assert rep.budget(baselines) == "800,000 env steps reached (= its seed's SaS-dist CPU time)"
+    rep.results[baselines[0].run_id]["cpu_model"] = "AMD EPYC (family 26 model 2, AVX-512)"
+    assert rep.budget(baselines) == ("800,000 env steps reached (= its seed's SaS-dist CPU time; "
+                                     "1 of them on another CPU than it)")
