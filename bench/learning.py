@@ -17,7 +17,8 @@ sides of each comparison alike. The last line printed is one JSON object, with t
 3. Policy decision latency at batch 1 (``SkillPolicy.act``, deterministic), p50/p99.
 4. Headless SaS env-steps/s including learning on sparse AntMaze-UMaze at the paper's update ratio (one
    update per decision, batch 256, replay 1M): the pipelined loop (``sas_ros.rl.pipeline``, simulator and
-   learner on the two cores) with 2 × 256 and 4 × 256 against the serial trainer (``--loop serial``) with
+   learner on the two cores) with 2 × 256 and 4 × 256 (and 4 × 256 in bfloat16 matmuls where native)
+   against the serial trainer (``--loop serial``) with
    the authors' 4 × 256 (``sas_antmaze_env_steps_per_s`` is the first, ``sas_antmaze_speedup`` its ratio to
    the serial one). Beside them, the same skill env alone with random skills and no learning
    (``sas_antmaze_sim_only_env_steps_per_s``): the rate no loop with one simulator can pass, and its
@@ -243,9 +244,11 @@ def bench_sb3_env_steps(window_s: float, learning_starts: int) -> dict[str, floa
 
 
 # ------------------------------------------------------------------ 4. AntMaze: the pipelined loop against the serial one
-ANTMAZE_LOOPS = (("serial", (256, 256, 256, 256)), ("pipeline", (256, 256)), ("pipeline", (256, 256, 256, 256)))
+ANTMAZE_LOOPS = (("serial", (256, 256, 256, 256), "float32"), ("pipeline", (256, 256), "float32"),
+                 ("pipeline", (256, 256, 256, 256), "float32"), ("pipeline", (256, 256, 256, 256), "bfloat16"))
 """The current trainer as ``train --loop serial`` runs it (the authors' 4 x 256), the pipelined loop with the
-agent of the 1M-steps-in-20-minutes target, and with the authors' agent."""
+agent of the 1M-steps-in-20-minutes target, with the authors' agent, and with it in bfloat16 matmuls where
+the CPU has them natively (elsewhere the row's keys are null)."""
 
 
 def bench_antmaze_loops(window_s: float) -> dict[str, object]:
@@ -266,10 +269,14 @@ def bench_antmaze_loops(window_s: float) -> dict[str, object]:
     out: dict[str, object] = {"sas_antmaze_mean_skill_length": float(vocab.stats()["length_mean"])}
     out["sas_antmaze_sim_only_env_steps_per_s"] = _sim_only_env_steps(task, vocab, window_s)
     with tempfile.TemporaryDirectory() as tmp:
-        for loop, hidden in ANTMAZE_LOOPS:
-            name = f"{loop}_{'x'.join(map(str, hidden))}"
+        for loop, hidden, dtype in ANTMAZE_LOOPS:
+            name = f"{loop}_{'x'.join(map(str, hidden))}" + ("_bf16" if dtype == "bfloat16" else "")
+            if dtype == "bfloat16" and bf16_skip_reason() is not None:
+                out[f"sas_antmaze_env_steps_per_s_{name}"] = out[f"sas_antmaze_updates_per_s_{name}"] = None
+                continue
             print(f"  {name} ...", file=sys.stderr)  # noqa: T201
-            sac = SacConfig(hidden=hidden, batch_size=256, buffer_size=1_000_000, learning_starts=64)
+            sac = SacConfig(hidden=hidden, batch_size=256, buffer_size=1_000_000, learning_starts=64,
+                            matmul_dtype=dtype)
             cfg = TrainConfig(total_steps=10**9, max_wall_s=window_s, eval_every=10**9, eval_episodes=1,
                               checkpoint_every=None, checkpoint_minutes=None, log_dir=f"{tmp}/{name}",
                               progress_bar=False, tensorboard=False)
@@ -345,9 +352,9 @@ def _updates(quick: bool) -> dict[str, object]:  # noqa: FBT001
 
 
 def _sas_vs_sb3(quick: bool) -> dict[str, object]:  # noqa: FBT001
-    out: dict[str, object] = bench_sas_env_steps(window_s=3 if quick else 20, learning_starts=256)
+    out: dict[str, object] = bench_sas_env_steps(window_s=3 if quick else 16, learning_starts=256)
     print("SB3 SAC env-steps/s ...", file=sys.stderr)  # noqa: T201
-    out |= bench_sb3_env_steps(window_s=3 if quick else 20, learning_starts=256)
+    out |= bench_sb3_env_steps(window_s=3 if quick else 16, learning_starts=256)
     out["sas_vs_sb3"] = out["sas_env_steps_per_s"] / out["sb3_sac_env_steps_per_s"]  # type: ignore[operator]
     return out
 
@@ -357,7 +364,7 @@ def _decision(quick: bool) -> dict[str, object]:  # noqa: FBT001
 
 
 def _antmaze_loops(quick: bool) -> dict[str, object]:  # noqa: FBT001
-    return bench_antmaze_loops(window_s=4 if quick else 22)
+    return bench_antmaze_loops(window_s=4 if quick else 18)
 
 
 # Run in this order; each is time-bounded so that the whole run stays within ~3 minutes on any CPU.
