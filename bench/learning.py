@@ -17,10 +17,10 @@ sides of each comparison alike. The last line printed is one JSON object, with t
 3. Policy decision latency at batch 1 (``SkillPolicy.act``, deterministic), p50/p99.
 4. Headless SaS env-steps/s including learning on sparse AntMaze-UMaze at the paper's update ratio (one
    update per decision, batch 256, replay 1M): the pipelined loop (``sas_ros.rl.pipeline``, simulator and
-   learner on the two cores) with 2 × 256 and 4 × 256 (and 4 × 256 in bfloat16 matmuls where native)
-   against the serial trainer (``--loop serial``) with
-   the authors' 4 × 256 (``sas_antmaze_env_steps_per_s`` is the first, ``sas_antmaze_speedup`` its ratio to
-   the serial one). Beside them, the same skill env alone with random skills and no learning
+   learner on the two cores) with 2 × 256 and 4 × 256, in float32 and, where native, bfloat16 matmuls
+   (``sas_antmaze_fastest_loop`` and ``sas_antmaze_fastest_speedup`` name the fastest), against the serial
+   trainer (``--loop serial``) with the authors' 4 × 256 (``sas_antmaze_env_steps_per_s`` is the first,
+   ``sas_antmaze_speedup`` its ratio to the serial one). Beside them, the same skill env alone with random skills and no learning
    (``sas_antmaze_sim_only_env_steps_per_s``): the rate no loop with one simulator can pass, and its
    ratio to the serial trainer (``sas_antmaze_speedup_ceiling``).
 """
@@ -245,10 +245,11 @@ def bench_sb3_env_steps(window_s: float, learning_starts: int) -> dict[str, floa
 
 # ------------------------------------------------------------------ 4. AntMaze: the pipelined loop against the serial one
 ANTMAZE_LOOPS = (("serial", (256, 256, 256, 256), "float32"), ("pipeline", (256, 256), "float32"),
-                 ("pipeline", (256, 256, 256, 256), "float32"), ("pipeline", (256, 256, 256, 256), "bfloat16"))
+                 ("pipeline", (256, 256, 256, 256), "float32"), ("pipeline", (256, 256), "bfloat16"),
+                 ("pipeline", (256, 256, 256, 256), "bfloat16"))
 """The current trainer as ``train --loop serial`` runs it (the authors' 4 x 256), the pipelined loop with the
-agent of the 1M-steps-in-20-minutes target, with the authors' agent, and with it in bfloat16 matmuls where
-the CPU has them natively (elsewhere the row's keys are null)."""
+agent of the 1M-steps-in-20-minutes target and with the authors' agent, and both in bfloat16 matmuls where
+the CPU has them natively (elsewhere those rows' keys are null)."""
 
 
 def bench_antmaze_loops(window_s: float) -> dict[str, object]:
@@ -302,6 +303,10 @@ def bench_antmaze_loops(window_s: float) -> dict[str, object]:
     out["sas_antmaze_minutes_per_1m_steps"] = 1e6 / new / 60.0  # type: ignore[operator]
     # the ratio a loop with one simulator could reach at most: the simulator alone, against the serial trainer
     out["sas_antmaze_speedup_ceiling"] = out["sas_antmaze_sim_only_env_steps_per_s"] / current  # type: ignore[operator]
+    loops = {k.removeprefix("sas_antmaze_env_steps_per_s_pipeline_"): v for k, v in out.items()
+             if k.startswith("sas_antmaze_env_steps_per_s_pipeline_") and v is not None}
+    out["sas_antmaze_fastest_loop"] = best = max(loops, key=loops.__getitem__)  # type: ignore[arg-type]
+    out["sas_antmaze_fastest_speedup"] = loops[best] / current  # type: ignore[operator]
     return out
 
 
@@ -364,7 +369,7 @@ def _decision(quick: bool) -> dict[str, object]:  # noqa: FBT001
 
 
 def _antmaze_loops(quick: bool) -> dict[str, object]:  # noqa: FBT001
-    return bench_antmaze_loops(window_s=4 if quick else 18)
+    return bench_antmaze_loops(window_s=4 if quick else 15)
 
 
 # Run in this order; each is time-bounded so that the whole run stays within ~3 minutes on any CPU.
