@@ -236,25 +236,20 @@ def training_goal_hits(run_dir: Path, method: str) -> int:
     return 0 if replay is None else replay.rewarded()
 
 
-def equal_time_references(out: Path, run: RunSpec) -> list[dict[str, Any]]:
-    """The results of the finished runs an equal-compute baseline takes its wall time from: the run of
+def equal_time_budget(out: Path, run: RunSpec) -> float:
+    """The training wall time of the finished run an equal-compute baseline takes it from: the run of
     ``run.equal_time_as`` in ``run.equal_time_group`` on its task with its seed (:meth:`RunSpec.takes_time_from`)."""
-    found = {}
+    walls = {}
     for folder in (archive_dir(out), runs_dir(out)):  # a working copy wins over its archive
         for path in folder.glob(f"{run.task.name}__{run.equal_time_as}__*__s{run.seed}/{RESULT}"):
             result = json.loads(path.read_text())
             if result["spec"]["group"] == run.equal_time_group:
-                found[result["run_id"]] = result
-    if not found:
+                walls[result["run_id"]] = float(result["train_wall_s"])
+    if not walls:
         msg = (f"{run.run_id}: no finished {run.equal_time_group} run of {run.equal_time_as} on {run.task.name} "
                f"with seed {run.seed} to take its wall time from (it runs first)")
         raise ConfigError(msg)
-    return list(found.values())
-
-
-def equal_time_budget(out: Path, run: RunSpec) -> float:
-    """The training wall time of the run an equal-compute baseline takes it from (:func:`equal_time_references`)."""
-    return float(np.mean([r["train_wall_s"] for r in equal_time_references(out, run)]))
+    return float(np.mean(list(walls.values())))
 
 
 def execute(run: RunSpec, out: Path) -> dict[str, Any]:
