@@ -18,8 +18,9 @@ from typing import Any
 
 import numpy as np
 
+from sas_ros.errors import ConfigError
 from sas_ros.experiments.grid import TARGET_MEAN_LENGTH, RunSpec
-from sas_ros.experiments.runner import RUNNING, result_path, runs_dir, unique_runs, vocab_path
+from sas_ros.experiments.runner import RUNNING, equal_time_budget, result_path, runs_dir, unique_runs, vocab_path
 from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
 from sas_ros.sim.mazes import MazeTask, make_env
@@ -198,13 +199,17 @@ def steps_per_decision(run: RunSpec, out: Path) -> float | None:
 
 
 def estimate(run: RunSpec, cal: dict[str, Any], out: Path, runs: list[RunSpec] | None = None) -> Estimate:
-    """Expected wall time of ``run`` from the calibration (an equal-time run: its reference's), at the
-    steps per decision its row has shown so far (:func:`mean_length`)."""
+    """Expected wall time of ``run`` from the calibration (an equal-time run: its reference's, or the wall
+    time it trains for once that run has finished), at the steps per decision its row has shown so far
+    (:func:`mean_length`)."""
     if run.equal_time_as is not None:
-        ref = next((r for r in runs or [] if run.takes_time_from(r)), None)
-        if ref is not None:
-            base = estimate(ref, cal, out, runs)
-            return Estimate(base.wall_s, 1 if run.method == "sac" else 2, 1.0)
+        cores = 1 if run.method == "sac" else 2
+        try:
+            return Estimate(equal_time_budget(out, run), cores, 1.0)
+        except ConfigError:  # its reference has not finished
+            ref = next((r for r in runs or [] if run.takes_time_from(r)), None)
+            if ref is not None:
+                return Estimate(estimate(ref, cal, out, runs).wall_s, cores, 1.0)
     task = run.task
     sim = cal["sim_steps_per_s"][task.env_id]
     episodes = (task.budget // task.eval_every) * task.eval_episodes + (task.final_eval_episodes or task.eval_episodes)

@@ -101,8 +101,15 @@ def test_estimates_follow_the_rates(tmp_path: Path) -> None:
     assert sas.cores == 2 and sas.wall_s == pytest.approx(4000 * 1.1 + 300 * 700 / 2000)
     fixed = estimate(_run("baselines", "sac", "200k steps"), CAL, tmp_path)
     assert fixed.cores == 1 and fixed.wall_s == pytest.approx(200_000 / 40 + (10 * 10 + 100) * 700 / 2000)
-    equal = estimate(_run("baselines", "sac-discrete", "equal CPU time"), CAL, tmp_path, grid)
-    assert equal.wall_s == sas.wall_s
+    baseline = _run("baselines", "sac-discrete", "equal CPU time")
+    assert estimate(baseline, CAL, tmp_path, grid).wall_s == sas.wall_s
+    # once its SaS run has finished, the wall time it took
+    ref = next(r for r in grid if baseline.takes_time_from(r))
+    folder = runs_dir(tmp_path) / ref.run_id
+    folder.mkdir(parents=True)
+    (folder / "result.json").write_text(json.dumps({"run_id": ref.run_id, "spec": ref.to_dict(),
+                                                    "train_wall_s": 1234.0}))
+    assert estimate(baseline, CAL, tmp_path, grid).wall_s == 1234.0
 
 
 def test_estimates_take_the_steps_per_decision_a_row_has_shown(tmp_path: Path) -> None:
