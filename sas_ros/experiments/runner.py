@@ -236,6 +236,16 @@ def training_goal_hits(run_dir: Path, method: str) -> int:
     return 0 if replay is None else replay.rewarded()
 
 
+def run_skills(out: Path, run: RunSpec) -> Any:  # noqa: ANN401 - a Vocabulary or a list of skills
+    """What a discrete run chooses among: its vocabulary's subwords, or for SAC-discrete its k-means primitives."""
+    from sas_ros.rl.skill_env import primitive_skills  # noqa: PLC0415
+    from sas_ros.skills import Vocabulary  # noqa: PLC0415
+
+    assert run.vocab is not None  # noqa: S101 - grid invariant
+    vocab = Vocabulary.load(vocab_path(out, run.vocab))
+    return primitive_skills(vocab) if run.method == "sac-discrete" else vocab
+
+
 def equal_time_budget(out: Path, run: RunSpec) -> float:
     """The training wall time of the finished run an equal-compute baseline takes it from: the run of
     ``run.equal_time_as`` in ``run.equal_time_group`` on its task with its seed (:meth:`RunSpec.takes_time_from`)."""
@@ -304,13 +314,8 @@ def _execute(run: RunSpec, out: Path) -> dict[str, Any]:
     else:
         from sas_ros.rl.pipeline import MazeSkillEnv, PipelineTrainer  # noqa: PLC0415
         from sas_ros.rl.sac_discrete import SkillPolicy  # noqa: PLC0415
-        from sas_ros.rl.skill_env import primitive_skills  # noqa: PLC0415
-        from sas_ros.skills import Vocabulary  # noqa: PLC0415
 
-
-        assert run.vocab is not None  # noqa: S101 - grid invariant
-        vocab = Vocabulary.load(vocab_path(out, run.vocab))
-        skills: Any = primitive_skills(vocab) if run.method == "sac-discrete" else vocab
+        skills = run_skills(out, run)
         eval_env = MazeSkillEnv.of(task, skills)
         trainer = PipelineTrainer(MazeSkillEnv.of(task, skills, record_positions=True), sac, train,
                                   make_eval_env=eval_env, reset_options=reset_options(task), resume=True)

@@ -25,7 +25,7 @@ import numpy as np
 
 from sas_ros.experiments.geometry import MazeGeometry, Visits, maze_task
 from sas_ros.experiments.grid import TaskSpec
-from sas_ros.experiments.runner import archive_dir, vocab_path
+from sas_ros.experiments.runner import archive_dir, run_skills, runs_dir, vocab_path
 from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
 
@@ -224,25 +224,24 @@ def policy_walk_name(run: Any) -> str:  # noqa: ANN401 - a RunSpec
 
 def policy_walks(runs: list[Any], out: Path, kept: dict[tuple[str, str, int, int], Walk], *,
                  seed: int = 0) -> list[Walk]:
-    """The deterministic final policy of each finished SaS run of ``runs`` whose weights are still under
-    runs/, from the start cell for :data:`EXPERT_EPISODES` episodes: where training's result goes."""
-    from sas_ros.experiments.runner import runs_dir  # noqa: PLC0415
+    """The deterministic final policy of each finished SaS or SAC-discrete run of ``runs`` whose weights are
+    still under runs/, from the start cell for :data:`EXPERT_EPISODES` episodes: where training's result goes."""
     from sas_ros.rl.sac_discrete import SkillPolicy  # noqa: PLC0415
     from sas_ros.rl.skill_env import skill_actions  # noqa: PLC0415
-    from sas_ros.skills import Vocabulary  # noqa: PLC0415
 
     walks = []
     for run in runs:
         folder = runs_dir(out) / run.run_id
         weights = folder / "checkpoint.policy.npz"
-        if not (run.method.startswith("sas-") and (folder / "result.json").exists() and weights.exists()):
+        discrete = run.method.startswith("sas-") or run.method == "sac-discrete"
+        if not (discrete and (folder / "result.json").exists() and weights.exists()):
             continue
         name, n = policy_walk_name(run), EXPERT_EPISODES * run.task.max_episode_steps
         walk = kept.get((run.task.name, name, seed, n))
         if walk is None:
             policy = SkillPolicy.from_file(weights)
-            walk, visits = random_walk(run.task, skill_actions(Vocabulary.load(vocab_path(out, run.vocab))), name,
-                                       steps=n, seed=seed, policy=functools.partial(policy.act, deterministic=True))
+            walk, visits = random_walk(run.task, skill_actions(run_skills(out, run)), name, steps=n, seed=seed,
+                                       policy=functools.partial(policy.act, deterministic=True))
             save_walk(walks_dir(out), walk, visits)
         print(summary(walk), flush=True)  # noqa: T201
         walks.append(walk)

@@ -111,3 +111,13 @@ def test_a_finished_runs_policy_walks_from_the_start_and_a_run_without_weights_i
     # kept: read back, not walked again
     assert walks.policy_walks(grid, tmp_path, {(walk.task, walk.actions, 0, walk.env_steps): walk}) == [walk]
     assert [w.actions for w, _ in load_walks(walks.walks_dir(tmp_path))] == [walk.actions]
+    # SAC-discrete's policy walks too, one decision per primitive step
+    flat = replace(finished, method="sac-discrete")
+    folder = runs_dir(tmp_path) / flat.run_id
+    folder.mkdir(parents=True)
+    (folder / "result.json").write_text("{}")
+    primitives = SacDiscrete(8, len(vocab.centroids), SacConfig(hidden=(16,)), seed=0)
+    policy_weights_path(folder / "checkpoint.pt").write_bytes(primitives.policy_weights())
+    [flat_walk] = walks.policy_walks([flat], tmp_path, {})
+    assert flat_walk.actions == f"{walks.POLICY} (robust sac-discrete s0)"
+    assert flat_walk.decisions == flat_walk.env_steps == walks.EXPERT_EPISODES * 30
