@@ -117,7 +117,11 @@ def calibrate(runs: list[RunSpec], out: Path, *, seconds: float = 2.0, sb3_steps
     path = runs_dir(out) / CALIBRATION
     cal: dict[str, Any] = {}
     if path.exists():
-        cal = json.loads(path.read_text())
+        try:
+            cal = json.loads(path.read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError) as err:  # a cache: measure again
+            log(f"calibrating again: {path} is not a calibration ({err})")
+        cal = cal if isinstance(cal, dict) else {}
     if cal.get("format") != CALIBRATION_FORMAT or cal.get("cpu_model") != cpu_model():
         cal = {"format": CALIBRATION_FORMAT, "cpu_model": cpu_model(), "cores": os.cpu_count(),
                "sim_steps_per_s": {}, "updates_per_s": {}, "sb3_steps_per_s": {}}

@@ -12,7 +12,7 @@ import pytest
 
 from sas_ros.data.demos import Demonstrations, Episode
 from sas_ros.experiments.grid import PAPER_AGENT, RunSpec, build_grid
-from sas_ros.experiments.plan import estimate, plan_text, run_state
+from sas_ros.experiments.plan import CALIBRATION, calibrate, estimate, plan_text, run_state
 from sas_ros.experiments.runner import RUNNING, runs_dir, vocab_path, vocabulary_of_mean_length
 from sas_ros.skills import VocabConfig, build_vocabulary
 
@@ -248,3 +248,17 @@ def test_a_baseline_starts_once_the_sas_run_it_takes_its_time_from_has_finished(
     assert next_ready(queue, [freq0]) is discrete0
     assert next_ready([discrete0, sac0], [dist0]) is None
     assert next_ready([discrete0], []) is discrete0  # nothing left to wait on: it runs, and names what it lacks
+
+
+def test_calibration_is_cached_per_cpu_and_a_corrupt_cache_is_measured_again(tmp_path: Path) -> None:
+    run = next(r for r in build_grid("paper") if r.group == "robust" and r.task.name == "pointmaze-large-diverse")
+    cache = runs_dir(tmp_path) / CALIBRATION
+    cache.parent.mkdir(parents=True)
+    cache.write_text('{"format": 1, "sim_steps_')  # not JSON: a hand edit gone wrong
+    said: list[str] = []
+    cal = calibrate([run], tmp_path, seconds=0.05, log=said.append)
+    assert said[0].startswith(f"calibrating again: {cache} is not a calibration")
+    assert cal["sim_steps_per_s"][run.task.env_id] > 0 and cal["updates_per_s"]
+    said.clear()
+    assert calibrate([run], tmp_path, seconds=0.05, log=said.append) == json.loads(cache.read_text()) == cal
+    assert said == []  # read back, nothing measured
