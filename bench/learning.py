@@ -20,9 +20,9 @@ sides of each comparison alike. The last line printed is one JSON object, with t
    learner on the two cores) with 2 × 256 and 4 × 256, in float32 and, where native, bfloat16 matmuls
    (``sas_antmaze_fastest_loop`` and ``sas_antmaze_fastest_speedup`` name the fastest), against the serial
    trainer (``--loop serial``) with the authors' 4 × 256 (``sas_antmaze_env_steps_per_s`` is the first,
-   ``sas_antmaze_speedup`` its ratio to the serial one). Beside them, the same skill env alone with random skills and no learning
-   (``sas_antmaze_sim_only_env_steps_per_s``): the rate no loop with one simulator can pass, and its
-   ratio to the serial trainer (``sas_antmaze_speedup_ceiling``).
+   ``sas_antmaze_speedup`` its ratio to the serial one). Beside them, the same skill env alone with random
+   skills and no learning (``sas_antmaze_sim_only_env_steps_per_s``): the rate no loop with one simulator
+   can pass, and its ratio to the serial trainer (``sas_antmaze_speedup_ceiling``).
 """
 
 from __future__ import annotations
