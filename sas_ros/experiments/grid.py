@@ -437,7 +437,8 @@ def build_grid(name: str) -> list[RunSpec]:
     if name == "quick":
         runs = _main_runs(["pointmaze-medium"], ("sas-dist", "sas-freq", "sac-discrete", "sac"), range(1))
         runs += _study_runs(range(1), k_values=(1,), n_max_values=(32,), n_min_values=(8,), fractions=(0.5,))
-        small = AgentSpec(hidden=(32, 32), batch_size=32, learning_starts=20)
+        # A 600-step budget holds ~15 decisions of ~40-step SaS-dist skills: learning starts early enough to update.
+        small = AgentSpec(hidden=(32, 32), batch_size=32, learning_starts=5)
         return [replace(r, task=quick_task(r.task), agent=small) for r in runs]
     if name == "reduced":
         return (_main_runs(["pointmaze-medium", "pointmaze-large"], METHODS, range(3))

@@ -168,7 +168,7 @@ class Report:
                     "final_success": res["final"]["success_rate"], "final_mean_return": res["final"]["mean_return"],
                     "updates": int(res["final"]["updates"]), "episodes": int(res["final"]["episodes"]),
                     "train_goal_hits": goal_hits(self.out, run, res),
-                    "train_wall_s": round(res["train_wall_s"], 1),
+                    "train_wall_s": round(res["train_wall_s"], 3),
                     "inference_ms_per_decision": round(res["inference_ms_per_decision"], 4),
                     "mean_skill_length": round(res["mean_skill_length"], 2),
                     "coverage_first_part": round(self.geometry(run.task).coverage(xy), 3) if xy is not None else "",

@@ -37,7 +37,8 @@ def test_quick_grid_writes_tables_figures_and_resumes(tmp_path: Path, capsys: py
     with (out / "runs.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == len(build_grid("quick"))  # the studies' default variants reuse the main runs
-    assert all(0.0 <= float(r["final_success"]) <= 1.0 and float(r["train_wall_s"]) > 0 for r in rows)
+    for r in rows:  # every run learned: a SaS run whose skills outlast the budget's decisions would not
+        assert 0.0 <= float(r["final_success"]) <= 1.0 and float(r["train_wall_s"]) > 0 and int(r["updates"]) > 0, r
     assert {r["method"] for r in rows} == {"sas-dist", "sas-freq", "sac-discrete", "sac"}
     for fig in ("heatmap_pointmaze-medium.png", "heatmap_pointmaze-medium_sas-dist_seeds.png",
                 "curve_pointmaze-medium.png", "skills_pointmaze-medium-dist.png", "skills_pointmaze-medium-freq.png"):
