@@ -292,15 +292,14 @@ def _execute(run: RunSpec, out: Path) -> dict[str, Any]:
                         progress_bar=False, tensorboard=False)
     limit = max(1, int(run.record_fraction * budget))
     positions = run_dir / POSITIONS
-    start = time.perf_counter()
     extra: dict[str, Any] = {}
     if run.method == "sac":
         from stable_baselines3 import SAC  # noqa: PLC0415
 
-        from sas_ros.rl.baselines import SB3_CHECKPOINT, make_flat_env, train_sb3_sac  # noqa: PLC0415
+        from sas_ros.rl.baselines import SB3_CHECKPOINT, make_flat_env, sb3_wall_s, train_sb3_sac  # noqa: PLC0415
 
         train_sb3_sac(task, sac, train, resume=True)
-        wall = time.perf_counter() - start
+        wall = sb3_wall_s(run_dir)  # resumed runs' time included
         if not positions.exists():
             obs_dim = int(make_flat_env(task).observation_space.shape[0])  # type: ignore[index]
             xy = positions_from_sb3_buffer(run_dir / "sb3_sac.replay.pkl", limit, slice(obs_dim - 4, obs_dim - 2))

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from sas_ros.data.demos import Demonstrations, Episode
+from sas_ros.rl.baselines import sb3_wall_s
 from sas_ros.skills import VocabConfig, build_vocabulary
 from sas_ros.tools import train
 
@@ -50,12 +51,18 @@ def test_discrete_methods_train_log_and_resume(method: str, loop: str, vocab_pat
 
 
 def test_sb3_sac_baseline_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    args = ["--method", "sac", *UMAZE, *SMALL, "--total-steps", "200", "--eval-every", "100",
-            "--log-dir", str(tmp_path / "sac")]
-    assert train.main(args) == 0
+    args = ["--method", "sac", *UMAZE, *SMALL, "--eval-every", "100", "--log-dir", str(tmp_path / "sac")]
+    assert train.main([*args, "--total-steps", "200"]) == 0
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert summary["method"] == "sac" and summary["step"] == 200 and summary["updates"] > 0
     assert (tmp_path / "sac" / "sb3_sac.zip").exists()
+    first_wall = sb3_wall_s(tmp_path / "sac")
+    assert first_wall == pytest.approx(summary["wall_s"], abs=0.5)
+    # Resumed, its wall time counts on from the first run's (an equal-time budget reads it).
+    assert train.main([*args, "--total-steps", "300", "--resume"]) == 0
+    resumed = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert resumed["step"] == 300 and sb3_wall_s(tmp_path / "sac") == pytest.approx(resumed["wall_s"], abs=0.5)
+    assert resumed["wall_s"] > first_wall
 
 
 def test_missing_vocab_is_an_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
