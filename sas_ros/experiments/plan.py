@@ -20,13 +20,14 @@ import numpy as np
 
 from sas_ros.errors import ConfigError
 from sas_ros.experiments.grid import TARGET_MEAN_LENGTH, RunSpec
-from sas_ros.experiments.runner import RUNNING, equal_time_budget, result_path, runs_dir, unique_runs, vocab_path
+from sas_ros.experiments.runner import (RUNNING, default_jobs, equal_time_budget, result_path, runs_dir, unique_runs,
+                                        vocab_path, worker_cores)
 from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
 from sas_ros.sim.mazes import MazeTask, make_env
 
 CALIBRATION = "calibration.json"
-CALIBRATION_FORMAT = 1
+CALIBRATION_FORMAT = 2
 PIPELINE_OVERHEAD = 1.1
 """Barriers, replay insertion and logging on top of the longer side of a pipelined run."""
 
@@ -81,7 +82,7 @@ def _sb3_rate(env_id: str, hidden: tuple[int, ...], steps: int) -> float:
     from sas_ros.rl.baselines import make_flat_env, make_sb3_sac  # noqa: PLC0415
 
     threads = torch.get_num_threads()
-    torch.set_num_threads(1)
+    torch.set_num_threads(worker_cores(default_jobs()))  # what a grid's SB3 run gets
     try:
         env = make_flat_env(MazeTask(env_id=env_id))
         model = make_sb3_sac(env, SacConfig(hidden=hidden, learning_starts=100), seed=0)

@@ -262,20 +262,32 @@ def equal_time_budget(out: Path, run: RunSpec) -> float:
     return float(np.mean(list(walls.values())))
 
 
-def execute(run: RunSpec, out: Path) -> dict[str, Any]:
-    """Train ``run`` (resuming from its checkpoint if one exists) and write its result file."""
+def default_jobs() -> int:
+    """Workers a grid runs on by default: one per two cores, since a pipelined run holds two."""
+    return max(1, (os.cpu_count() or 1) // 2)
+
+
+def worker_cores(jobs: int) -> int:
+    """The cores each of ``jobs`` workers holds."""
+    return max(1, (os.cpu_count() or 1) // jobs)
+
+
+def execute(run: RunSpec, out: Path, *, cores: int = 1) -> dict[str, Any]:
+    """Train ``run`` (resuming from its checkpoint if one exists) on ``cores`` cores and write its result file."""
     marker = runs_dir(out) / run.run_id / RUNNING
     _write_json(marker, {"pid": os.getpid(), "started": time.time()})
     try:
-        return _execute(run, out)
+        return _execute(run, out, cores)
     finally:
         marker.unlink(missing_ok=True)
 
 
-def _execute(run: RunSpec, out: Path) -> dict[str, Any]:
+def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
     import torch  # noqa: PLC0415
 
-    torch.set_num_threads(1)
+    # SB3 SAC's matmuls take the worker's cores (an equal-time budget is the wall of a SaS run that used
+    # them); a pipelined run gives its learner threads itself and keeps a core for its actor.
+    torch.set_num_threads(cores if run.method == "sac" else 1)
     from sas_ros.rl.trainer import TrainConfig  # noqa: PLC0415
     from sas_ros.sim.mazes import reset_options  # noqa: PLC0415
 
@@ -333,7 +345,7 @@ def _execute(run: RunSpec, out: Path) -> dict[str, Any]:
     extra["train_goal_hits"] = training_goal_hits(run_dir, run.method)
     curve = read_curve(run_dir / "progress.csv")
     result = {"run_id": run.run_id, "spec": run.to_dict(), "final": curve[-1], "curve": curve,
-              "train_wall_s": wall, "max_wall_s": max_wall_s, "cpu_model": cpu_model(), **extra}
+              "train_wall_s": wall, "max_wall_s": max_wall_s, "cpu_model": cpu_model(), "cores": cores, **extra}
     _write_json(run_dir / RESULT, result)
     _archive_or_say(run.run_id, partial(archive_run, out, run))
     return result
@@ -449,10 +461,10 @@ def load_visits(out: Path, run: RunSpec) -> Visits | None:
     return Visits.load(binned) if binned.exists() else None
 
 
-def _worker(run: RunSpec, out: str) -> tuple[str, float, str | None]:
+def _worker(run: RunSpec, out: str, cores: int) -> tuple[str, float, str | None]:
     start = time.perf_counter()
     try:
-        result = execute(run, Path(out))
+        result = execute(run, Path(out), cores=cores)
     except Exception:  # noqa: BLE001 - report and go on with the other runs
         return run.run_id, time.perf_counter() - start, traceback.format_exc()
     return run.run_id, time.perf_counter() - start, f"success {result['final']['success_rate']:.2f}"
@@ -486,7 +498,7 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict
     from sas_ros.experiments.grid import TASKS  # noqa: PLC0415
 
     start = time.perf_counter()
-    jobs = jobs or max(1, (os.cpu_count() or 1) // 2)  # a pipelined run holds two cores
+    jobs = jobs or default_jobs()
     tasks = {**TASKS, **{r.task.name: r.task for r in runs}}
     todo_all = unique_runs(runs)
     vocabs = {r.vocab.name: r.vocab for r in todo_all if r.vocab is not None}
@@ -509,7 +521,7 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict
                 while (queue and len(running) < jobs
                        and (run := next_ready(queue, list(running.values()))) is not None):
                     queue.remove(run)
-                    running[pool.submit(_worker, run, str(out))] = run
+                    running[pool.submit(_worker, run, str(out), worker_cores(jobs))] = run
                 finished, _ = wait(running, return_when=FIRST_COMPLETED)
                 for fut in finished:
                     del running[fut]
