@@ -252,21 +252,53 @@ agent of the 1M-steps-in-20-minutes target and with the authors' agent, and both
 the CPU has them natively (elsewhere those rows' keys are null)."""
 
 
-def bench_antmaze_loops(window_s: float) -> dict[str, object]:
-    """Headless SaS env-steps/s on sparse AntMaze-UMaze with learning, at the paper's ratio (one update per
-    decision, batch 256, replay 1M), for each of :data:`ANTMAZE_LOOPS` over ``window_s`` of training
-    (the start-up and one final evaluation episode included)."""
-    import tempfile  # noqa: PLC0415
-
+def antmaze_skills() -> tuple[MazeTask, Vocabulary]:
+    """Sparse AntMaze-UMaze and SaS-freq skills of mean length ~10 from the bundled bag."""
     from sas_ros.data.reader import load_demonstrations  # noqa: PLC0415
     from sas_ros.experiments.runner import vocabulary_of_mean_length  # noqa: PLC0415
-    from sas_ros.rl.pipeline import MazeSkillEnv, PipelineTrainer  # noqa: PLC0415
-    from sas_ros.rl.trainer import DiscreteTrainer, TrainConfig  # noqa: PLC0415
     from sas_ros.skills import VocabConfig  # noqa: PLC0415
 
     bag = Path(__file__).resolve().parents[1] / "bags" / "ant_maze_umaze_diverse"
     vocab, _ = vocabulary_of_mean_length(load_demonstrations(bag), VocabConfig(method="freq", k=16), 10.0)
-    task = MazeTask(env_id="AntMaze_UMaze-v5")
+    return MazeTask(env_id="AntMaze_UMaze-v5"), vocab
+
+
+def antmaze_loop_rates(task: MazeTask, vocab: Vocabulary, loop: str, hidden: tuple[int, ...], dtype: str,
+                       window_s: float, log_dir: str, *,
+                       thread_choices: tuple[int, ...] | None = None) -> tuple[float, float]:
+    """(env steps/s, updates/s) of one training loop ("serial" or "pipeline") over ``window_s`` at the paper's
+    ratio (one update per decision, batch 256, replay 1M), the start-up and one final evaluation episode included."""
+    from sas_ros.rl.pipeline import MazeSkillEnv, PipelineTrainer  # noqa: PLC0415
+    from sas_ros.rl.trainer import DiscreteTrainer, TrainConfig  # noqa: PLC0415
+
+    sac = SacConfig(hidden=hidden, batch_size=256, buffer_size=1_000_000, learning_starts=64, matmul_dtype=dtype)
+    cfg = TrainConfig(total_steps=10**9, max_wall_s=window_s, eval_every=10**9, eval_episodes=1,
+                      checkpoint_every=None, checkpoint_minutes=None, log_dir=log_dir, progress_bar=False,
+                      tensorboard=False)
+    threads = torch.get_num_threads()
+    trainer: DiscreteTrainer | PipelineTrainer
+    if loop == "serial":
+        trainer = DiscreteTrainer(lambda: SkillEnv(make_env(task), vocab, obs_fn=flatten_observation), sac, cfg,
+                                  reset_options=reset_options(task))
+    else:
+        trainer = PipelineTrainer(MazeSkillEnv.of(task, vocab), sac, cfg, reset_options=reset_options(task),
+                                  thread_choices=thread_choices)
+    try:
+        start = time.perf_counter()
+        trainer.run()
+        wall = time.perf_counter() - start
+    finally:
+        trainer.close()
+        torch.set_num_threads(threads)
+    return trainer.state["step"] / wall, trainer.agent.num_updates / wall
+
+
+def bench_antmaze_loops(window_s: float) -> dict[str, object]:
+    """Headless SaS env-steps/s on sparse AntMaze-UMaze with learning, at the paper's ratio, for each of
+    :data:`ANTMAZE_LOOPS` over ``window_s`` of training (:func:`antmaze_loop_rates`)."""
+    import tempfile  # noqa: PLC0415
+
+    task, vocab = antmaze_skills()
     out: dict[str, object] = {"sas_antmaze_mean_skill_length": float(vocab.stats()["length_mean"])}
     out["sas_antmaze_sim_only_env_steps_per_s"] = _sim_only_env_steps(task, vocab, window_s)
     with tempfile.TemporaryDirectory() as tmp:
@@ -276,27 +308,9 @@ def bench_antmaze_loops(window_s: float) -> dict[str, object]:
                 out[f"sas_antmaze_env_steps_per_s_{name}"] = out[f"sas_antmaze_updates_per_s_{name}"] = None
                 continue
             print(f"  {name} ...", file=sys.stderr)  # noqa: T201
-            sac = SacConfig(hidden=hidden, batch_size=256, buffer_size=1_000_000, learning_starts=64,
-                            matmul_dtype=dtype)
-            cfg = TrainConfig(total_steps=10**9, max_wall_s=window_s, eval_every=10**9, eval_episodes=1,
-                              checkpoint_every=None, checkpoint_minutes=None, log_dir=f"{tmp}/{name}",
-                              progress_bar=False, tensorboard=False)
-            threads = torch.get_num_threads()
-            trainer: DiscreteTrainer | PipelineTrainer
-            if loop == "serial":
-                trainer = DiscreteTrainer(lambda: SkillEnv(make_env(task), vocab, obs_fn=flatten_observation), sac,
-                                          cfg, reset_options=reset_options(task))
-            else:
-                trainer = PipelineTrainer(MazeSkillEnv.of(task, vocab), sac, cfg, reset_options=reset_options(task))
-            try:
-                start = time.perf_counter()
-                trainer.run()
-                wall = time.perf_counter() - start
-            finally:
-                trainer.close()
-                torch.set_num_threads(threads)
-            out[f"sas_antmaze_env_steps_per_s_{name}"] = trainer.state["step"] / wall
-            out[f"sas_antmaze_updates_per_s_{name}"] = trainer.agent.num_updates / wall
+            (out[f"sas_antmaze_env_steps_per_s_{name}"],
+             out[f"sas_antmaze_updates_per_s_{name}"]) = antmaze_loop_rates(task, vocab, loop, hidden, dtype,
+                                                                            window_s, f"{tmp}/{name}")
     new, current = out["sas_antmaze_env_steps_per_s_pipeline_256x256"], out["sas_antmaze_env_steps_per_s_serial_256x256x256x256"]
     out["sas_antmaze_env_steps_per_s"] = new
     out["sas_antmaze_speedup"] = new / current  # type: ignore[operator]

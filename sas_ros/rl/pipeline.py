@@ -46,6 +46,7 @@ from sas_ros.rl.sac_discrete import SacConfig, SacDiscrete, SkillPolicy
 from sas_ros.rl.schedule import UpdateSchedule
 from sas_ros.rl.skill_env import SkillEnv, skill_actions
 from sas_ros.rl.smdp import smdp_return
+from sas_ros.rl.threads import ThreadTuner
 from sas_ros.rl.trainer import (
     CHECKPOINT_NAME,
     RunLogger,
@@ -70,6 +71,37 @@ def learner_threads(hidden: tuple[int, ...]) -> int:
     """torch threads of the learner beside an actor process, for an agent with these hidden layers."""
     weights = sum(a * b for a, b in zip(hidden, hidden[1:]))
     return 2 if weights >= SECOND_THREAD_MIN_WEIGHTS else 1
+
+
+def learner_thread_choices(agent: SacDiscrete) -> tuple[int, ...]:
+    """The thread counts a :class:`~sas_ros.rl.threads.ThreadTuner` picks between beside an actor process:
+    :func:`learner_threads`, then one, where an update comes out the same at both, so that a count chosen
+    from timings never changes a run (else only the first)."""
+    first = learner_threads(agent.config.hidden)
+    if first == 1:
+        return (1,)
+    return (first, 1) if _updates_agree((first, 1), agent.obs_dim, agent.n_actions, agent.config) else (first,)
+
+
+def _updates_agree(counts: tuple[int, ...], obs_dim: int, n_actions: int, sac: SacConfig) -> bool:
+    """Whether one update of a fresh agent gives bit-identical weights at each of these thread counts."""
+    threads = torch.get_num_threads()
+    buffer = ReplayBuffer(obs_dim, 2 * sac.batch_size, seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(2 * sac.batch_size):
+        buffer.add(rng.normal(size=obs_dim), int(rng.integers(n_actions)), float(rng.integers(2)), 0.99,
+                   rng.normal(size=obs_dim))
+    batch = buffer.sample(sac.batch_size)
+    weights = set()
+    try:
+        for n in counts:
+            torch.set_num_threads(n)
+            agent = SacDiscrete(obs_dim, n_actions, sac, seed=0)
+            agent.update(batch)
+            weights.add(agent.policy_weights())
+    finally:
+        torch.set_num_threads(threads)
+    return len(weights) == 1
 
 
 # ---------------------------------------------------------------------------------------------
@@ -463,12 +495,15 @@ class PipelineTrainer:
         round_decisions: skill decisions between two barriers.
         actor_process: run the actor in a process of its own; False runs it inline (same results).
         on_positions: called with each round's (x, y) per primitive step, where the env records them.
+        thread_choices: the learner's torch thread counts, the first to start at (default: two then one for
+            an agent slow enough beside an actor process, :func:`learner_thread_choices`; else the current).
     """
 
     def __init__(self, make_env: Callable[[], SkillEnv], sac: SacConfig, config: TrainConfig, *,
                  make_eval_env: Callable[[], SkillEnv] | None = None, reset_options: dict[str, Any] | None = None,
                  resume: bool = False, round_decisions: int = ROUND_DECISIONS, actor_process: bool = True,
-                 on_positions: Callable[[npt.NDArray[np.float32]], None] | None = None) -> None:
+                 on_positions: Callable[[npt.NDArray[np.float32]], None] | None = None,
+                 thread_choices: tuple[int, ...] | None = None) -> None:
         if round_decisions < 1:
             msg = f"round_decisions must be >= 1, got {round_decisions}"
             raise ConfigError(msg)
@@ -477,6 +512,7 @@ class PipelineTrainer:
         self._wall_before = 0.0
         self.round_decisions = round_decisions
         self.on_positions = on_positions
+        self.thread_choices = thread_choices
         self.log_dir = Path(config.log_dir)
         self.checkpoint_path = self.log_dir / CHECKPOINT_NAME
         actor_cfg = ActorConfig(seed=config.seed, gamma=sac.gamma, authors_release_returns=sac.authors_release_returns,
@@ -521,8 +557,12 @@ class PipelineTrainer:
         start = last_checkpoint = time.perf_counter()
         self._wall_before = float(st["wall_s"])
         threads = torch.get_num_threads()
-        if isinstance(self.actor, ActorProcess):
-            torch.set_num_threads(learner_threads(self.agent.config.hidden))
+        if self.thread_choices is not None:
+            choices = self.thread_choices
+        else:
+            choices = learner_thread_choices(self.agent) if isinstance(self.actor, ActorProcess) else (threads,)
+        self.tuner = ThreadTuner(choices)
+        torch.set_num_threads(self.tuner.threads)
         bar = None
         if cfg.progress_bar:
             from tqdm import tqdm  # noqa: PLC0415
@@ -572,10 +612,15 @@ class PipelineTrainer:
     def _make_due_updates(self) -> None:
         sac, cfg = self.sac, self.config
         due = self.schedule.due(self.buffer.added)
+        tuner = self.tuner
         while self.agent.num_updates < due:
+            if tuner.threads != torch.get_num_threads():
+                torch.set_num_threads(tuner.threads)
+            start = time.perf_counter()
             metrics = self.agent.update(self.buffer.sample(sac.batch_size))
+            tuner.record(time.perf_counter() - start)
             if self.agent.num_updates % cfg.log_every_updates == 0:
-                self.logger.scalars(metrics, self.state["step"])
+                self.logger.scalars({**metrics, "perf/learner_threads": float(tuner.current)}, self.state["step"])
 
     def _store(self, result: RoundResult) -> None:
         st = self.state
