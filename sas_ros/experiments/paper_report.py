@@ -26,7 +26,8 @@ from sas_ros.experiments.grid import (
     build_grid,
 )
 from sas_ros.experiments.results import COLORS, LABELS, Report, _mean_std, _table
-from sas_ros.experiments.runner import load_snapshot, load_visits, read_curve, runs_dir, unique_runs, vocab_path
+from sas_ros.experiments.runner import (load_snapshot, load_visits, read_curve, run_cpu_models, runs_dir, unique_runs,
+                                        vocab_path)
 from sas_ros.experiments.walks import EXPERT_EPISODES, load_walks, walks_dir
 from sas_ros.skills import Vocabulary
 from sas_ros.skills.paths import direction_counts
@@ -72,11 +73,12 @@ class PaperReport(Report):
         return f"{self.steps_reached(runs)} (= its seed's {LABELS[first.equal_time_as]} CPU time{where})"
 
     def on_another_cpu(self, run: RunSpec) -> bool:
-        """Whether a finished equal-compute baseline ran on another CPU model than the run it took its time from."""
+        """Whether a finished equal-compute baseline ran, in any part, on another CPU model than the run it took
+        its time from did (a resumed run can span machines)."""
         if run.run_id not in self.results:
             return False
-        cpu = self.results[run.run_id].get("cpu_model")
-        return any(self.results[r.run_id].get("cpu_model") != cpu for r in self.grid
+        cpus = run_cpu_models(self.results[run.run_id])
+        return any(len(cpus | run_cpu_models(self.results[r.run_id])) > 1 for r in self.grid
                    if run.takes_time_from(r) and r.run_id in self.results)
 
     def success_table(self) -> tuple[str, dict[str, Any]]:

@@ -46,6 +46,8 @@ SNAPSHOT = "snapshot.json"
 its visits so far beside it), so that a report still shows it once the machine holding the run is gone."""
 RUNNING = "running.json"
 """In a run's folder while a worker trains it: the worker's pid and start time."""
+SEGMENTS = "segments.jsonl"
+"""In a run's folder: one line per start or resume, with the CPU model and the wall time it resumed from."""
 
 
 def runs_dir(out: Path) -> Path:
@@ -272,6 +274,37 @@ def worker_cores(jobs: int) -> int:
     return max(1, (os.cpu_count() or 1) // jobs)
 
 
+def checkpoint_wall_s(run_dir: Path, method: str) -> float:
+    """The training wall time a run in ``run_dir`` resumes from (0 with no checkpoint)."""
+    from sas_ros.rl.baselines import SB3_WALL, sb3_wall_s  # noqa: PLC0415
+
+    if method == "sac":
+        return sb3_wall_s(run_dir) if (run_dir / SB3_WALL).exists() else 0.0
+    meta = run_dir / "checkpoint.json"
+    return float(json.loads(meta.read_text())["wall_s"]) if meta.exists() else 0.0
+
+
+def _start_segment(run_dir: Path, method: str) -> list[dict[str, Any]]:
+    """Append this start's line to :data:`SEGMENTS`; the run's segments so far, each with the CPU model it ran
+    on and its span of training wall time (the last one's ``to_wall_s`` is None until it ends)."""
+    path = run_dir / SEGMENTS
+    lines = path.read_text().splitlines() if path.exists() else []
+    starts = [json.loads(line) for line in lines if line.strip()]
+    now = {"cpu_model": cpu_model(), "from_wall_s": checkpoint_wall_s(run_dir, method), "started": time.time()}
+    with path.open("a") as f:
+        f.write(json.dumps(now) + "\n")
+    starts.append(now)
+    # a segment ends at the checkpoint the next one resumed from; its work past that checkpoint was redone
+    kept = [s for i, s in enumerate(starts) if all(s["from_wall_s"] < t["from_wall_s"] for t in starts[i + 1:])]
+    return [{**s, "to_wall_s": nxt["from_wall_s"]} for s, nxt in zip(kept, kept[1:])] + [{**kept[-1], "to_wall_s": None}]
+
+
+def run_cpu_models(result: dict[str, Any]) -> set[str]:
+    """The CPU models a finished run trained on: every segment's, or for runs without segments its one."""
+    segments = result.get("segments") or [{"cpu_model": result.get("cpu_model")}]
+    return {str(s["cpu_model"]) for s in segments}
+
+
 def execute(run: RunSpec, out: Path, *, cores: int = 1) -> dict[str, Any]:
     """Train ``run`` (resuming from its checkpoint if one exists) on ``cores`` cores and write its result file."""
     marker = runs_dir(out) / run.run_id / RUNNING
@@ -304,6 +337,7 @@ def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
                         progress_bar=False, tensorboard=False)
     limit = max(1, int(run.record_fraction * budget))
     positions = run_dir / POSITIONS
+    segments = _start_segment(run_dir, run.method)
     extra: dict[str, Any] = {}
     if run.method == "sac":
         from stable_baselines3 import SAC  # noqa: PLC0415
@@ -345,7 +379,9 @@ def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
     extra["train_goal_hits"] = training_goal_hits(run_dir, run.method)
     curve = read_curve(run_dir / "progress.csv")
     result = {"run_id": run.run_id, "spec": run.to_dict(), "final": curve[-1], "curve": curve,
-              "train_wall_s": wall, "max_wall_s": max_wall_s, "cpu_model": cpu_model(), "cores": cores, **extra}
+              "train_wall_s": wall, "max_wall_s": max_wall_s, "cpu_model": cpu_model(), "cores": cores,
+              "segments": [{**s, "to_wall_s": wall if s["to_wall_s"] is None else s["to_wall_s"]} for s in segments],
+              **extra}
     _write_json(run_dir / RESULT, result)
     _archive_or_say(run.run_id, partial(archive_run, out, run))
     return result

@@ -118,3 +118,23 @@ def test_an_equal_time_baseline_takes_the_wall_time_of_its_own_groups_sas_row_wi
     unpaired = next(r for r in grid if r.group == "d4rl-ant" and r.equal_time_as and r.seed == 2)
     with pytest.raises(ConfigError, match="no finished d4rl-ant run of sas-dist on antmaze-umaze-d4rl with seed 2"):
         equal_time_budget(tmp_path, unpaired)
+
+
+def test_a_run_resumed_on_other_machines_keeps_each_segments_cpu_and_wall_span(tmp_path: Path,
+                                                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    from sas_ros.experiments import runner
+
+    def start(cpu: str, checkpoint_wall: float | None) -> list[dict[str, object]]:
+        monkeypatch.setattr(runner, "cpu_model", lambda: cpu)
+        if checkpoint_wall is not None:
+            (tmp_path / "checkpoint.json").write_text(json.dumps({"step": 1, "wall_s": checkpoint_wall}))
+        return runner._start_segment(tmp_path, "sas-dist")  # noqa: SLF001
+
+    assert [(s["cpu_model"], s["from_wall_s"], s["to_wall_s"]) for s in start("A", None)] == [("A", 0.0, None)]
+    start("B", 100.0)
+    # killed again before its next checkpoint: B's first try was redone from the same checkpoint
+    segments = start("C", 100.0)
+    assert [(s["cpu_model"], s["from_wall_s"], s["to_wall_s"]) for s in segments] == [("A", 0.0, 100.0),
+                                                                                     ("C", 100.0, None)]
+    assert runner.run_cpu_models({"segments": segments}) == {"A", "C"}
+    assert runner.run_cpu_models({"cpu_model": "A"}) == {"A"}  # a result from before segments

@@ -37,3 +37,8 @@ def test_an_equal_time_baselines_budget_says_when_it_ran_on_another_cpu(tmp_path
     rep.results[baselines[0].run_id]["cpu_model"] = "AMD EPYC (family 26 model 2, AVX-512)"
     assert rep.budget(baselines) == ("800,000 env steps reached (= its seed's SaS-dist CPU time; "
                                      "1 of them on another CPU than it)")
+    # on the SaS run's CPU at the end, but resumed there after a part on another one
+    rep.results[baselines[0].run_id] = {"cpu_model": "AMD EPYC", "final": {"step": 800_000},
+                                        "segments": [{"cpu_model": "AMD EPYC (family 26 model 2, AVX-512)"},
+                                                     {"cpu_model": "AMD EPYC"}]}
+    assert rep.budget(baselines).endswith("1 of them on another CPU than it)")
