@@ -25,3 +25,7 @@ class SkillVocabError(SasError, ValueError):
 
 class CheckpointError(SasError):
     """A checkpoint or weight blob is malformed or incompatible."""
+
+
+class TrainingStoppedError(SasError):
+    """Training stopped at a checkpoint because its stop file appeared; a resumed run goes on from there."""

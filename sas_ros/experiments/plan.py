@@ -20,8 +20,8 @@ import numpy as np
 
 from sas_ros.errors import ConfigError
 from sas_ros.experiments.grid import TARGET_MEAN_LENGTH, RunSpec
-from sas_ros.experiments.runner import (RUNNING, default_jobs, equal_time_budget, result_path, runs_dir, unique_runs,
-                                        vocab_path, worker_cores)
+from sas_ros.experiments.runner import (default_jobs, equal_time_budget, result_path, running_run_ids, runs_dir,
+                                        unique_runs, vocab_path, worker_cores)
 from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
 from sas_ros.sim.mazes import MazeTask, make_env
@@ -239,14 +239,8 @@ def run_state(run: RunSpec, out: Path) -> tuple[str, int]:
         return "finished", run.task.budget
     folder = runs_dir(out) / run.run_id
     steps = _progress_step(folder)
-    running = folder / RUNNING
-    if running.exists():
-        try:
-            os.kill(int(json.loads(running.read_text())["pid"]), 0)
-        except (OSError, ValueError, KeyError):
-            pass
-        else:
-            return "running", steps
+    if run.run_id in running_run_ids(out):
+        return "running", steps
     return ("started" if steps else "remaining"), steps
 
 

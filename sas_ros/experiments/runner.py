@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from sas_ros.errors import ConfigError, SasError
+from sas_ros.errors import ConfigError, SasError, TrainingStoppedError
 from sas_ros.experiments.geometry import MazeGeometry, Visits, maze_task
 from sas_ros.experiments.grid import AUTO_N_MAX, TARGET_MEAN_LENGTH, RunSpec, TaskSpec, VocabSpec
 from sas_ros.experiments.recording import PositionLog, positions_from_sb3_buffer, recorded_positions
@@ -46,6 +46,8 @@ SNAPSHOT = "snapshot.json"
 its visits so far beside it), so that a report still shows it once the machine holding the run is gone."""
 RUNNING = "running.json"
 """In a run's folder while a worker trains it: the worker's pid and start time."""
+STOP = "stop"
+"""Under ``runs/``: while it exists, running runs checkpoint and stop, and no run starts (``experiments stop``)."""
 SEGMENTS = "segments.jsonl"
 """In a run's folder: one line per start or resume, with the CPU model and the wall time it resumed from."""
 
@@ -274,6 +276,26 @@ def worker_cores(jobs: int) -> int:
     return max(1, (os.cpu_count() or 1) // jobs)
 
 
+def running_run_ids(out: Path) -> list[str]:
+    """The runs under ``out/runs`` whose worker is alive (its :data:`RUNNING` marker names a live pid)."""
+    alive = []
+    for marker in sorted(runs_dir(out).glob(f"*/{RUNNING}")):
+        try:
+            os.kill(int(json.loads(marker.read_text())["pid"]), 0)
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+        alive.append(marker.parent.name)
+    return alive
+
+
+def request_stop(out: Path) -> Path:
+    """Ask the grid running in ``out`` to checkpoint its running runs and stop (:data:`STOP`)."""
+    path = runs_dir(out) / STOP
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.touch()
+    return path
+
+
 def checkpoint_wall_s(run_dir: Path, method: str) -> float:
     """The training wall time a run in ``run_dir`` resumes from (0 with no checkpoint)."""
     from sas_ros.rl.baselines import SB3_WALL, sb3_wall_s  # noqa: PLC0415
@@ -334,7 +356,7 @@ def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
     train = TrainConfig(total_steps=budget, max_wall_s=max_wall_s, eval_every=run.task.eval_every,
                         eval_episodes=run.task.eval_episodes, final_eval_episodes=run.task.final_eval_episodes,
                         checkpoint_every=max(budget // 4, 1), seed=run.seed, log_dir=str(run_dir),
-                        progress_bar=False, tensorboard=False)
+                        stop_file=str(runs_dir(out) / STOP), progress_bar=False, tensorboard=False)
     limit = max(1, int(run.record_fraction * budget))
     positions = run_dir / POSITIONS
     segments = _start_segment(run_dir, run.method)
@@ -501,6 +523,8 @@ def _worker(run: RunSpec, out: str, cores: int) -> tuple[str, float, str | None]
     start = time.perf_counter()
     try:
         result = execute(run, Path(out), cores=cores)
+    except TrainingStoppedError as err:
+        return run.run_id, time.perf_counter() - start, f"stopped: {err}"
     except Exception:  # noqa: BLE001 - report and go on with the other runs
         return run.run_id, time.perf_counter() - start, traceback.format_exc()
     return run.run_id, time.perf_counter() - start, f"success {result['final']['success_rate']:.2f}"
@@ -529,7 +553,9 @@ def next_ready(queue: list[RunSpec], running: list[RunSpec]) -> RunSpec | None:
 def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict[str, Any]:
     """Prepare vocabularies, then train every unfinished run on ``jobs`` workers (default: half the cores).
 
-    Returns counts (``total``, ``skipped``, ``ran``, ``failed``) and ``seconds``.
+    While ``runs/stop`` (:data:`STOP`) exists, running runs checkpoint and stop and no run starts; one left from
+    before is removed first, since this call asks to run. Returns counts (``total``, ``skipped``, ``ran``,
+    ``failed``, ``stopped``: the runs stopped at a checkpoint or never started) and ``seconds``.
     """
     from sas_ros.experiments.grid import TASKS  # noqa: PLC0415
 
@@ -546,7 +572,12 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict
     skipped = len(todo_all) - len(todo)
     print(f"{len(todo_all)} runs: {skipped} finished (skipped), {len(todo)} to run on {jobs} process(es)", flush=True)  # noqa: T201
     queue = sorted(todo, key=lambda r: r.priority)  # stable: grid order within a priority
+    stop = runs_dir(out) / STOP
+    if stop.exists():
+        stop.unlink()
+        print(f"removed {stop}, a stop request from before", flush=True)  # noqa: T201
     failed: list[str] = []
+    stopped: list[str] = []
     done = 0
     if queue:
         # die_with_parent: a killed runner must not leave workers writing into run directories
@@ -554,7 +585,9 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict
                                  initializer=die_with_parent) as pool:
             running: dict[Future[tuple[str, float, str | None]], RunSpec] = {}
             while queue or running:
-                while (queue and len(running) < jobs
+                if stop.exists() and not running:
+                    break
+                while (queue and len(running) < jobs and not stop.exists()
                        and (run := next_ready(queue, list(running.values()))) is not None):
                     queue.remove(run)
                     running[pool.submit(_worker, run, str(out), worker_cores(jobs))] = run
@@ -563,6 +596,10 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict
                     del running[fut]
                     run_id, seconds, note = fut.result()
                     done += 1
+                    if note is not None and note.startswith("stopped"):
+                        stopped.append(run_id)
+                        print(f"[{done}/{len(todo)}] {run_id}: {seconds:.0f} s, {note}", flush=True)  # noqa: T201
+                        continue
                     ok = note is not None and note.startswith("success")
                     if not ok:
                         failed.append(run_id)
@@ -570,6 +607,9 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict
                           f"{note if ok else 'FAILED'}", flush=True)
                     if not ok:
                         print(note, flush=True)  # noqa: T201
+    stopped += [r.run_id for r in queue]
+    if stopped:
+        print(f"stopped on request ({stop}): {len(stopped)} runs left; `experiments run` goes on", flush=True)  # noqa: T201
     seconds = time.perf_counter() - start
-    return {"total": len(todo_all), "skipped": skipped, "ran": len(todo) - len(failed), "failed": failed,
-            "seconds": seconds}
+    return {"total": len(todo_all), "skipped": skipped, "ran": len(todo) - len(failed) - len(stopped),
+            "failed": failed, "stopped": stopped, "seconds": seconds}

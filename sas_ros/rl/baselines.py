@@ -128,11 +128,15 @@ def train_sb3_sac(task: MazeTask, sac: SacConfig, config: TrainConfig, *, resume
                 while next_eval <= model.num_timesteps:
                     next_eval += config.eval_every
             overdue = config.checkpoint_overdue(time.perf_counter() - last_checkpoint)
-            if final or overdue or (config.checkpoint_every is not None and rows and rows[-1]["step"] == model.num_timesteps):
+            stop = not final and config.stop_requested()  # checked between chunks of learn
+            if (final or overdue or stop
+                    or (config.checkpoint_every is not None and rows and rows[-1]["step"] == model.num_timesteps)):
                 model.save(ckpt)
                 model.save_replay_buffer(ckpt.with_suffix(".replay.pkl"))
                 atomic_write(wall_file, json.dumps({"wall_s": wall(), "step": model.num_timesteps}))
                 last_checkpoint = time.perf_counter()
+                if stop:
+                    raise config.stopped(model.num_timesteps)
     finally:
         logger.close()
         env.close()

@@ -587,11 +587,14 @@ class PipelineTrainer:
                 now = time.perf_counter()
                 due = st["step"] >= st["next_checkpoint"]
                 overdue = cfg.checkpoint_overdue(now - last_checkpoint)
-                if (due or overdue) and st["step"] < cfg.total_steps and not self._out_of_time(start):
+                stop = cfg.stop_requested()
+                if (due or overdue or stop) and st["step"] < cfg.total_steps and not self._out_of_time(start):
                     self.save_checkpoint(start)
                     last_checkpoint = now
                     if due:
                         self._advance("next_checkpoint", cfg.checkpoint_every)
+                    if stop:
+                        raise cfg.stopped(st["step"])
             self._make_due_updates()
             evaluation = self.actor.call("evaluate", self.agent.policy_weights(), cfg.final_eval_episodes)
             rows.append(self._log_evaluation(evaluation, st["step"], self.agent.num_updates, start))

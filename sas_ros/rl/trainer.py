@@ -21,7 +21,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from sas_ros.errors import ConfigError
+from sas_ros.errors import ConfigError, TrainingStoppedError
 from sas_ros.rl.replay import ReplayBuffer
 from sas_ros.rl.sac_discrete import SacConfig, SacDiscrete
 from sas_ros.rl.schedule import UpdateSchedule
@@ -60,6 +60,8 @@ class TrainConfig:
                                          off="only at the end")
     checkpoint_minutes: float | None = param(
         5.0, "also checkpoint after this much wall time since the last one (bounds what a kill loses)", off="off")
+    stop_file: str | None = param(None, "once this file exists, checkpoint and stop (resuming goes on from there)",
+                                  off="never")
     seed: int = param(0, "seeds the agent, the replay sampler, exploration and the environments' resets")
     log_dir: str = param("runs/sas", "where progress.csv, TensorBoard events and checkpoint.pt go")
     log_every_updates: int = param(100, "updates between TensorBoard loss scalars")
@@ -74,6 +76,15 @@ class TrainConfig:
     def checkpoint_overdue(self, seconds_since_last: float) -> bool:
         """Whether ``checkpoint_minutes`` have passed since the last checkpoint (never when None)."""
         return self.checkpoint_minutes is not None and seconds_since_last >= self.checkpoint_minutes * 60.0
+
+    def stop_requested(self) -> bool:
+        """Whether ``stop_file`` exists."""
+        return self.stop_file is not None and Path(self.stop_file).exists()
+
+    def stopped(self, step: int) -> TrainingStoppedError:
+        """The error that ends a run stopped on request at the checkpoint of ``step``."""
+        return TrainingStoppedError(f"stopped at the checkpoint of step {step:,} ({self.stop_file} exists); "
+                               "resuming goes on from it")
 
     def out_of_time(self, wall_s: float) -> bool:
         """Whether ``wall_s`` of training (resumed runs' included) reached ``max_wall_s``."""
@@ -275,8 +286,11 @@ class DiscreteTrainer:
                     while st["next_eval"] <= st["step"]:
                         st["next_eval"] += cfg.eval_every
                 overdue = cfg.checkpoint_overdue(time.perf_counter() - last_checkpoint)
-                if st["step"] >= st["next_checkpoint"] or final or overdue:
+                stop = not final and (terminated or truncated) and cfg.stop_requested()  # checked once an episode
+                if st["step"] >= st["next_checkpoint"] or final or overdue or stop:
                     self.save_checkpoint(start)
+                    if stop:
+                        raise cfg.stopped(st["step"])
                     last_checkpoint = time.perf_counter()
                     while st["next_checkpoint"] <= st["step"] and cfg.checkpoint_every is not None:
                         st["next_checkpoint"] += cfg.checkpoint_every

@@ -11,6 +11,7 @@ Examples::
     experiments status --grid paper                  # finished, running and remaining runs, CPU-hours left
     experiments archive --grid paper                 # keep finished runs under results/archive/ (for git)
     experiments walk --grid paper                    # where uniformly random actions go, per action space
+    experiments stop --wait                          # running runs checkpoint and stop; run goes on later
 
 Runs go under ``<out>/runs/<run_id>/`` (checkpoints, progress.csv, positions; not for git); a run
 with a ``result.json`` is skipped, an interrupted one resumes from its checkpoint. A finished run is
@@ -62,6 +63,10 @@ def build_parser() -> argparse.ArgumentParser:
     walk.add_argument("--only", action="append", default=None, help="as for run")
     walk.add_argument("--steps", type=int, default=200_000, help="env steps per walk (default: 200000)")
     walk.add_argument("--seed", type=int, default=0)
+    stop = sub.add_parser("stop", help="running runs checkpoint and stop, and no run starts (`experiments run` "
+                          "goes on from there)")
+    stop.add_argument("--out", type=Path, default=Path("results"))
+    stop.add_argument("--wait", action="store_true", help="return once no run is running")
     for name, text in (("plan", "each row's estimated CPU-hours on this machine (a short calibration first)"),
                        ("status", "finished, running and remaining runs, and the CPU-hours left")):
         cmd = sub.add_parser(name, help=text)
@@ -75,6 +80,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from sas_ros.experiments.grid import build_grid, select  # noqa: PLC0415
 
+    if args.command == "stop":
+        return _stop(args.out, wait=args.wait)
     grid_name = "quick" if getattr(args, "quick", False) else args.grid
     start = time.perf_counter()
     try:
@@ -103,7 +110,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             summary = run_grid(select(grid, args.only), args.out, jobs=args.jobs)
             print(f"runs: {summary['total']} in grid, {summary['skipped']} skipped, {summary['ran']} ran, "  # noqa: T201
-                  f"{len(summary['failed'])} failed; training took {summary['seconds']:.1f} s", flush=True)
+                  f"{len(summary['failed'])} failed, {len(summary['stopped'])} stopped; training took "
+                  f"{summary['seconds']:.1f} s", flush=True)
         if args.command == "report" or not args.no_report:
             if grid_name == "paper":
                 from sas_ros.experiments.paper_report import write_paper_report  # noqa: PLC0415
@@ -122,6 +130,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"total runtime {time.perf_counter() - start:.1f} s")  # noqa: T201
     if args.command == "run" and summary["failed"]:
         return 1
+    return 0
+
+
+def _stop(out: Path, *, wait: bool) -> int:
+    from sas_ros.experiments.runner import request_stop, running_run_ids  # noqa: PLC0415
+
+    path = request_stop(out)
+    running = running_run_ids(out)
+    print(f"{path}: {len(running)} running runs checkpoint and stop, and no run starts; "  # noqa: T201
+          "`experiments run` removes it and goes on", flush=True)
+    while wait and running_run_ids(out):
+        time.sleep(1.0)
+    if wait:
+        print("no run is running")  # noqa: T201
     return 0
 
 

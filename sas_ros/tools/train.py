@@ -11,7 +11,8 @@ Every budget is in primitive environment steps. SaS and SAC-discrete run on two 
 the simulator in an actor process, the learning in this one, meeting every 64 decisions
 (``--loop serial`` alternates them in one process). Evaluation runs the deterministic policy over
 ``--eval-episodes`` episodes every ``--eval-every`` steps and writes ``progress.csv`` (plus
-TensorBoard events) in ``--log-dir``; the last line printed is a JSON summary.
+TensorBoard events) in ``--log-dir``; the last line printed is a JSON summary. With ``--stop-file F``,
+the run checkpoints and exits with status 3 once ``F`` exists (``--resume`` goes on from there).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from typing import Any
 import torch
 
 from sas_ros.config import SAC_PRESETS
-from sas_ros.errors import SasError
+from sas_ros.errors import SasError, TrainingStoppedError
 from sas_ros.rl.sac_discrete import SacConfig
 from sas_ros.rl.skill_env import SkillEnv, primitive_skills
 from sas_ros.rl.pipeline import MazeSkillEnv, PipelineTrainer
@@ -116,6 +117,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         summary = run(args)
+    except TrainingStoppedError as err:
+        print(f"train: {err}", file=sys.stderr)  # noqa: T201
+        return 3
     except SasError as err:
         print(f"train: error: {err}", file=sys.stderr)  # noqa: T201
         return 2

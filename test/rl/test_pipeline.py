@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 
-from sas_ros.errors import SasError
+from sas_ros.errors import SasError, TrainingStoppedError
 from sas_ros.rl import SacConfig, UpdateSchedule
 from sas_ros.rl.pipeline import MazeSkillEnv, PipelineTrainer, env_snapshot, restore_env
 from sas_ros.rl.trainer import TrainConfig
@@ -27,9 +27,11 @@ def _skills() -> list[np.ndarray]:
 
 
 def _trainer(log_dir: Path, *, total: int = 2_400, actor_process: bool = False, resume: bool = False,
-             checkpoint_every: int | None = None, positions: list[np.ndarray] | None = None) -> PipelineTrainer:
+             checkpoint_every: int | None = None, positions: list[np.ndarray] | None = None,
+             stop_file: Path | None = None) -> PipelineTrainer:
     cfg = TrainConfig(total_steps=total, eval_every=1_000, eval_episodes=2, checkpoint_every=checkpoint_every,
-                      checkpoint_minutes=None, seed=3, log_dir=str(log_dir), progress_bar=False, tensorboard=False)
+                      checkpoint_minutes=None, seed=3, log_dir=str(log_dir), progress_bar=False, tensorboard=False,
+                      stop_file=None if stop_file is None else str(stop_file))
     return PipelineTrainer(MazeSkillEnv.of(TASK, _skills(), record_positions=positions is not None), SAC, cfg,
                            make_eval_env=MazeSkillEnv.of(TASK, _skills()), reset_options=reset_options(TASK),
                            resume=resume, round_decisions=16, actor_process=actor_process,
@@ -104,6 +106,21 @@ def test_a_run_killed_after_a_checkpoint_resumes_bit_for_bit(tmp_path: Path, mon
     # the resumed run's progress.csv is the uninterrupted one's
     assert (tmp_path / "whole" / "progress.csv").read_text().count("\n") == (
         tmp_path / "split" / "progress.csv").read_text().count("\n")
+
+
+def test_a_stop_file_checkpoints_and_stops_the_run_and_the_resumed_run_goes_on_bit_for_bit(tmp_path: Path) -> None:
+    whole = _run(_trainer(tmp_path / "whole"))
+    stop = tmp_path / "stop"
+    stop.touch()
+    first = _trainer(tmp_path / "split", stop_file=stop)
+    try:
+        with pytest.raises(TrainingStoppedError, match=r"stopped at the checkpoint of step [\d,]+ \(.*stop exists\)"):
+            first.run()
+    finally:
+        first.close()
+    assert 0 < json.loads((tmp_path / "split" / "checkpoint.json").read_text())["step"] < 2_400
+    stop.unlink()
+    _same(whole, _run(_trainer(tmp_path / "split", resume=True, stop_file=stop)))
 
 
 @pytest.mark.parametrize(("env_id", "cells"), [("PointMaze_UMaze-v3", ((3, 1), (1, 1))),

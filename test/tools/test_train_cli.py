@@ -63,6 +63,14 @@ def test_sb3_sac_baseline_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str
     resumed = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert resumed["step"] == 300 and sb3_wall_s(tmp_path / "sac") == pytest.approx(resumed["wall_s"], abs=0.5)
     assert resumed["wall_s"] > first_wall
+    # a stop file: it checkpoints, says so in one line and exits 3; resumed without it, it goes on
+    stop = tmp_path / "stop"
+    stop.touch()
+    assert train.main([*args, "--total-steps", "500", "--resume", "--stop-file", str(stop)]) == 3
+    assert "train: stopped at the checkpoint of step 400" in capsys.readouterr().err
+    stop.unlink()
+    assert train.main([*args, "--total-steps", "500", "--resume", "--stop-file", str(stop)]) == 0
+    assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["step"] == 500
 
 
 def test_missing_vocab_is_an_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
