@@ -11,7 +11,6 @@ beside a busy process, one window after another. The last line printed is one JS
 from __future__ import annotations
 
 import argparse
-import json
 import multiprocessing as mp
 import os
 import sys
@@ -20,7 +19,7 @@ import time
 
 import torch
 
-from host import cpu_model, machine  # bench/host.py, next to this file
+from host import cpu_model, machine, print_result  # bench/host.py, next to this file
 
 from learning import antmaze_loop_rates, antmaze_skills  # bench/learning.py, next to this file
 
@@ -62,9 +61,7 @@ def main() -> None:
         result[f"ratio_{load}"] = result[f"updates_per_s_tuned_{load}"] / result[f"updates_per_s_fixed2_{load}"]  # type: ignore[operator]
     result["loadavg_1m_at_end"] = os.getloadavg()[0]
     result["wall_s"] = time.perf_counter() - t_start
-    for key, value in result.items():
-        print(f"{key:28s} {value:.3f}" if isinstance(value, float) else f"{key:28s} {value}")  # noqa: T201
-    print(json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in result.items()}))  # noqa: T201
+    print_result(result)
 
 
 if __name__ == "__main__":

@@ -21,6 +21,13 @@ from sas_ros.machine import cpu_model
 __all__ = ["cpu_model"]  # re-exported: the bench scripts import it from here
 
 
+def print_result(result: dict[str, object]) -> None:
+    """A benchmark's figures one per line, then all of them as the one JSON line it ends with."""
+    for key, value in result.items():
+        print(f"{key:28s} {value:.3f}" if isinstance(value, float) else f"{key:28s} {value}")  # noqa: T201
+    print(json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in result.items()}))  # noqa: T201
+
+
 def machine() -> str:
     """e.g. "Linux x86_64, AMD EPYC, 2 cores, Python 3.11.7"."""
     return (f"{platform.system()} {platform.machine()}, {cpu_model()}, {os.cpu_count()} cores, "

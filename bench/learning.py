@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import os
 import statistics
 import sys
@@ -43,7 +42,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F  # noqa: N812
 
-from host import cpu_model, machine  # bench/host.py, next to this file
+from host import cpu_model, machine, print_result  # bench/host.py, next to this file
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -417,9 +416,7 @@ def main() -> None:
     result["loadavg_1m_at_end"] = os.getloadavg()[0]
     result["section_s"] = section_s
     result["wall_s"] = time.perf_counter() - t_start
-    for key, value in result.items():
-        print(f"{key:28s} {value:.3f}" if isinstance(value, float) else f"{key:28s} {value}")  # noqa: T201
-    print(json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in result.items()}))  # noqa: T201
+    print_result(result)
 
 
 if __name__ == "__main__":
