@@ -20,8 +20,8 @@ import numpy as np
 
 from sas_ros.errors import ConfigError
 from sas_ros.experiments.grid import TARGET_MEAN_LENGTH, RunSpec
-from sas_ros.experiments.runner import (default_jobs, equal_time_budget, result_path, running_run_ids, runs_dir,
-                                        unique_runs, vocab_path, worker_cores)
+from sas_ros.experiments.runner import (STOP, default_jobs, equal_time_budget, result_path, running_run_ids,
+                                        runs_dir, unique_runs, vocab_path, worker_cores)
 from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
 from sas_ros.sim.mazes import MazeTask, make_env
@@ -308,5 +308,7 @@ def plan_text(runs: list[RunSpec], cal: dict[str, Any], out: Path, *, status: bo
         text.append(f"finished {counts['finished']}, running {counts['running']}, "
                     f"remaining {counts['started'] + counts['remaining']} ({counts['started']} with a checkpoint); "
                     f"{left_total:.1f} CPU-hours left")
+        if (runs_dir(out) / STOP).exists():
+            text.append(f"stop requested ({runs_dir(out) / STOP}): no run starts until `experiments run`")
     return "\n".join(text)
 

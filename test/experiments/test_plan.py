@@ -13,7 +13,7 @@ import pytest
 from sas_ros.data.demos import Demonstrations, Episode
 from sas_ros.experiments.grid import PAPER_AGENT, RunSpec, build_grid
 from sas_ros.experiments.plan import CALIBRATION, calibrate, estimate, plan_text, run_state
-from sas_ros.experiments.runner import RUNNING, runs_dir, vocab_path, vocabulary_of_mean_length
+from sas_ros.experiments.runner import RUNNING, request_stop, runs_dir, vocab_path, vocabulary_of_mean_length
 from sas_ros.skills import VocabConfig, build_vocabulary
 
 CAL = {"format": 1, "cpu_model": "test CPU", "cores": 2, "measured_at": "now",
@@ -144,6 +144,9 @@ def test_status_counts_finished_running_and_left(tmp_path: Path) -> None:
     assert "finished 1, running 1, remaining 1" in text
     per_run = estimate(left, CAL, tmp_path).cpu_hours
     assert f"{per_run * 1.5:.1f} CPU-hours left" in text  # half of the running run, all of the remaining one
+    assert "stop requested" not in text
+    request_stop(tmp_path)
+    assert "stop requested" in plan_text(runs, CAL, tmp_path, status=True).splitlines()[-1]
 
 
 def test_n_max_is_chosen_for_a_mean_length_near_the_target() -> None:
