@@ -84,7 +84,7 @@ class TrainConfig:
     def stopped(self, step: int) -> TrainingStoppedError:
         """The error that ends a run stopped on request at the checkpoint of ``step``."""
         return TrainingStoppedError(f"stopped at the checkpoint of step {step:,} ({self.stop_file} exists); "
-                               "resuming goes on from it")
+                                    "resuming goes on from it")
 
     def out_of_time(self, wall_s: float) -> bool:
         """Whether ``wall_s`` of training (resumed runs' included) reached ``max_wall_s``."""
