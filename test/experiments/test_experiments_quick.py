@@ -12,6 +12,7 @@ import pytest
 
 from sas_ros.experiments.grid import build_grid, select
 from sas_ros.experiments.runner import unique_runs
+from sas_ros.experiments.walks import load_walks, policy_walk_name, walks_dir
 from sas_ros.tools.experiments import main
 
 NUMBER = re.compile(r"\d+\.\d+ ± \d+\.\d+ \(n=\d+\)")
@@ -54,6 +55,9 @@ def test_quick_grid_writes_tables_figures_and_resumes(tmp_path: Path, capsys: py
         assert (out / "archive" / run.run_id / "visits.npz").stat().st_size > 0
         if run.method.startswith("sas-"):
             assert kept["skill_choice"]["steps_per_decision"] >= 1.0
+    # and each discrete run's final policy walked from the start cell
+    walked = {w.actions for w, _ in load_walks(walks_dir(out))}
+    assert {policy_walk_name(r) for r in unique_runs(build_grid("quick")) if r.method != "sac"} <= walked
     assert main(["archive", "--out", str(out), "--grid", "reduced"]) == 0  # nothing left to archive
 
     # A new machine: the working runs are gone, the archive (in git) is there. Every run counts as
