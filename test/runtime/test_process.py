@@ -152,11 +152,13 @@ from sas_ros.runtime.process import request_time_slice_for_process, time_slice_u
 started = threading.Event(); release = threading.Event()
 def before():
     started.set(); release.wait()
-early = threading.Thread(target=before); early.start(); started.wait()
+early = threading.Thread(target=before, daemon=True); early.start(); started.wait()  # daemon: an error cannot hang us
 print(request_time_slice_for_process(300))
 late = []
 after = threading.Thread(target=lambda: late.append(time_slice_us())); after.start(); after.join()
-print(sorted({time_slice_us(int(t)) for t in os.listdir("/proc/self/task")} | set(late)))
+slices = {t: time_slice_us(int(t)) for t in os.listdir("/proc/self/task")}
+# a joined thread can stay listed a moment after it ends, with no slice to read
+print(sorted({v for t, v in slices.items() if v is not None or os.path.exists(f"/proc/self/task/{t}")} | set(late)))
 release.set(); early.join()
 """
 
