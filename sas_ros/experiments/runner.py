@@ -406,18 +406,7 @@ def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
               **extra}
     _write_json(run_dir / RESULT, result)
     _archive_or_say(run.run_id, partial(archive_run, out, run))
-    if run.method != "sac":
-        _archive_or_say(f"{run.run_id}'s final-policy walk", partial(_walk_final_policy, out, run))
     return result
-
-
-def _walk_final_policy(out: Path, run: RunSpec) -> Path:
-    """Where the finished run's deterministic policy goes from the start cell, kept beside the grid's walks."""
-    from sas_ros.experiments.walks import load_walks, policy_walks, walks_dir  # noqa: PLC0415 - walks imports this
-
-    kept = {(w.task, w.actions, w.seed, w.env_steps): w for w, _ in load_walks(walks_dir(out))}
-    policy_walks([run], out, kept)
-    return walks_dir(out)
 
 
 # ---------------------------------------------------------------------------------------------

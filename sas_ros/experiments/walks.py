@@ -222,6 +222,14 @@ def policy_walk_name(run: Any) -> str:  # noqa: ANN401 - a RunSpec
     return f"{POLICY} ({run.group} {run.method} s{run.seed})"
 
 
+def walk_new_final_policies(runs: list[Any], out: Path, *, seed: int = 0) -> list[Walk]:
+    """:func:`policy_walks` of the finished runs of ``runs`` whose final policy has no walk kept yet."""
+    kept = {(w.task, w.actions, w.seed, w.env_steps): w for w, _ in load_walks(walks_dir(out))}
+    new = [r for r in runs if (r.task.name, policy_walk_name(r), seed,
+                               EXPERT_EPISODES * r.task.max_episode_steps) not in kept]
+    return policy_walks(new, out, kept, seed=seed)
+
+
 def policy_walks(runs: list[Any], out: Path, kept: dict[tuple[str, str, int, int], Walk], *,
                  seed: int = 0) -> list[Walk]:
     """The deterministic final policy of each finished SaS or SAC-discrete run of ``runs`` whose weights are

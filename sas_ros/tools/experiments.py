@@ -108,7 +108,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "run":
             from sas_ros.experiments.runner import run_grid  # noqa: PLC0415
 
-            summary = run_grid(select(grid, args.only), args.out, jobs=args.jobs)
+            from sas_ros.experiments.walks import walk_new_final_policies  # noqa: PLC0415
+
+            selected = select(grid, args.only)
+            summary = run_grid(selected, args.out, jobs=args.jobs)
+            walk_new_final_policies(selected, args.out)  # where each newly finished policy goes from the start
             print(f"runs: {summary['total']} in grid, {summary['skipped']} skipped, {summary['ran']} ran, "  # noqa: T201
                   f"{len(summary['failed'])} failed, {len(summary['stopped'])} stopped; training took "
                   f"{summary['seconds']:.1f} s", flush=True)
