@@ -277,15 +277,31 @@ def worker_cores(jobs: int) -> int:
 
 
 def running_run_ids(out: Path) -> list[str]:
-    """The runs under ``out/runs`` whose worker is alive (its :data:`RUNNING` marker names a live pid)."""
+    """The runs under ``out/runs`` whose worker is alive: its :data:`RUNNING` marker names a live pid, of a
+    process started before the marker was written (not one that got the pid of a worker killed since)."""
     alive = []
     for marker in sorted(runs_dir(out).glob(f"*/{RUNNING}")):
         try:
-            os.kill(int(json.loads(marker.read_text())["pid"]), 0)
+            info = json.loads(marker.read_text())
+            pid, written = int(info["pid"]), float(info.get("started", math.inf))
+            os.kill(pid, 0)
         except (OSError, ValueError, KeyError, TypeError):
             continue
-        alive.append(marker.parent.name)
+        started = _process_start_time(pid)
+        if started is None or started <= written + 1.0:
+            alive.append(marker.parent.name)
     return alive
+
+
+def _process_start_time(pid: int) -> float | None:
+    """When process ``pid`` started (Unix time), from /proc; None where /proc does not say."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        boot = next(float(line.split()[1]) for line in Path("/proc/stat").read_text().splitlines()
+                    if line.startswith("btime "))
+    except (OSError, IndexError, StopIteration, ValueError):
+        return None
+    return boot + int(fields[19]) / os.sysconf("SC_CLK_TCK")  # field 22 of stat: start time in clock ticks
 
 
 def request_stop(out: Path) -> Path:
