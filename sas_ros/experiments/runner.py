@@ -314,10 +314,10 @@ def request_stop(out: Path) -> Path:
 
 def checkpoint_wall_s(run_dir: Path, method: str) -> float:
     """The training wall time a run in ``run_dir`` resumes from (0 with no checkpoint)."""
-    from sas_ros.rl.baselines import SB3_WALL, sb3_wall_s  # noqa: PLC0415
+    from sas_ros.rl.baselines import sb3_wall_s  # noqa: PLC0415
 
     if method == "sac":
-        return sb3_wall_s(run_dir) if (run_dir / SB3_WALL).exists() else 0.0
+        return sb3_wall_s(run_dir)
     meta = run_dir / "checkpoint.json"
     return float(json.loads(meta.read_text())["wall_s"]) if meta.exists() else 0.0
 

@@ -187,13 +187,22 @@ def walks_dir(out: Path) -> Path:
     return archive_dir(out) / WALKS
 
 
+def kept_walks(out: Path) -> dict[tuple[str, str, int, int], Walk]:
+    """The walks kept under :func:`walks_dir`, by (task, actions, seed, env steps)."""
+    return {(w.task, w.actions, w.seed, w.env_steps): w for w, _ in load_walks(walks_dir(out))}
+
+
+def _policy_walk_key(run: Any, seed: int) -> tuple[str, str, int, int]:  # noqa: ANN401 - a RunSpec
+    return run.task.name, policy_walk_name(run), seed, EXPERT_EPISODES * run.task.max_episode_steps
+
+
 def walk_grid(runs: list[Any], out: Path, *, steps: int, seed: int = 0) -> list[Walk]:
     """Walk every task of ``runs`` with each of :func:`walk_sets` (of its built vocabularies); a walk already
     kept is read back, not repeated. Returns the walks in task order."""
     from sas_ros.skills import Vocabulary  # noqa: PLC0415
 
     folder = walks_dir(out)
-    kept = {(w.task, w.actions, w.seed, w.env_steps): w for w, _ in load_walks(folder)}
+    kept = kept_walks(out)
     walks = []
     tasks = {r.task.name: r.task for r in runs}
     for name, task in tasks.items():
@@ -224,10 +233,8 @@ def policy_walk_name(run: Any) -> str:  # noqa: ANN401 - a RunSpec
 
 def walk_new_final_policies(runs: list[Any], out: Path, *, seed: int = 0) -> list[Walk]:
     """:func:`policy_walks` of the finished runs of ``runs`` whose final policy has no walk kept yet."""
-    kept = {(w.task, w.actions, w.seed, w.env_steps): w for w, _ in load_walks(walks_dir(out))}
-    new = [r for r in runs if (r.task.name, policy_walk_name(r), seed,
-                               EXPERT_EPISODES * r.task.max_episode_steps) not in kept]
-    return policy_walks(new, out, kept, seed=seed)
+    kept = kept_walks(out)
+    return policy_walks([r for r in runs if _policy_walk_key(r, seed) not in kept], out, kept, seed=seed)
 
 
 def policy_walks(runs: list[Any], out: Path, kept: dict[tuple[str, str, int, int], Walk], *,
@@ -244,8 +251,9 @@ def policy_walks(runs: list[Any], out: Path, kept: dict[tuple[str, str, int, int
         discrete = run.method.startswith("sas-") or run.method == "sac-discrete"
         if not (discrete and (folder / "result.json").exists() and weights.exists()):
             continue
-        name, n = policy_walk_name(run), EXPERT_EPISODES * run.task.max_episode_steps
-        walk = kept.get((run.task.name, name, seed, n))
+        key = _policy_walk_key(run, seed)
+        _, name, _, n = key
+        walk = kept.get(key)
         if walk is None:
             policy = SkillPolicy.from_file(weights)
             walk, visits = random_walk(run.task, skill_actions(run_skills(out, run)), name, steps=n, seed=seed,

@@ -74,8 +74,10 @@ def evaluate_sb3(model: Any, env: gym.Env[Any, Any], episodes: int, seed: int) -
 
 
 def sb3_wall_s(log_dir: str | Path) -> float:
-    """The training wall time of the SB3 run in ``log_dir`` as of its last checkpoint, resumed runs' time included."""
-    return float(json.loads((Path(log_dir) / SB3_WALL).read_text())["wall_s"])
+    """The training wall time of the SB3 run in ``log_dir`` as of its last checkpoint, resumed runs' time
+    included (0 before its first checkpoint)."""
+    path = Path(log_dir) / SB3_WALL
+    return float(json.loads(path.read_text())["wall_s"]) if path.exists() else 0.0
 
 
 def train_sb3_sac(task: MazeTask, sac: SacConfig, config: TrainConfig, *, resume: bool = False) -> list[dict[str, float]]:
@@ -102,7 +104,7 @@ def train_sb3_sac(task: MazeTask, sac: SacConfig, config: TrainConfig, *, resume
     rows: list[dict[str, float]] = []
     start = last_checkpoint = time.perf_counter()
     wall_file = log_dir / SB3_WALL
-    wall_before = sb3_wall_s(log_dir) if resumed and wall_file.exists() else 0.0
+    wall_before = sb3_wall_s(log_dir) if resumed else 0.0
 
     def wall() -> float:
         return wall_before + time.perf_counter() - start
