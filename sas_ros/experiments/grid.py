@@ -361,7 +361,12 @@ def _paper_runs() -> list[RunSpec]:
     # "returns" rows at seed 0 show it), and a check where neither learns cannot tell them apart.
     fast_release = replace(FAST_AGENT, authors_release_returns=True)
     large_freq = VocabSpec(large.name, method="freq", n_max=AUTO_N_MAX)
-    for agent, label in ((fast_release, "2x256"), (replace(fast_release, hidden=PAPER_AGENT.hidden), "4x256")):
+    # and the same two in bfloat16 matmuls, the precision that makes either faster where the CPU has it natively
+    paper_size = replace(fast_release, hidden=PAPER_AGENT.hidden)
+    bf16 = "bfloat16 matmuls"
+    for agent, label in ((fast_release, "2x256"), (paper_size, "4x256"),
+                         (replace(fast_release, matmul_dtype="bfloat16"), f"2x256 {bf16}"),
+                         (replace(paper_size, matmul_dtype="bfloat16"), f"4x256 {bf16}")):
         runs += [RunSpec("agent-size", large, "sas-freq", s, large_freq, f"{label}, {RELEASE_RETURNS}", agent,
                          rank=0) for s in seeds["agent-size"]]
     for agent, label in ((FAST_AGENT, "2x256"), (replace(FAST_AGENT, hidden=PAPER_AGENT.hidden), "4x256")):

@@ -429,7 +429,8 @@ def write_paper_report(out: Path) -> list[Path]:
         "",
         *(f"![{p.stem}](figures/{p.name})" for p in rep.skill_figures()),
         "",
-        "## Does 2 × 256 learn as well as 4 × 256? (PointMaze-Large, the fast loop's settings, the release's returns)",
+        "## Do 2 × 256 and bfloat16 matmuls learn as well as float32 4 × 256? (PointMaze-Large, the fast loop's "
+        "settings, the release's returns)",
         "",
         rep.study("agent-size"),
         "## Where random actions go: the policy every run starts from",

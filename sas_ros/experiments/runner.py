@@ -571,7 +571,8 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict
 
     While ``runs/stop`` (:data:`STOP`) exists, running runs checkpoint and stop and no run starts; one left from
     before is removed first, since this call asks to run. Returns counts (``total``, ``skipped``, ``ran``,
-    ``failed``, ``stopped``: the runs stopped at a checkpoint or never started) and ``seconds``.
+    ``failed``, ``stopped``: the runs stopped at a checkpoint or never started; ``deferred``: bfloat16 runs left
+    for a CPU that has it natively) and ``seconds``.
     """
     from sas_ros.experiments.grid import TASKS  # noqa: PLC0415
 
@@ -586,7 +587,12 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict
     archive_finished(out, todo_all)  # the vocabularies, and runs that finished under an older runner
     todo = [r for r in todo_all if not result_path(out, r).exists()]
     skipped = len(todo_all) - len(todo)
+    deferred = _deferred_on_this_cpu(todo)
+    todo = [r for r in todo if r.run_id not in deferred]
     print(f"{len(todo_all)} runs: {skipped} finished (skipped), {len(todo)} to run on {jobs} process(es)", flush=True)  # noqa: T201
+    if deferred:
+        print(f"{len(deferred)} bfloat16 runs deferred: this CPU emulates bfloat16 (tens of times slower than "  # noqa: T201
+              "float32); they run on one with AMX or AVX512-BF16", flush=True)
     queue = sorted(todo, key=lambda r: r.priority)  # stable: grid order within a priority
     stop = runs_dir(out) / STOP
     if stop.exists():
@@ -628,4 +634,12 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict
         print(f"stopped on request ({stop}): {len(stopped)} runs left; `experiments run` goes on", flush=True)  # noqa: T201
     seconds = time.perf_counter() - start
     return {"total": len(todo_all), "skipped": skipped, "ran": len(todo) - len(failed) - len(stopped),
-            "failed": failed, "stopped": stopped, "seconds": seconds}
+            "failed": failed, "stopped": stopped, "deferred": deferred, "seconds": seconds}
+
+
+def _deferred_on_this_cpu(runs: list[RunSpec]) -> list[str]:
+    """The ids of ``runs`` that train in bfloat16 matmuls where this CPU would emulate them."""
+    from sas_ros.rl import bfloat16_emulated  # noqa: PLC0415
+
+    wanted = [r.run_id for r in runs if r.method != "sac" and r.agent.matmul_dtype == "bfloat16"]
+    return wanted if wanted and bfloat16_emulated("cpu") else []

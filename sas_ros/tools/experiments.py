@@ -114,7 +114,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             summary = run_grid(selected, args.out, jobs=args.jobs)
             walk_new_final_policies(selected, args.out)  # where each newly finished policy goes from the start
             print(f"runs: {summary['total']} in grid, {summary['skipped']} skipped, {summary['ran']} ran, "  # noqa: T201
-                  f"{len(summary['failed'])} failed, {len(summary['stopped'])} stopped; training took "
+                  f"{len(summary['failed'])} failed, {len(summary['stopped'])} stopped, {len(summary['deferred'])} "
+                  "deferred; training took "
                   f"{summary['seconds']:.1f} s", flush=True)
         if args.command == "report" or not args.no_report:
             if grid_name == "paper":

@@ -37,7 +37,7 @@ PINNED = {
 }
 # sha256 of each grid's run ids in order, one per line: every id of every grid, not only the ones above
 DIGESTS = {
-    "paper": "4b52a388db0319a1097239412cc660cef82cfaef035d1fc83512c59966ac116f",
+    "paper": "13b493cf1e648c4b8752cac237ab289ebf59f980dfb9e76e518b0f2f046e3a24",
     "reduced": "a1771c069b245b496a50b87bf55c195106999af1eb9c58dc07076c9de0ef1df2",
     "quick": "e56f61f77576ca90e1a437a166c28442639dc5986a450e0eeeebb6be48f5f016",
     "full": "9183b6e7428c297cdd22f6c2ed5788f88911132e027142cae0f1b0a4880c3300",

@@ -35,3 +35,14 @@ def test_a_stopped_run_keeps_its_checkpoint_and_the_next_grid_run_finishes_it(tm
     assert "a stop request from before" in capsys.readouterr().out and not (runs_dir(tmp_path) / STOP).exists()
     assert summary["stopped"] == [] and summary["failed"] == []
     assert json.loads(result_path(tmp_path, run).read_text())["final"]["step"] >= run.task.budget
+
+
+def test_a_bfloat16_run_waits_for_a_cpu_that_has_bfloat16_natively(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    quick = next(r for r in build_grid("quick") if r.method == "sas-freq" and r.group == "main")
+    run = replace(quick, agent=replace(quick.agent, matmul_dtype="bfloat16"))
+    monkeypatch.setattr("sas_ros.rl.bfloat16_emulated", lambda device: device == "cpu")
+    summary = run_grid([run], tmp_path)
+    assert summary["deferred"] == [run.run_id] and summary["ran"] == 0 and summary["failed"] == []
+    assert "1 bfloat16 runs deferred: this CPU emulates bfloat16" in capsys.readouterr().out
+    assert not (runs_dir(tmp_path) / run.run_id).exists()
