@@ -11,7 +11,8 @@ sides of each comparison alike. The last line printed is one JSON object, with t
    Also both in bfloat16: ``SacConfig(matmul_dtype="bfloat16")`` against the plain one under
    ``torch.autocast(dtype=bfloat16)`` (AMX on Sapphire Rapids). Only on a CPU with native bfloat16
    (``amx_bf16`` or ``avx512_bf16``): elsewhere torch emulates it ~10-40x slower, the bfloat16 keys
-   are null and ``"bf16"`` says why.
+   are null and ``"bf16"`` says why. Where the default runs its float32 matmuls in oneDNN's kernels
+   (``matmul_backend``: a non-Intel CPU with AVX-512), the same agent with torch's own (MKL) beside it.
 2. Headless env-steps/s including learning on sparse PointMaze-Medium: SaS (skills of 8–16 steps,
    one update per skill) against SB3 SAC (one update per primitive step), same network size.
 3. Policy decision latency at batch 1 (``SkillPolicy.act``, deterministic), p50/p99.
@@ -49,15 +50,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from sas_ros.rl.replay import Batch
 from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete, SkillEnv, SkillPolicy, smdp_return
 from sas_ros.rl.baselines import make_flat_env, make_sb3_sac
-from sas_ros.rl.sac_discrete import NATIVE_BF16_CPU_FLAGS, bfloat16_emulated
+from sas_ros.rl.sac_discrete import NATIVE_BF16_CPU_FLAGS, bfloat16_emulated, onednn_matmuls
 from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options
 from sas_ros.skills import Vocabulary
 
 OBS_DIM = 8
 N_SKILLS = 64
 UPDATE_KEYS = ("updates_per_s", "plain_updates_per_s", "bf16_updates_per_s", "plain_bf16_updates_per_s",
-               "updates_per_s_max", "plain_updates_per_s_max", "bf16_updates_per_s_max",
-               "plain_bf16_updates_per_s_max", "speedup", "speedup_bf16", "bf16_over_plain_fp32")
+               "torch_matmul_updates_per_s", "updates_per_s_max", "plain_updates_per_s_max", "bf16_updates_per_s_max",
+               "plain_bf16_updates_per_s_max", "torch_matmul_updates_per_s_max", "speedup", "speedup_bf16",
+               "bf16_over_plain_fp32", "onednn_over_torch_matmul")
 
 
 def bf16_skip_reason(cpuinfo: str | None = None) -> str | None:
@@ -147,10 +149,14 @@ def bench_updates(timed_s: float, window_s: float, *, bf16: bool) -> dict[str, f
     for _ in range(20_000):
         buf.add(rng.normal(size=OBS_DIM), int(rng.integers(N_SKILLS)), float(rng.random() < 0.01),  # noqa: PLR2004
                 0.99 ** int(rng.integers(1, 16)), rng.normal(size=OBS_DIM))
+    ours = SacDiscrete(OBS_DIM, N_SKILLS, cfg, seed=0)
     variants: dict[str, Callable[[Batch], object]] = {
-        "updates_per_s": SacDiscrete(OBS_DIM, N_SKILLS, cfg, seed=0).update,
+        "updates_per_s": ours.update,
         "plain_updates_per_s": _unpacked(PlainSacDiscrete(OBS_DIM, N_SKILLS, cfg).update),
     }
+    if ours.onednn:  # the default picked oneDNN's kernels here: torch's own beside them
+        torch_matmuls = dataclasses.replace(cfg, matmul_backend="torch")
+        variants["torch_matmul_updates_per_s"] = SacDiscrete(OBS_DIM, N_SKILLS, torch_matmuls, seed=0).update
     if bf16:
         variants |= {
             "bf16_updates_per_s": SacDiscrete(OBS_DIM, N_SKILLS, dataclasses.replace(cfg, matmul_dtype="bfloat16"),
@@ -176,6 +182,8 @@ def bench_updates(timed_s: float, window_s: float, *, bf16: bool) -> dict[str, f
     out = {name: statistics.median(r) for name, r in rates.items()}
     out |= {f"{name.removesuffix('_per_s')}_per_s_max": max(r) for name, r in rates.items()}
     out["speedup"] = out["updates_per_s"] / out["plain_updates_per_s"]
+    if ours.onednn:
+        out["onednn_over_torch_matmul"] = out["updates_per_s"] / out["torch_matmul_updates_per_s"]
     if bf16:
         out["speedup_bf16"] = out["bf16_updates_per_s"] / out["plain_bf16_updates_per_s"]
         out["bf16_over_plain_fp32"] = out["bf16_updates_per_s"] / out["plain_updates_per_s"]
@@ -406,6 +414,7 @@ def main() -> None:
         "torch_threads": args.threads,
         "torch": torch.__version__, "loadavg_1m_at_start": os.getloadavg()[0],
         "bf16": bf16_skip_reason() or "native",
+        "matmul_backend": "onednn" if onednn_matmuls("cpu", SacConfig().matmul_backend) else "torch",
     }
     section_s: dict[str, float] = {}
     for section in SECTIONS:

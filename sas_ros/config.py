@@ -39,6 +39,8 @@ def reject_unknown_keys(values: Mapping[str, Any], config_cls: type[Any], what: 
 
 MATMUL_DTYPE_NAMES = ("float32", "bfloat16")
 """The training matmul precisions SacConfig accepts (sas_ros.rl.sac_discrete maps them to torch dtypes)."""
+MATMUL_BACKEND_NAMES = ("auto", "torch", "onednn")
+"""The training matmul kernels SacConfig accepts (:func:`sas_ros.rl.sac_discrete.onednn_matmuls` resolves auto)."""
 
 
 @dataclass(frozen=True)
@@ -70,6 +72,9 @@ class SacConfig:
     matmul_dtype: str = param(
         "float32", "training matmul precision: 'float32' or 'bfloat16' (CPUs with AMX or AVX512-BF16, GPUs; "
                    "elsewhere emulated, far slower)", choices=MATMUL_DTYPE_NAMES)
+    matmul_backend: str = param(
+        "auto", "training matmul kernels on a CPU: 'torch' (its BLAS, MKL on x86), 'onednn', or 'auto': oneDNN on a "
+                "CPU with AVX-512 that is not Intel's, where MKL runs AVX2 code, else torch", choices=MATMUL_BACKEND_NAMES)
     authors_release_returns: bool = param(False, "undiscounted skill reward sum + fixed gamma (authors' release)")
 
     def __post_init__(self) -> None:
@@ -91,6 +96,8 @@ class SacConfig:
              f"target_update_interval must be >= 1, got {self.target_update_interval}"),
             (self.matmul_dtype in MATMUL_DTYPE_NAMES,
              f"matmul_dtype must be one of {sorted(MATMUL_DTYPE_NAMES)}, got {self.matmul_dtype!r}"),
+            (self.matmul_backend in MATMUL_BACKEND_NAMES,
+             f"matmul_backend must be one of {list(MATMUL_BACKEND_NAMES)}, got {self.matmul_backend!r}"),
         ]
         for ok, msg in checks:
             if not ok:

@@ -322,13 +322,15 @@ def checkpoint_wall_s(run_dir: Path, method: str) -> float:
     return float(json.loads(meta.read_text())["wall_s"]) if meta.exists() else 0.0
 
 
-def _start_segment(run_dir: Path, method: str) -> list[dict[str, Any]]:
+def _start_segment(run_dir: Path, method: str, matmuls: str | None) -> list[dict[str, Any]]:
     """Append this start's line to :data:`SEGMENTS`; the run's segments so far, each with the CPU model it ran
-    on and its span of training wall time (the last one's ``to_wall_s`` is None until it ends)."""
+    on, its learner's matmul kernels (``matmuls``: SaS and SAC-discrete) and its span of training wall time (the
+    last one's ``to_wall_s`` is None until it ends)."""
     path = run_dir / SEGMENTS
     lines = path.read_text().splitlines() if path.exists() else []
     starts = [json.loads(line) for line in lines if line.strip()]
-    now = {"cpu_model": cpu_model(), "from_wall_s": checkpoint_wall_s(run_dir, method), "started": time.time()}
+    now = {"cpu_model": cpu_model(), "from_wall_s": checkpoint_wall_s(run_dir, method), "started": time.time(),
+           **({"matmuls": matmuls} if matmuls is not None else {})}
     with path.open("a") as f:
         f.write(json.dumps(now) + "\n")
     starts.append(now)
@@ -375,7 +377,13 @@ def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
                         stop_file=str(runs_dir(out) / STOP), progress_bar=False, tensorboard=False)
     limit = max(1, int(run.record_fraction * budget))
     positions = run_dir / POSITIONS
-    segments = _start_segment(run_dir, run.method)
+    if run.method == "sac":
+        matmuls = None
+    else:
+        from sas_ros.rl.sac_discrete import onednn_matmuls  # noqa: PLC0415
+
+        matmuls = "onednn" if onednn_matmuls(sac.device, sac.matmul_backend, sac.matmul_dtype) else "torch"
+    segments = _start_segment(run_dir, run.method, matmuls)
     extra: dict[str, Any] = {}
     if run.method == "sac":
         from stable_baselines3 import SAC  # noqa: PLC0415

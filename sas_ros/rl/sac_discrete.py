@@ -42,6 +42,7 @@ from sas_ros.config import MATMUL_DTYPE_NAMES, SacConfig
 from sas_ros.errors import CheckpointError, ConfigError
 from sas_ros.files import atomic_path, atomic_write
 from sas_ros.integrity import MISMATCH, OK, file_seal_status, seal, seal_file, seal_status
+from sas_ros.machine import cpu_fields, cpu_flags
 from sas_ros.rl.replay import Batch, ReplayBuffer
 
 if TYPE_CHECKING:
@@ -69,13 +70,44 @@ def bfloat16_emulated(device: str, cpuinfo: str | None = None) -> bool:
     slower than float32 (docs/benchmarks.md, "bench/learning.py")."""
     if torch.device(device).type != "cpu":
         return False
-    if cpuinfo is None:
-        try:
-            cpuinfo = Path("/proc/cpuinfo").read_text()
-        except OSError:
-            return False  # not Linux: nothing to tell
-    flags = next((line.split(":", 1)[1].split() for line in cpuinfo.splitlines() if line.startswith("flags")), [])
-    return not any(flag in flags for flag in NATIVE_BF16_CPU_FLAGS)
+    fields = cpu_fields(cpuinfo)
+    if not fields:
+        return False  # not Linux: nothing to tell
+    return not cpu_flags(cpuinfo).intersection(NATIVE_BF16_CPU_FLAGS)
+
+
+_ONEDNN_LINEAR = getattr(torch.ops.mkldnn, "_linear_pointwise", None)
+"""oneDNN's ``x @ w.T + b`` on dense tensors (the op torch's CPU compiler calls), or None in a build without it."""
+
+
+def onednn_matmuls(device: str, backend: str, dtype: str = "float32", cpuinfo: str | None = None) -> bool:
+    """Whether the training matmuls run in oneDNN's kernels for SacConfig's ``matmul_backend`` on ``device``.
+
+    ``auto`` picks oneDNN for float32 on a CPU with AVX-512 that is not Intel's: torch's BLAS there, MKL,
+    dispatches its AVX-512 kernels on Intel CPUs only, where oneDNN picks kernels by instruction set (about
+    twice MKL's float32 rate on Zen 5, docs/benchmarks.md). torch runs bfloat16 matmuls in oneDNN already.
+    ``cpuinfo``: the text of /proc/cpuinfo, read when None.
+    """
+    if backend == "torch":
+        return False
+    if torch.device(device).type != "cpu" or _ONEDNN_LINEAR is None or not torch.backends.mkldnn.is_available():
+        if backend == "onednn":
+            msg = f"matmul_backend 'onednn' needs a CPU device and a torch build with oneDNN (device {device!r})"
+            raise ConfigError(msg)
+        return False
+    if backend == "onednn":
+        return True
+    return dtype == "float32" and "avx512f" in cpu_flags(cpuinfo) and cpu_fields(cpuinfo).get("vendor_id") != "GenuineIntel"
+
+
+def _bmm(a: torch.Tensor, b: torch.Tensor, out: torch.Tensor, *, onednn: bool) -> torch.Tensor:
+    """``torch.bmm(a, b, out=out)``, in oneDNN's kernels one network at a time with ``onednn``."""
+    if not onednn:
+        return torch.bmm(a, b, out=out)
+    assert _ONEDNN_LINEAR is not None  # noqa: S101 - onednn_matmuls checked it
+    for i in range(a.shape[0]):
+        out[i].copy_(_ONEDNN_LINEAR(a[i], b[i].T, None, "none", [], ""))
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -103,10 +135,12 @@ class StackedMLP(nn.Module):
     """
 
     def __init__(self, n: int, in_dim: int, hidden: tuple[int, ...], out_dim: int, gen: torch.Generator,
-                 compute_dtype: torch.dtype = torch.float32) -> None:
+                 compute_dtype: torch.dtype = torch.float32, *, onednn: bool = False) -> None:
         super().__init__()
         self.compute_dtype = compute_dtype
         """dtype of the training passes' matmuls (``flat`` and its gradient stay float32)."""
+        self.onednn = onednn
+        """Whether the training passes' matmuls run in oneDNN's kernels (:func:`onednn_matmuls`)."""
         dims = (in_dim, *hidden, out_dim)
         self.n = n
         self.dims = dims
@@ -195,8 +229,11 @@ class StackedMLP(nn.Module):
             last = len(layers) - 1
             for i, (w, b) in enumerate(layers):
                 inputs.append(h)
-                out = self._buffer("forward", i, (self.n, rows, w.shape[2]), flat) if reuse else None
-                h = torch.bmm(h, w, out=out).add_(b)
+                if reuse:
+                    h = _bmm(h, w, self._buffer("forward", i, (self.n, rows, w.shape[2]), flat), onednn=self.onednn)
+                else:
+                    h = torch.bmm(h, w)
+                h = h.add_(b)
                 if i < last:
                     h = h.clamp_min_(0.0)  # relu_, without its extra dispatch
             return h.float(), inputs
@@ -232,11 +269,11 @@ class StackedMLP(nn.Module):
             grads = self._views(grad)
             for i in range(len(layers) - 1, -1, -1):
                 (w, _), (gw, gb), h = layers[i], grads[i], inputs[i][:, :rows]
-                torch.bmm(h.transpose(1, 2), g, out=gw)
+                _bmm(h.transpose(1, 2), g, gw, onednn=self.onednn)
                 torch.sum(g, 1, keepdim=True, out=gb)
                 if i > 0:
                     shape = (self.n, rows, w.shape[1])
-                    g = torch.bmm(g, w.transpose(1, 2), out=self._buffer("grad_input", i, shape, g))
+                    g = _bmm(g, w.transpose(1, 2), self._buffer("grad_input", i, shape, g), onednn=self.onednn)
                     # ReLU': h = relu(z) > 0 iff z > 0
                     g = torch.ops.aten.threshold_backward.grad_input(
                         g, h, 0.0, grad_input=self._buffer("grad_relu", i, shape, g),
@@ -286,9 +323,11 @@ class SacDiscrete:
         self.device = torch.device(cfg.device)
         gen = torch.Generator().manual_seed(self.seed)
         dtype = MATMUL_DTYPES[cfg.matmul_dtype]
-        self.actor = StackedMLP(1, obs_dim, cfg.hidden, n_actions, gen, dtype).to(self.device)
-        self.critic = StackedMLP(2, obs_dim, cfg.hidden, n_actions, gen, dtype).to(self.device)
-        self.critic_target = StackedMLP(2, obs_dim, cfg.hidden, n_actions, gen, dtype).to(self.device)
+        self.onednn = onednn_matmuls(cfg.device, cfg.matmul_backend, cfg.matmul_dtype)
+        """Whether the updates' matmuls run in oneDNN's kernels (SacConfig.matmul_backend)."""
+        self.actor = StackedMLP(1, obs_dim, cfg.hidden, n_actions, gen, dtype, onednn=self.onednn).to(self.device)
+        self.critic = StackedMLP(2, obs_dim, cfg.hidden, n_actions, gen, dtype, onednn=self.onednn).to(self.device)
+        self.critic_target = StackedMLP(2, obs_dim, cfg.hidden, n_actions, gen, dtype, onednn=self.onednn).to(self.device)
         self.critic_target.load_state_dict(self.critic.state_dict())
         self.critic_target.requires_grad_(False)
         self.log_alpha = torch.tensor(math.log(cfg.initial_alpha), device=self.device)

@@ -27,8 +27,9 @@ def _filled_buffer(obs_dim: int, n_actions: int, n: int = 200, seed: int = 0) ->
     return buf
 
 
-def test_stacked_mlp_backward_matches_autograd() -> None:
-    net = StackedMLP(2, 5, (7, 6), 3, torch.Generator().manual_seed(0))
+@pytest.mark.parametrize("onednn", [False, True], ids=["torch", "onednn"])
+def test_stacked_mlp_backward_matches_autograd(onednn: bool) -> None:
+    net = StackedMLP(2, 5, (7, 6), 3, torch.Generator().manual_seed(0), onednn=onednn)
     x = torch.randn(9, 5)
     grad_out = torch.randn(2, 9, 3)
     out, inputs = net.forward_train(x)
@@ -74,8 +75,9 @@ def _agent_state(agent: SacDiscrete) -> list[torch.Tensor]:
     return [agent.actor.flat, agent.critic.flat, agent.critic_target.flat, agent.log_alpha]
 
 
-@pytest.mark.parametrize("cfg", [SMALL, replace(SMALL, autotune=False, initial_alpha=0.3, target_update_interval=2)],
-                         ids=["autotune", "fixed-alpha"])
+@pytest.mark.parametrize("cfg", [SMALL, replace(SMALL, autotune=False, initial_alpha=0.3, target_update_interval=2),
+                                 replace(SMALL, matmul_backend="torch"), replace(SMALL, matmul_backend="onednn")],
+                         ids=["autotune", "fixed-alpha", "torch-matmuls", "onednn-matmuls"])
 def test_update_gradients_match_the_autograd_path(cfg: SacConfig) -> None:
     """The closed-form critic, actor and temperature gradients of ``update`` equal autograd's on the
     plain losses of ``update_autograd``, and so do the parameters both steps leave."""
@@ -389,7 +391,8 @@ def test_load_refuses_arbitrary_pickle(tmp_path: Path, capsys: pytest.CaptureFix
     ("kwargs", "match"),
     [({"gamma": 1.5}, "gamma"), ({"tau": 0.0}, "tau"), ({"hidden": ()}, "hidden"),
      ({"target_entropy_scale": 1.5}, "target_entropy_scale"), ({"batch_size": 0}, "batch_size"),
-     ({"device": "nonsense"}, "device"), ({"learning_starts": -1}, "learning_starts")],
+     ({"device": "nonsense"}, "device"), ({"learning_starts": -1}, "learning_starts"),
+     ({"matmul_backend": "mkl"}, "matmul_backend must be one of")],
 )
 def test_config_validation(kwargs: dict[str, object], match: str) -> None:
     with pytest.raises(ConfigError, match=match):
@@ -412,3 +415,18 @@ def test_bfloat16_is_emulated_on_cpus_without_amx_or_avx512_bf16() -> None:
     assert not bfloat16_emulated("cpu", sapphire_rapids)
     assert not bfloat16_emulated("cpu", "flags\t\t: avx512_bf16\n")
     assert not bfloat16_emulated("cuda", amd_avx2)  # a GPU's own bfloat16 units, whatever the CPU
+
+
+def test_onednn_matmuls_where_mkl_would_not_run_avx512() -> None:
+    from sas_ros.rl.sac_discrete import onednn_matmuls
+
+    zen5 = "processor\t: 0\nvendor_id\t: AuthenticAMD\nflags\t\t: avx2 avx512f avx512_bf16\n"
+    zen3 = "processor\t: 0\nvendor_id\t: AuthenticAMD\nflags\t\t: avx2 fma\n"
+    sapphire_rapids = "processor\t: 0\nvendor_id\t: GenuineIntel\nflags\t\t: avx2 avx512f amx_tile\n"
+    assert onednn_matmuls("cpu", "auto", cpuinfo=zen5)
+    assert not onednn_matmuls("cpu", "auto", cpuinfo=zen3) and not onednn_matmuls("cpu", "auto", cpuinfo=sapphire_rapids)
+    assert not onednn_matmuls("cpu", "auto", "bfloat16", zen5)  # torch's bfloat16 matmuls are oneDNN's already
+    assert onednn_matmuls("cpu", "onednn", cpuinfo=zen3) and not onednn_matmuls("cpu", "torch", cpuinfo=zen5)
+    assert not onednn_matmuls("cuda", "auto", cpuinfo=zen5)
+    with pytest.raises(ConfigError, match="needs a CPU device"):
+        onednn_matmuls("cuda", "onednn", cpuinfo=zen5)
