@@ -23,7 +23,7 @@ from sas_ros.interfaces import LayoutError, SkillTransition
 from sas_ros.nodes.common import LATCHED_QOS, STREAM_QOS, VocabularyFeed, declare_params, rejections_of, run_node
 from sas_ros.nodes.convert import transition_from
 from sas_ros.nodes.params import LearnerParams
-from sas_ros.rl import bfloat16_emulated, policy_weights_path
+from sas_ros.rl import bfloat16_emulated, onednn_matmuls, policy_weights_path
 from sas_ros.rl.async_learner import AsyncLearner
 from sas_ros.skills import Vocabulary
 
@@ -38,6 +38,8 @@ class Learner(Node):
                 "matmul_dtype 'bfloat16' on a CPU without AMX or AVX512-BF16: torch emulates its matmuls, "
                 "tens of times slower than 'float32' (docs/benchmarks.md)",
             )
+        kernels = "oneDNN's" if onednn_matmuls(config.device, config.matmul_backend, config.matmul_dtype) else "torch's"
+        self.get_logger().info(f"training matmuls: {config.matmul_dtype} on {config.device}, in {kernels} kernels")
         torch.set_num_threads(self.params.torch_threads)
         self.rejections = rejections_of(self)
         if self.params.resume is not None:
