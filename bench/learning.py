@@ -23,7 +23,8 @@ sides of each comparison alike. The last line printed is one JSON object, with t
    trainer (``--loop serial``) with the authors' 4 × 256 (``sas_antmaze_env_steps_per_s`` is the first,
    ``sas_antmaze_speedup`` its ratio to the serial one). Beside them, the same skill env alone with random
    skills and no learning (``sas_antmaze_sim_only_env_steps_per_s``): the rate no loop with one simulator
-   can pass, and its ratio to the serial trainer (``sas_antmaze_speedup_ceiling``).
+   can pass, and its ratio to the serial trainer (``sas_antmaze_speedup_ceiling``); and MuJoCo alone, ``mj_step``
+   with no env around it (``sas_antmaze_physics_only_env_steps_per_s``, ``sas_antmaze_speedup_physics_ceiling``).
 """
 
 from __future__ import annotations
@@ -308,6 +309,7 @@ def bench_antmaze_loops(window_s: float) -> dict[str, object]:
     task, vocab = antmaze_skills()
     out: dict[str, object] = {"sas_antmaze_mean_skill_length": float(vocab.stats()["length_mean"])}
     out["sas_antmaze_sim_only_env_steps_per_s"] = _sim_only_env_steps(task, vocab, window_s)
+    out["sas_antmaze_physics_only_env_steps_per_s"] = _physics_only_env_steps(task, min(window_s, 3.0))
     with tempfile.TemporaryDirectory() as tmp:
         for loop, hidden, dtype in ANTMAZE_LOOPS:
             name = f"{loop}_{'x'.join(map(str, hidden))}" + ("_bf16" if dtype == "bfloat16" else "")
@@ -324,6 +326,7 @@ def bench_antmaze_loops(window_s: float) -> dict[str, object]:
     out["sas_antmaze_minutes_per_1m_steps"] = 1e6 / new / 60.0  # type: ignore[operator]
     # the ratio a loop with one simulator could reach at most: the simulator alone, against the serial trainer
     out["sas_antmaze_speedup_ceiling"] = out["sas_antmaze_sim_only_env_steps_per_s"] / current  # type: ignore[operator]
+    out["sas_antmaze_speedup_physics_ceiling"] = out["sas_antmaze_physics_only_env_steps_per_s"] / current  # type: ignore[operator]
     loops = {k.removeprefix("sas_antmaze_env_steps_per_s_pipeline_"): v for k, v in out.items()
              if k.startswith("sas_antmaze_env_steps_per_s_pipeline_") and v is not None}
     out["sas_antmaze_fastest_loop"] = best = max(loops, key=loops.__getitem__)  # type: ignore[arg-type]
@@ -347,6 +350,27 @@ def _sim_only_env_steps(task: MazeTask, vocab: Vocabulary, window_s: float) -> f
     finally:
         env.close()
     return steps / (time.perf_counter() - start)
+
+
+def _physics_only_env_steps(task: MazeTask, window_s: float) -> float:
+    """Env steps/s of MuJoCo alone: ``mj_step`` for an env step's frames, random controls, no Python env around
+    it (the rate no loop with one simulator on one core can pass, however lean its env)."""
+    import mujoco  # noqa: PLC0415
+
+    env = make_env(task)
+    try:
+        env.reset(seed=0, options=reset_options(task))
+        ant = env.unwrapped.ant_env  # type: ignore[attr-defined]
+        model, data, frames = ant.model, ant.data, ant.frame_skip
+        rng = np.random.default_rng(0)
+        steps, start = 0, time.perf_counter()
+        while time.perf_counter() - start < window_s:
+            data.ctrl[:] = rng.uniform(-1.0, 1.0, size=model.nu)
+            mujoco.mj_step(model, data, nstep=frames)
+            steps += 1
+        return steps / (time.perf_counter() - start)
+    finally:
+        env.close()
 
 
 # ------------------------------------------------------------------ 3. decision latency

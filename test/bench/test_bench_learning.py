@@ -47,3 +47,6 @@ def test_update_keys(learning, monkeypatch: pytest.MonkeyPatch, bf16: bool) -> N
     assert tuple(out) == learning.UPDATE_KEYS  # skipped bfloat16 rows keep their keys, null
     assert out["updates_per_s"] > 0 and out["plain_updates_per_s"] > 0 and out["speedup"] > 0
     assert all((out[k] is not None) == bf16 for k in out if "bf16" in k)
+    # torch's own matmuls are timed beside oneDNN's only where the default picked oneDNN's
+    onednn = learning.onednn_matmuls("cpu", small.matmul_backend)
+    assert all((out[k] is not None) == onednn for k in ("torch_matmul_updates_per_s", "onednn_over_torch_matmul"))
