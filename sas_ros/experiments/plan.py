@@ -27,7 +27,9 @@ from sas_ros.machine import cpu_model
 from sas_ros.sim.mazes import MazeTask, make_env
 
 CALIBRATION = "calibration.json"
-CALIBRATION_FORMAT = 2
+CALIBRATION_FORMAT = 3
+"""3: update rates of the learner's default matmul kernels (oneDNN's where ``matmul_backend`` auto picks them);
+2: SB3 SAC at its worker's cores. Rates of another format are measured again."""
 PIPELINE_OVERHEAD = 1.1
 """Barriers, replay insertion and logging on top of the longer side of a pipelined run."""
 
