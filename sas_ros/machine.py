@@ -20,11 +20,6 @@ def cpu_fields(cpuinfo: str | None = None) -> dict[str, str]:
     return {key.strip(): value.strip() for key, sep, value in (line.partition(":") for line in first.splitlines()) if sep}
 
 
-def cpu_flags(cpuinfo: str | None = None) -> set[str]:
-    """The first processor's instruction-set flags in /proc/cpuinfo (see :func:`cpu_fields`)."""
-    return set(cpu_fields(cpuinfo).get("flags", "").split())
-
-
 def cpu_model(cpuinfo: str | None = None) -> str:
     """The CPU's model name as /proc/cpuinfo reports it, with its family, model and widest vector unit
     (virtual machines often report one name, such as "AMD EPYC", for CPUs of different speed), or "unknown"."""

@@ -42,7 +42,7 @@ from sas_ros.config import MATMUL_DTYPE_NAMES, SacConfig
 from sas_ros.errors import CheckpointError, ConfigError
 from sas_ros.files import atomic_path, atomic_write
 from sas_ros.integrity import MISMATCH, OK, file_seal_status, seal, seal_file, seal_status
-from sas_ros.machine import cpu_fields, cpu_flags
+from sas_ros.machine import cpu_fields
 from sas_ros.rl.replay import Batch, ReplayBuffer
 
 if TYPE_CHECKING:
@@ -73,7 +73,7 @@ def bfloat16_emulated(device: str, cpuinfo: str | None = None) -> bool:
     fields = cpu_fields(cpuinfo)
     if not fields:
         return False  # not Linux: nothing to tell
-    return not cpu_flags(cpuinfo).intersection(NATIVE_BF16_CPU_FLAGS)
+    return not set(fields.get("flags", "").split()).intersection(NATIVE_BF16_CPU_FLAGS)
 
 
 _ONEDNN_LINEAR = getattr(torch.ops.mkldnn, "_linear_pointwise", None)
@@ -97,7 +97,8 @@ def onednn_matmuls(device: str, backend: str, dtype: str = "float32", cpuinfo: s
         return False
     if backend == "onednn":
         return True
-    return dtype == "float32" and "avx512f" in cpu_flags(cpuinfo) and cpu_fields(cpuinfo).get("vendor_id") != "GenuineIntel"
+    fields = cpu_fields(cpuinfo)
+    return dtype == "float32" and "avx512f" in fields.get("flags", "").split() and fields.get("vendor_id") != "GenuineIntel"
 
 
 def _bmm(a: torch.Tensor, b: torch.Tensor, out: torch.Tensor, *, onednn: bool) -> torch.Tensor:
