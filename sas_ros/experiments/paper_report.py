@@ -26,8 +26,8 @@ from sas_ros.experiments.grid import (
     build_grid,
 )
 from sas_ros.experiments.results import COLORS, LABELS, Report, _mean_std, _table
-from sas_ros.experiments.runner import (load_snapshot, load_visits, read_curve, run_cpu_models, runs_dir, unique_runs,
-                                        vocab_path)
+from sas_ros.experiments.runner import (SEGMENTS, load_snapshot, load_visits, read_curve, run_cpu_models, runs_dir,
+                                        unique_runs, vocab_path)
 from sas_ros.experiments.walks import EXPERT_EPISODES, load_walks, walks_dir
 from sas_ros.skills import Vocabulary
 from sas_ros.skills.paths import direction_counts
@@ -235,6 +235,16 @@ class PaperReport(Report):
         return _table(["variant", "task", "method", "budget", "deterministic success",
                        "best evaluation during training", "goal reached in training (episodes)"], rows)
 
+    def cores_held(self, run: RunSpec) -> int:
+        """The cores ``run`` held: its result's, else its latest start's (``segments.jsonl``), else what runs held
+        before they said (a pipelined run two, SB3 SAC one)."""
+        held = self.results.get(run.run_id, {}).get("cores")
+        segments = runs_dir(self.out) / run.run_id / SEGMENTS
+        if held is None and segments.exists():
+            held = next((json.loads(line).get("cores") for line in reversed(segments.read_text().splitlines())
+                         if line.strip()), None)
+        return int(held) if held is not None else 1 if run.method == "sac" else 2
+
     def curves_of(self, task: str) -> dict[str, list[dict[str, float]]]:
         """The evaluations of every run of ``task`` that has any: a finished run's result, a running (or
         stopped) one's progress.csv so far."""
@@ -288,7 +298,7 @@ class PaperReport(Report):
         for run in runs:
             curve = curves[run.run_id]
             steps = [row["step"] for row in curve]
-            hours = [row["wall_s"] * (1 if run.method == "sac" else 2) / 3600 for row in curve]
+            hours = [row["wall_s"] * self.cores_held(run) / 3600 for row in curve]
             success = [row["success_rate"] for row in curve]
             label = _legend_label(run) + ("" if run.run_id in self.results else ", running")
             style = STYLES[variants.index(run.variant) % len(STYLES)]

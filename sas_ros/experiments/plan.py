@@ -210,7 +210,7 @@ def estimate(run: RunSpec, cal: dict[str, Any], out: Path, runs: list[RunSpec] |
     time it trains for once that run has finished), at the steps per decision its row has shown so far
     (:func:`mean_length`)."""
     if run.equal_time_as is not None:
-        cores = 1 if run.method == "sac" else 2
+        cores = worker_cores(1)  # it trains alone (run_grid), SB3 SAC's matmuls on all cores
         try:
             return Estimate(equal_time_budget(out, run), cores, 1.0)
         except ConfigError:  # its reference has not finished

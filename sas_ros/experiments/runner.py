@@ -322,15 +322,15 @@ def checkpoint_wall_s(run_dir: Path, method: str) -> float:
     return float(json.loads(meta.read_text())["wall_s"]) if meta.exists() else 0.0
 
 
-def _start_segment(run_dir: Path, method: str, matmuls: str | None) -> list[dict[str, Any]]:
+def _start_segment(run_dir: Path, method: str, matmuls: str | None, cores: int) -> list[dict[str, Any]]:
     """Append this start's line to :data:`SEGMENTS`; the run's segments so far, each with the CPU model it ran
-    on, its learner's matmul kernels (``matmuls``: SaS and SAC-discrete) and its span of training wall time (the
-    last one's ``to_wall_s`` is None until it ends)."""
+    on, the cores it held, its learner's matmul kernels (``matmuls``: SaS and SAC-discrete) and its span of
+    training wall time (the last one's ``to_wall_s`` is None until it ends)."""
     path = run_dir / SEGMENTS
     lines = path.read_text().splitlines() if path.exists() else []
     starts = [json.loads(line) for line in lines if line.strip()]
-    now = {"cpu_model": cpu_model(), "from_wall_s": checkpoint_wall_s(run_dir, method), "started": time.time(),
-           **({"matmuls": matmuls} if matmuls is not None else {})}
+    now = {"cpu_model": cpu_model(), "cores": cores, "from_wall_s": checkpoint_wall_s(run_dir, method),
+           "started": time.time(), **({"matmuls": matmuls} if matmuls is not None else {})}
     with path.open("a") as f:
         f.write(json.dumps(now) + "\n")
     starts.append(now)
@@ -383,7 +383,7 @@ def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
         from sas_ros.rl.sac_discrete import onednn_matmuls  # noqa: PLC0415
 
         matmuls = "onednn" if onednn_matmuls(sac.device, sac.matmul_backend, sac.matmul_dtype) else "torch"
-    segments = _start_segment(run_dir, run.method, matmuls)
+    segments = _start_segment(run_dir, run.method, matmuls, cores)
     extra: dict[str, Any] = {}
     if run.method == "sac":
         from stable_baselines3 import SAC  # noqa: PLC0415
@@ -408,8 +408,10 @@ def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
 
         skills = run_skills(out, run)
         eval_env = MazeSkillEnv.of(task, skills)
+        # a worker of one core keeps its learner at one thread: a second would wait on the other run's processes
         trainer = PipelineTrainer(MazeSkillEnv.of(task, skills, record_positions=True), sac, train,
-                                  make_eval_env=eval_env, reset_options=reset_options(task), resume=True)
+                                  make_eval_env=eval_env, reset_options=reset_options(task), resume=True,
+                                  thread_choices=(1,) if cores == 1 else None)
         try:
             trainer.on_positions = log = PositionLog(positions, limit, resume_step=trainer.state["step"])
             wall = trainer.run()[-1]["wall_s"]  # resumed runs' time included
@@ -574,9 +576,28 @@ def next_ready(queue: list[RunSpec], running: list[RunSpec]) -> RunSpec | None:
     return ready if ready is not None or running else queue[0]
 
 
-def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict[str, Any]:
+def timing_runs(runs: list[RunSpec]) -> set[str]:
+    """The ids of ``runs`` whose wall time is a budget or spends one: the equal-compute baselines and the SaS
+    runs they take their wall time from. They run alone, so that both sides of such a budget have the machine."""
+    return {r.run_id for r in runs if r.equal_time_as is not None or any(o.takes_time_from(r) for o in runs)}
+
+
+def next_start(queue: list[RunSpec], running: list[RunSpec], alone: set[str]) -> RunSpec | None:
+    """The run to start beside ``running`` in a paired grid (:func:`run_grid`'s ``pair``): the next ready one
+    (:func:`next_ready`), unless it or a running run is in ``alone`` (:func:`timing_runs`), which waits until
+    the machine is free; None while nothing can start."""
+    run = next_ready(queue, running)
+    if run is None or not running:
+        return run
+    return None if run.run_id in alone or any(r.run_id in alone for r in running) else run
+
+
+def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None, pair: bool = False,
+             grid: list[RunSpec] | None = None) -> dict[str, Any]:
     """Prepare vocabularies, then train every unfinished run on ``jobs`` workers (default: half the cores).
 
+    With ``pair``, two runs train side by side on half the cores each, except the runs whose wall time is a
+    budget or spends one (:func:`timing_runs` of ``grid``, by default ``runs``), which train alone on all of them.
     While ``runs/stop`` (:data:`STOP`) exists, running runs checkpoint and stop and no run starts; one left from
     before is removed first, since this call asks to run. Returns counts (``total``, ``skipped``, ``ran``,
     ``failed``, ``stopped``: the runs stopped at a checkpoint or never started; ``deferred``: bfloat16 runs left
@@ -585,7 +606,11 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict
     from sas_ros.experiments.grid import TASKS  # noqa: PLC0415
 
     start = time.perf_counter()
-    jobs = jobs or default_jobs()
+    if pair and jobs is not None:
+        msg = "pair sets the workers itself (two, or one for a run that trains alone): give no jobs"
+        raise ConfigError(msg)
+    jobs = 2 if pair else jobs or default_jobs()
+    alone = timing_runs(unique_runs(grid if grid is not None else runs)) if pair else set()
     tasks = {**TASKS, **{r.task.name: r.task for r in runs}}
     todo_all = unique_runs(runs)
     vocabs = {r.vocab.name: r.vocab for r in todo_all if r.vocab is not None}
@@ -597,7 +622,8 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict
     skipped = len(todo_all) - len(todo)
     deferred = _deferred_on_this_cpu(todo)
     todo = [r for r in todo if r.run_id not in deferred]
-    print(f"{len(todo_all)} runs: {skipped} finished (skipped), {len(todo)} to run on {jobs} process(es)", flush=True)  # noqa: T201
+    workers = "2 process(es), side by side except the runs whose wall time is a budget" if pair else f"{jobs} process(es)"
+    print(f"{len(todo_all)} runs: {skipped} finished (skipped), {len(todo)} to run on {workers}", flush=True)  # noqa: T201
     if deferred:
         print(f"{len(deferred)} bfloat16 runs deferred: this CPU emulates bfloat16 (tens of times slower than "  # noqa: T201
               "float32); they run on one with AMX or AVX512-BF16", flush=True)
@@ -618,9 +644,10 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None) -> dict
                 if stop.exists() and not running:
                     break
                 while (queue and len(running) < jobs and not stop.exists()
-                       and (run := next_ready(queue, list(running.values()))) is not None):
+                       and (run := next_start(queue, list(running.values()), alone)) is not None):
                     queue.remove(run)
-                    running[pool.submit(_worker, run, str(out), worker_cores(jobs))] = run
+                    cores = worker_cores(1 if run.run_id in alone else jobs)
+                    running[pool.submit(_worker, run, str(out), cores)] = run
                 finished, _ = wait(running, return_when=FIRST_COMPLETED)
                 for fut in finished:
                     del running[fut]

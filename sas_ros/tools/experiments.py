@@ -43,6 +43,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--quick", action="store_true", help="tiny budgets, one seed (the smoke test)")
     run.add_argument("--jobs", type=int, default=None,
                      help="runs at once (default: half the cores: a pipelined run holds two)")
+    run.add_argument("--pair", action="store_true",
+                     help="two runs side by side, a core each, except those whose wall time is an equal-compute "
+                          "budget or spends one, which run alone (about 1.6x the runs per hour on 2 cores)")
     run.add_argument("--only", action="append", default=None,
                      help="keep runs whose group/task/method/run id matches (fnmatch; repeatable)")
     run.add_argument("--no-report", action="store_true", help="only train")
@@ -111,7 +114,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             from sas_ros.experiments.walks import walk_new_final_policies  # noqa: PLC0415
 
             selected = select(grid, args.only)
-            summary = run_grid(selected, args.out, jobs=args.jobs)
+            summary = run_grid(selected, args.out, jobs=args.jobs, pair=args.pair, grid=grid)
             walk_new_final_policies(selected, args.out)  # where each newly finished policy goes from the start
             print(f"runs: {summary['total']} in grid, {summary['skipped']} skipped, {summary['ran']} ran, "  # noqa: T201
                   f"{len(summary['failed'])} failed, {len(summary['stopped'])} stopped, {len(summary['deferred'])} "

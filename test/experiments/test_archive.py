@@ -128,7 +128,7 @@ def test_a_run_resumed_on_other_machines_keeps_each_segments_cpu_and_wall_span(t
         monkeypatch.setattr(runner, "cpu_model", lambda: cpu)
         if checkpoint_wall is not None:
             (tmp_path / "checkpoint.json").write_text(json.dumps({"step": 1, "wall_s": checkpoint_wall}))
-        return runner._start_segment(tmp_path, "sas-dist", "onednn" if cpu == "C" else "torch")  # noqa: SLF001
+        return runner._start_segment(tmp_path, "sas-dist", "onednn" if cpu == "C" else "torch", 2)  # noqa: SLF001
 
     assert [(s["cpu_model"], s["from_wall_s"], s["to_wall_s"]) for s in start("A", None)] == [("A", 0.0, None)]
     start("B", 100.0)
