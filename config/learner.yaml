@@ -33,6 +33,8 @@
     device: "cpu"
     # training matmul precision: 'float32' or 'bfloat16' (CPUs with AMX or AVX512-BF16, GPUs; elsewhere emulated, far slower)
     matmul_dtype: "float32"
+    # training matmul kernels on a CPU: 'torch' (its BLAS, MKL on x86), 'onednn', or 'auto': oneDNN on a CPU with AVX-512 that is not Intel's, where MKL runs AVX2 code, else torch
+    matmul_backend: "auto"
     # undiscounted skill reward sum + fixed gamma (authors' release)
     authors_release_returns: false
     # torch intra-op threads (the sim and executor need the other cores)
