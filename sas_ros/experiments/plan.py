@@ -30,6 +30,9 @@ CALIBRATION = "calibration.json"
 CALIBRATION_FORMAT = 3
 """3: update rates of the learner's default matmul kernels (oneDNN's where ``matmul_backend`` auto picks them);
 2: SB3 SAC at its worker's cores. Rates of another format are measured again."""
+PAIRED_SPEED = 0.8
+"""A run's speed beside another in a paired grid (``experiments run --pair``), as a share of its speed alone
+(two pipelined 4 x 256 AntMaze runs on Zen 5, a core each: docs/training.md)."""
 PIPELINE_OVERHEAD = 1.1
 """Barriers, replay insertion and logging on top of the longer side of a pipelined run."""
 
@@ -205,10 +208,19 @@ def steps_per_decision(run: RunSpec, out: Path) -> float | None:
     return None
 
 
-def estimate(run: RunSpec, cal: dict[str, Any], out: Path, runs: list[RunSpec] | None = None) -> Estimate:
+def estimate(run: RunSpec, cal: dict[str, Any], out: Path, runs: list[RunSpec] | None = None, *,
+             alone: set[str] | None = None) -> Estimate:
     """Expected wall time of ``run`` from the calibration (an equal-time run: its reference's, or the wall
     time it trains for once that run has finished), at the steps per decision its row has shown so far
-    (:func:`mean_length`)."""
+    (:func:`mean_length`). With ``alone`` (a paired grid's :func:`~sas_ros.experiments.runner.timing_runs`),
+    a run not in it trains beside another on one core, at :data:`PAIRED_SPEED`."""
+    est = _alone_estimate(run, cal, out, runs)
+    if alone is None or run.run_id in alone:
+        return est
+    return Estimate(est.wall_s / PAIRED_SPEED, 1, est.mean_length)
+
+
+def _alone_estimate(run: RunSpec, cal: dict[str, Any], out: Path, runs: list[RunSpec] | None) -> Estimate:
     if run.equal_time_as is not None:
         cores = worker_cores(1)  # it trains alone (run_grid), SB3 SAC's matmuls on all cores
         try:
@@ -216,7 +228,7 @@ def estimate(run: RunSpec, cal: dict[str, Any], out: Path, runs: list[RunSpec] |
         except ConfigError:  # its reference has not finished
             ref = next((r for r in runs or [] if run.takes_time_from(r)), None)
             if ref is not None:
-                return Estimate(estimate(ref, cal, out, runs).wall_s, cores, 1.0)
+                return Estimate(_alone_estimate(ref, cal, out, runs).wall_s, cores, 1.0)
     task = run.task
     sim = cal["sim_steps_per_s"][task.env_id]
     episodes = (task.budget // task.eval_every) * task.eval_episodes + (task.final_eval_episodes or task.eval_episodes)
@@ -266,9 +278,11 @@ def _hours(seconds: float) -> str:
     return f"{seconds / 3600:.1f} h" if seconds >= 3600 else f"{seconds / 60:.0f} min"  # noqa: PLR2004
 
 
-def plan_text(runs: list[RunSpec], cal: dict[str, Any], out: Path, *, status: bool = False) -> str:
+def plan_text(runs: list[RunSpec], cal: dict[str, Any], out: Path, *, status: bool = False,
+              alone: set[str] | None = None) -> str:
     """A row per (group, variant, task, method): seeds, budget, estimated wall per run and CPU-hours; with
-    ``status``, the finished/running/remaining counts and the CPU-hours left."""
+    ``status``, the finished/running/remaining counts and the CPU-hours left; with ``alone``, for a paired
+    grid (:func:`estimate`)."""
     runs = unique_runs(runs)
     rows: dict[tuple[str, str, str, str], list[RunSpec]] = {}
     for run in runs:
@@ -280,7 +294,7 @@ def plan_text(runs: list[RunSpec], cal: dict[str, Any], out: Path, *, status: bo
     total = left_total = 0.0
     counts = {"finished": 0, "running": 0, "started": 0, "remaining": 0}
     for (group, variant, task, method), members in rows.items():
-        est = [estimate(r, cal, out, runs) for r in members]
+        est = [estimate(r, cal, out, runs, alone=alone) for r in members]
         cpu_h = sum(e.cpu_hours for e in est)
         total += cpu_h
         first = members[0]

@@ -76,6 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
         cmd.add_argument("--out", type=Path, default=Path("results"))
         cmd.add_argument("--grid", choices=GRID_CHOICES, default="reduced", help=GRID_HELP)
         cmd.add_argument("--only", action="append", default=None, help="as for run")
+        cmd.add_argument("--pair", action="store_true", help="as for run: the runs that train beside another")
     return p
 
 
@@ -91,9 +92,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         grid = build_grid(grid_name)
         if args.command in ("plan", "status"):
             from sas_ros.experiments.plan import calibrate, plan_text  # noqa: PLC0415
+            from sas_ros.experiments.runner import timing_runs  # noqa: PLC0415
 
             runs = select(grid, args.only)
-            print(plan_text(runs, calibrate(runs, args.out), args.out, status=args.command == "status"))  # noqa: T201
+            alone = timing_runs(grid) if args.pair else None
+            print(plan_text(runs, calibrate(runs, args.out), args.out, status=args.command == "status",  # noqa: T201
+                            alone=alone))
             return 0
         if args.command == "walk":
             from sas_ros.experiments.walks import walk_grid  # noqa: PLC0415

@@ -112,6 +112,21 @@ def test_estimates_follow_the_rates(tmp_path: Path) -> None:
     assert estimate(baseline, CAL, tmp_path, grid).wall_s == 1234.0
 
 
+def test_a_paired_grid_estimates_its_free_runs_on_one_core_at_the_paired_speed(tmp_path: Path) -> None:
+    from sas_ros.experiments.plan import PAIRED_SPEED
+    from sas_ros.experiments.runner import timing_runs
+
+    grid = build_grid("paper")
+    alone = timing_runs(grid)
+    free, tied = _run("paper", "sas-freq"), _run("paper", "sas-dist")
+    assert free.run_id not in alone and tied.run_id in alone
+    by_itself = estimate(free, CAL, tmp_path, grid)
+    paired = estimate(free, CAL, tmp_path, grid, alone=alone)
+    assert paired.cores == 1 and paired.wall_s == pytest.approx(by_itself.wall_s / PAIRED_SPEED)
+    assert paired.cpu_hours < by_itself.cpu_hours
+    assert estimate(tied, CAL, tmp_path, grid, alone=alone) == estimate(tied, CAL, tmp_path, grid)
+
+
 def test_estimates_take_the_steps_per_decision_a_row_has_shown(tmp_path: Path) -> None:
     """A policy that settles on one-step skills makes ten times the updates its vocabulary's mean
     length promises: once a run of the row has a checkpoint, its rows' estimates follow it."""
