@@ -592,6 +592,15 @@ def next_start(queue: list[RunSpec], running: list[RunSpec], alone: set[str]) ->
     return None if run.run_id in alone or any(r.run_id in alone for r in running) else run
 
 
+def run_order(runs: list[RunSpec], alone: set[str] | None = None) -> list[RunSpec]:
+    """The order a grid starts ``runs`` in: by :attr:`RunSpec.priority`, in grid order within one. In a paired
+    grid (``alone``: :func:`timing_runs`) a rank's runs that train alone go first, so that the free runs after
+    them pair up and a core idles only where a rank ends, not after every seed."""
+    if alone is None:
+        return sorted(runs, key=lambda r: r.priority)
+    return sorted(runs, key=lambda r: (r.priority[0], r.run_id not in alone, *r.priority[1:]))
+
+
 def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None, pair: bool = False,
              grid: list[RunSpec] | None = None) -> dict[str, Any]:
     """Prepare vocabularies, then train every unfinished run on ``jobs`` workers (default: half the cores).
@@ -627,7 +636,7 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None, pair: b
     if deferred:
         print(f"{len(deferred)} bfloat16 runs deferred: this CPU emulates bfloat16 (tens of times slower than "  # noqa: T201
               "float32); they run on one with AMX or AVX512-BF16", flush=True)
-    queue = sorted(todo, key=lambda r: r.priority)  # stable: grid order within a priority
+    queue = run_order(todo, alone if pair else None)
     stop = runs_dir(out) / STOP
     if stop.exists():
         stop.unlink()

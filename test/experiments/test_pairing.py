@@ -10,7 +10,8 @@ import pytest
 
 from sas_ros.errors import ConfigError
 from sas_ros.experiments.grid import build_grid
-from sas_ros.experiments.runner import SEGMENTS, next_start, result_path, run_grid, runs_dir, timing_runs
+from sas_ros.experiments.runner import (SEGMENTS, next_start, result_path, run_grid, run_order, runs_dir,
+                                        timing_runs)
 
 
 def test_the_runs_an_equal_compute_budget_ties_run_alone() -> None:
@@ -38,6 +39,21 @@ def test_two_free_runs_start_together_and_a_tied_one_waits_for_the_machine() -> 
     assert next_start([tied], [], alone) is tied
     assert next_start([a], [tied], alone) is None
     assert next_start([a, b], [a], set()) is a  # no pairing: the next ready run, as before
+
+
+def test_a_paired_grid_starts_a_ranks_lone_runs_first_and_keeps_the_order_within_each_kind() -> None:
+    paper = build_grid("paper")
+    alone = timing_runs(paper)
+    order = run_order(paper, alone)
+    assert sorted(r.run_id for r in order) == sorted(r.run_id for r in paper)
+    assert [r.rank for r in order] == sorted(r.rank for r in order)  # ranks first, as unpaired
+    for rank in {r.rank for r in paper}:
+        kinds = [r.run_id in alone for r in order if r.rank == rank]
+        assert kinds == sorted(kinds, reverse=True)  # the lone runs, then the free ones
+        for lone in (True, False):
+            same = [r for r in order if r.rank == rank and (r.run_id in alone) == lone]
+            assert same == [r for r in run_order(paper) if r in same]  # seed by seed, as unpaired
+    assert run_order(paper) == sorted(paper, key=lambda r: r.priority)
 
 
 def test_a_paired_grid_trains_its_free_runs_on_a_core_each(tmp_path: Path) -> None:
