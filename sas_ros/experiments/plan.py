@@ -30,9 +30,9 @@ CALIBRATION = "calibration.json"
 CALIBRATION_FORMAT = 3
 """3: update rates of the learner's default matmul kernels (oneDNN's where ``matmul_backend`` auto picks them);
 2: SB3 SAC at its worker's cores. Rates of another format are measured again."""
-PAIRED_SPEED = 0.8
+PAIRED_SPEED = 0.75
 """A run's speed beside another in a paired grid (``experiments run --pair``), as a share of its speed alone
-(two pipelined 4 x 256 AntMaze runs on Zen 5, a core each: docs/training.md)."""
+(two pipelined 4 x 256 AntMaze runs on Zen 5, a core each: 0.71-0.80, docs/training.md)."""
 PIPELINE_OVERHEAD = 1.1
 """Barriers, replay insertion and logging on top of the longer side of a pipelined run."""
 

@@ -45,7 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="runs at once (default: half the cores: a pipelined run holds two)")
     run.add_argument("--pair", action="store_true",
                      help="two runs side by side, a core each, except those whose wall time is an equal-compute "
-                          "budget or spends one, which run alone (about 1.6x the runs per hour on 2 cores)")
+                          "budget or spends one, which run alone (1.4-1.6x the runs per hour on 2 cores)")
     run.add_argument("--only", action="append", default=None,
                      help="keep runs whose group/task/method/run id matches (fnmatch; repeatable)")
     run.add_argument("--no-report", action="store_true", help="only train")
