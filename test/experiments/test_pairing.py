@@ -62,9 +62,13 @@ def test_a_paired_grid_trains_its_free_runs_on_a_core_each(tmp_path: Path) -> No
     assert len(runs) == 2
     summary = run_grid(runs, tmp_path, pair=True)
     assert summary["failed"] == [] and summary["ran"] == 2
+    starts, ends = [], []
     for run in runs:
         assert json.loads(result_path(tmp_path, run).read_text())["cores"] == 1
         lines = (runs_dir(tmp_path) / run.run_id / SEGMENTS).read_text().splitlines()
         assert [json.loads(line)["cores"] for line in lines] == [1]
+        starts.append(json.loads(lines[0])["started"])
+        ends.append(result_path(tmp_path, run).stat().st_mtime)
+    assert max(starts) < min(ends)  # side by side: the second started before the first finished
     with pytest.raises(ConfigError, match="pair sets the workers itself"):
         run_grid(runs, tmp_path, pair=True, jobs=2)
