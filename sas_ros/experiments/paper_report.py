@@ -41,6 +41,8 @@ PAPER_BUDGET = 10_000_000
 PANELS_PER_ROW = 5
 STYLES = ("-", "--", ":", "-.")
 """Line style per variant in the curves (colour is the method)."""
+MARKERS = ("o", "s", "^", "D", "v")
+"""Marker per seed in the curves, so that the seeds of one row tell apart."""
 SUCCESS_MARGIN = 0.2
 """How far below the paper's success rate ours may be and still "agree" (5 seeds of a 0/1-heavy rate are noisy)."""
 
@@ -301,9 +303,9 @@ class PaperReport(Report):
             hours = [row["wall_s"] * self.cores_held(run) / 3600 for row in curve]
             success = [row["success_rate"] for row in curve]
             label = _legend_label(run) + ("" if run.run_id in self.results else ", running")
-            style = STYLES[variants.index(run.variant) % len(STYLES)]
-            by_steps.plot(steps, success, style, color=COLORS[run.method], alpha=0.7, label=label)
-            by_time.plot(hours, success, style, color=COLORS[run.method], alpha=0.7, label=label)
+            look = _look(run, variants)
+            by_steps.plot(steps, success, label=label, **look)
+            by_time.plot(hours, success, label=label, **look)
         by_steps.set_xlabel("primitive env steps")
         by_steps.xaxis.set_major_formatter(EngFormatter())  # 200k, 2M: no overlapping digits
         by_time.set_xlabel("CPU-hours (cores held x wall time; a busy host stretches it)")
@@ -320,12 +322,11 @@ class PaperReport(Report):
             fig, (temperature, entropy) = plt.subplots(1, 2, figsize=(10, 3.5 + legend))
             for run in agents:
                 logged = [row for row in curves[run.run_id] if "alpha" in row]
-                style = STYLES[variants.index(run.variant) % len(STYLES)]
-                label = _legend_label(run)
-                temperature.semilogy([row["step"] for row in logged], [row["alpha"] for row in logged], style,
-                                     color=COLORS[run.method], alpha=0.7, label=label)
+                look = _look(run, variants)
+                temperature.semilogy([row["step"] for row in logged], [row["alpha"] for row in logged],
+                                     label=_legend_label(run), **look)
                 entropy.plot([row["step"] for row in logged], [row.get("policy_entropy", np.nan) for row in logged],
-                             style, color=COLORS[run.method], alpha=0.7)
+                             **look)
             temperature.set_ylabel("temperature α (log)")
             entropy.set_ylabel("policy entropy at the latest batch (nats)")
             for ax in (temperature, entropy):
@@ -347,6 +348,12 @@ LEGEND_CHARACTERS = 80
 def _paper_task(task: str) -> str:
     """The paper's task a grid task stands for: itself, or for a D4RL-ant task the one it runs with D4RL's ant."""
     return D4RL_ANT_TASKS[task][0] if task in D4RL_ANT_TASKS else task
+
+
+def _look(run: RunSpec, variants: list[str]) -> dict[str, Any]:
+    """A run's line in a figure: its method's colour, its variant's line style, its seed's marker."""
+    return {"color": COLORS[run.method], "linestyle": STYLES[variants.index(run.variant) % len(STYLES)],
+            "marker": MARKERS[run.seed % len(MARKERS)], "markersize": 3, "alpha": 0.7}
 
 
 def _legend_label(run: RunSpec) -> str:

@@ -221,6 +221,19 @@ def test_the_paper_report_puts_finished_runs_beside_the_paper(tmp_path: Path) ->
                                           "paper_curves_antmaze-umaze-diverse.png"}
 
 
+def test_the_curves_tell_seeds_apart_by_marker_and_variants_by_line_style() -> None:
+    from sas_ros.experiments.paper_report import _look
+
+    row = [r for r in build_grid("paper") if r.group == "paper" and r.task.name == "antmaze-umaze-diverse"
+           and r.method == "sas-dist"]
+    other = _run("returns", "sas-dist")
+    variants = [row[0].variant, other.variant]
+    looks = [_look(r, variants) for r in row]
+    assert len({look["marker"] for look in looks}) == len(row) == 5
+    assert len({(look["color"], look["linestyle"]) for look in looks}) == 1  # one row: one colour, one style
+    assert _look(other, variants)["linestyle"] != looks[0]["linestyle"]
+
+
 def test_a_pipe_in_a_table_cell_stays_in_its_column() -> None:
     from sas_ros.experiments.results import _table
 
