@@ -12,7 +12,8 @@ where ``d`` is the stored bootstrap factor (γ^L, or 0 on termination).
 Efficiency (the update is matmul-bound; see bench/learning.py):
 
 - the twin critics are one stacked module: each layer is one ``baddbmm`` over a
-  (2, in, out) weight instead of two separate linear layers;
+  (2, in, out) weight instead of two separate linear layers (in oneDNN's kernels, one
+  matmul per network with its bias and ReLU fused in);
 - the actor loss reuses the detached Q(s, ·) of the critic pass instead of a
   second critic forward (the critic weights differ by one Adam step; the usual
   trade in fast SAC implementations);
@@ -101,14 +102,10 @@ def onednn_matmuls(device: str, backend: str, dtype: str = "float32", cpuinfo: s
     return dtype == "float32" and "avx512f" in fields.get("flags", "").split() and fields.get("vendor_id") != "GenuineIntel"
 
 
-def _bmm(a: torch.Tensor, b: torch.Tensor, out: torch.Tensor, *, onednn: bool) -> torch.Tensor:
-    """``torch.bmm(a, b, out=out)``, in oneDNN's kernels one network at a time with ``onednn``."""
-    if not onednn:
-        return torch.bmm(a, b, out=out)
+def _linear(x: torch.Tensor, w_t: torch.Tensor, bias: torch.Tensor | None = None, *, relu: bool = False) -> torch.Tensor:
+    """oneDNN's ``x @ w_t.T (+ bias)(, ReLU)`` as one kernel, into a fresh tensor (it takes no ``out``)."""
     assert _ONEDNN_LINEAR is not None  # noqa: S101 - onednn_matmuls checked it
-    for i in range(a.shape[0]):
-        out[i].copy_(_ONEDNN_LINEAR(a[i], b[i].T, None, "none", [], ""))
-    return out
+    return _ONEDNN_LINEAR(x, w_t, bias, "relu" if relu else "none", [], "")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -133,6 +130,10 @@ class StackedMLP(nn.Module):
     (glibc hands such blocks back to the OS), which cost more than the matmuls that fill it here.
     So the outputs of :meth:`forward_train` are valid until its next call with the same batch size;
     :meth:`forward` allocates fresh ones.
+
+    With ``onednn`` the training passes run one network at a time in oneDNN's kernels, bias and ReLU
+    fused into each layer's matmul. oneDNN writes no ``out=``, so a stacked layout would cost a copy of
+    every activation and gradient; the layer inputs are then kept per network (``inputs[layer][net]``).
     """
 
     def __init__(self, n: int, in_dim: int, hidden: tuple[int, ...], out_dim: int, gen: torch.Generator,
@@ -223,6 +224,8 @@ class StackedMLP(nn.Module):
                 x = x.to(self.compute_dtype)
             if reuse:
                 self._workspace[_COMPUTE_FLAT] = flat
+                if self.onednn:
+                    return self._forward_onednn(x, flat)
             h = x.unsqueeze(0).expand(self.n, -1, -1)
             rows = x.shape[0]
             inputs = []
@@ -231,13 +234,26 @@ class StackedMLP(nn.Module):
             for i, (w, b) in enumerate(layers):
                 inputs.append(h)
                 if reuse:
-                    h = _bmm(h, w, self._buffer("forward", i, (self.n, rows, w.shape[2]), flat), onednn=self.onednn)
+                    h = torch.bmm(h, w, out=self._buffer("forward", i, (self.n, rows, w.shape[2]), flat))
                 else:
                     h = torch.bmm(h, w)
                 h = h.add_(b)
                 if i < last:
                     h = h.clamp_min_(0.0)  # relu_, without its extra dispatch
             return h.float(), inputs
+
+    def _forward_onednn(self, x: torch.Tensor, flat: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
+        layers = self._views(flat)
+        last = len(layers) - 1
+        inputs: list[list[torch.Tensor]] = [[] for _ in layers]
+        outs = []
+        for k in range(self.n):
+            h = x
+            for i, (w, b) in enumerate(layers):
+                inputs[i].append(h)
+                h = _linear(h, w[k].T, b[k, 0], relu=i < last)
+            outs.append(h)
+        return torch.stack(outs).float(), inputs  # per network: see the class
 
     def forward_with(self, flat: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
         """The networks with parameters ``flat`` (laid out as :attr:`flat`), in plain differentiable ops.
@@ -268,19 +284,35 @@ class StackedMLP(nn.Module):
             if flat.dtype != grad.dtype:
                 grad = self._buffer("grad_flat", 0, tuple(flat.shape), flat)
             grads = self._views(grad)
-            for i in range(len(layers) - 1, -1, -1):
-                (w, _), (gw, gb), h = layers[i], grads[i], inputs[i][:, :rows]
-                _bmm(h.transpose(1, 2), g, gw, onednn=self.onednn)
-                torch.sum(g, 1, keepdim=True, out=gb)
-                if i > 0:
-                    shape = (self.n, rows, w.shape[1])
-                    g = _bmm(g, w.transpose(1, 2), self._buffer("grad_input", i, shape, g), onednn=self.onednn)
-                    # ReLU': h = relu(z) > 0 iff z > 0
-                    g = torch.ops.aten.threshold_backward.grad_input(
-                        g, h, 0.0, grad_input=self._buffer("grad_relu", i, shape, g),
-                    )
+            if self.onednn:
+                self._backward_onednn(g, inputs, layers, grads)
+            else:
+                for i in range(len(layers) - 1, -1, -1):
+                    (w, _), (gw, gb), h = layers[i], grads[i], inputs[i][:, :rows]
+                    torch.bmm(h.transpose(1, 2), g, out=gw)
+                    torch.sum(g, 1, keepdim=True, out=gb)
+                    if i > 0:
+                        shape = (self.n, rows, w.shape[1])
+                        g = torch.bmm(g, w.transpose(1, 2), out=self._buffer("grad_input", i, shape, g))
+                        # ReLU': h = relu(z) > 0 iff z > 0
+                        g = torch.ops.aten.threshold_backward.grad_input(
+                            g, h, 0.0, grad_input=self._buffer("grad_relu", i, shape, g),
+                        )
             if grad is not self.flat.grad:
                 self.flat.grad.copy_(grad)
+
+    def _backward_onednn(self, g: torch.Tensor, inputs: list[torch.Tensor], layers: list[tuple[torch.Tensor, torch.Tensor]],
+                         grads: list[tuple[torch.Tensor, torch.Tensor]]) -> None:
+        """:meth:`backward` one network at a time, from the per-network ``inputs`` of :meth:`_forward_onednn`."""
+        rows = g.shape[1]
+        for k in range(self.n):
+            gk = g[k]
+            for i in range(len(layers) - 1, -1, -1):
+                (w, _), (gw, gb), h = layers[i], grads[i], inputs[i][k][:rows]
+                gw[k].copy_(_linear(h.T, gk.T))  # h^T g
+                torch.sum(gk, 0, keepdim=True, out=gb[k])
+                if i > 0:  # g w^T, then ReLU'
+                    gk = torch.ops.aten.threshold_backward(_linear(gk, w[k]), h, 0.0)
 
 
 # ---------------------------------------------------------------------------------------------
