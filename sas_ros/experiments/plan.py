@@ -323,7 +323,8 @@ def plan_text(runs: list[RunSpec], cal: dict[str, Any], out: Path, *, status: bo
     if status:
         text.append(f"finished {counts['finished']}, running {counts['running']}, "
                     f"remaining {counts['started'] + counts['remaining']} ({counts['started']} with a checkpoint); "
-                    f"{left_total:.1f} CPU-hours left")
+                    f"{left_total:.1f} CPU-hours left (~{_hours(left_total / max(cal['cores'], 1) * 3600)} wall on "
+                    f"{cal['cores']} cores)")
         if (runs_dir(out) / STOP).exists():
             text.append(f"stop requested ({runs_dir(out) / STOP}): no run starts until `experiments run`")
     return "\n".join(text)

@@ -158,7 +158,7 @@ def test_status_counts_finished_running_and_left(tmp_path: Path) -> None:
     text = plan_text(runs, CAL, tmp_path, status=True)
     assert "finished 1, running 1, remaining 1" in text
     per_run = estimate(left, CAL, tmp_path).cpu_hours
-    assert f"{per_run * 1.5:.1f} CPU-hours left" in text  # half of the running run, all of the remaining one
+    assert f"{per_run * 1.5:.1f} CPU-hours left (~" in text  # half of the running run, all of the remaining one
     assert "stop requested" not in text
     # a marker left by a worker killed long ago, whose pid a later process has now
     (folder / RUNNING).write_text(json.dumps({"pid": os.getpid(), "started": 1.0}))
