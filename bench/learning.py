@@ -309,7 +309,7 @@ def bench_antmaze_loops(window_s: float) -> dict[str, object]:
     task, vocab = antmaze_skills()
     out: dict[str, object] = {"sas_antmaze_mean_skill_length": float(vocab.stats()["length_mean"])}
     out["sas_antmaze_sim_only_env_steps_per_s"] = _sim_only_env_steps(task, vocab, window_s)
-    out["sas_antmaze_physics_only_env_steps_per_s"] = _physics_only_env_steps(task, min(window_s, 3.0))
+    out["sas_antmaze_physics_only_env_steps_per_s"] = physics_only_env_steps(task, min(window_s, 3.0))
     with tempfile.TemporaryDirectory() as tmp:
         for loop, hidden, dtype in ANTMAZE_LOOPS:
             name = f"{loop}_{'x'.join(map(str, hidden))}" + ("_bf16" if dtype == "bfloat16" else "")
@@ -352,9 +352,10 @@ def _sim_only_env_steps(task: MazeTask, vocab: Vocabulary, window_s: float) -> f
     return steps / (time.perf_counter() - start)
 
 
-def _physics_only_env_steps(task: MazeTask, window_s: float) -> float:
+def physics_only_env_steps(task: MazeTask, window_s: float, before: Callable[[], object] | None = None) -> float:
     """Env steps/s of MuJoCo alone: ``mj_step`` for an env step's frames, random controls, no Python env around
-    it (the rate no loop with one simulator on one core can pass, however lean its env)."""
+    it (the rate no loop with one simulator on one core can pass, however lean its env). ``before`` runs
+    once the model is built, just before the window starts."""
     import mujoco  # noqa: PLC0415
 
     env = make_env(task)
@@ -363,6 +364,8 @@ def _physics_only_env_steps(task: MazeTask, window_s: float) -> float:
         ant = env.unwrapped.ant_env  # type: ignore[attr-defined]
         model, data, frames = ant.model, ant.data, ant.frame_skip
         rng = np.random.default_rng(0)
+        if before is not None:
+            before()
         steps, start = 0, time.perf_counter()
         while time.perf_counter() - start < window_s:
             data.ctrl[:] = rng.uniform(-1.0, 1.0, size=model.nu)
