@@ -214,7 +214,7 @@ def test_the_paper_report_puts_finished_runs_beside_the_paper(tmp_path: Path) ->
     assert [row["step"] for row in curves[running.run_id]] == [100_000.0, 300_000.0]
     assert "| SaS-dist (paper, paper settings) | antmaze-umaze-diverse | 2,000,000 env steps | 0.80 ± 0.20 (n=2), " \
            "2 of 5 finished | 0.76 ± 0.43 |" in text
-    assert "agrees: ours 0.80 against the paper's 0.76 (so far: 2 of 5 runs)" in text
+    assert "agrees: ours 0.80 (runs: 1.00, 0.60) against the paper's 0.76 (so far: 2 of 5 runs)" in text
     assert "pending: no run finished" in text  # AntMaze-Medium
     assert "| antmaze-umaze-diverse-dist-len10 | not built |" in text  # the skills table, before any vocabulary
     assert {p.name for p in written} >= {"paper.md", "paper_visitation_antmaze-umaze-diverse.png",
