@@ -9,6 +9,7 @@ holds one. Evaluations are counted at full episode length, so the estimates lean
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import time
@@ -258,6 +259,18 @@ def run_state(run: RunSpec, out: Path) -> tuple[str, int]:
     return ("started" if steps else "remaining"), steps
 
 
+def _running_line(run: RunSpec, steps: int, out: Path) -> str:
+    """Where a running run stands: its env steps as of the last checkpoint and its latest evaluation."""
+    budget = "its reference's wall time" if run.equal_time_as is not None else f"{run.task.budget:,}"
+    line = f"running: {run.group} {run.method} s{run.seed} on {run.task.name}, {steps:,} env steps of {budget}"
+    try:
+        rows = list(csv.DictReader((runs_dir(out) / run.run_id / "progress.csv").open()))
+        last = rows[-1]
+        return f"{line}; last evaluation {float(last['success_rate']):.2f} at {int(float(last['step'])):,}"
+    except (OSError, IndexError, KeyError, ValueError):
+        return line
+
+
 def _progress_step(folder: Path) -> int:
     """Steps as of the last checkpoint (the pipelined trainer's checkpoint.json), else of the last
     evaluation."""
@@ -293,6 +306,7 @@ def plan_text(runs: list[RunSpec], cal: dict[str, Any], out: Path, *, status: bo
     lines = [header]
     total = left_total = 0.0
     counts = {"finished": 0, "running": 0, "started": 0, "remaining": 0}
+    running: list[str] = []
     for (group, variant, task, method), members in rows.items():
         est = [estimate(r, cal, out, runs, alone=alone) for r in members]
         cpu_h = sum(e.cpu_hours for e in est)
@@ -308,6 +322,7 @@ def plan_text(runs: list[RunSpec], cal: dict[str, Any], out: Path, *, status: bo
             left_total += left
             for state, _ in states:
                 counts[state] += 1
+            running += [_running_line(r, steps, out) for r, (state, steps) in zip(members, states) if state == "running"]
             line += [str(sum(s == "finished" for s, _ in states)), str(sum(s == "running" for s, _ in states)),
                      str(sum(s in ("started", "remaining") for s, _ in states)), f"{left:.1f}"]
         lines.append(line)
@@ -325,6 +340,7 @@ def plan_text(runs: list[RunSpec], cal: dict[str, Any], out: Path, *, status: bo
                     f"remaining {counts['started'] + counts['remaining']} ({counts['started']} with a checkpoint); "
                     f"{left_total:.1f} CPU-hours left (~{_hours(left_total / max(cal['cores'], 1) * 3600)} wall on "
                     f"{cal['cores']} cores)")
+        text += running
         if (runs_dir(out) / STOP).exists():
             text.append(f"stop requested ({runs_dir(out) / STOP}): no run starts until `experiments run`")
     return "\n".join(text)

@@ -151,7 +151,7 @@ def test_status_counts_finished_running_and_left(tmp_path: Path) -> None:
     folder = runs_dir(tmp_path) / running.run_id
     folder.mkdir()
     (folder / RUNNING).write_text(json.dumps({"pid": os.getpid()}))
-    (folder / "progress.csv").write_text("step,episodes\n100000,3\n")
+    (folder / "progress.csv").write_text("step,episodes,success_rate\n100000,3,0.2\n")
     assert run_state(done, tmp_path)[0] == "finished"
     assert run_state(running, tmp_path) == ("running", 100_000)
     assert run_state(left, tmp_path) == ("remaining", 0)
@@ -160,6 +160,8 @@ def test_status_counts_finished_running_and_left(tmp_path: Path) -> None:
     per_run = estimate(left, CAL, tmp_path).cpu_hours
     assert f"{per_run * 1.5:.1f} CPU-hours left (~" in text  # half of the running run, all of the remaining one
     assert "stop requested" not in text
+    assert (f"running: agent-size {running.method} s{running.seed} on {running.task.name}, 100,000 env steps of "
+            f"{running.task.budget:,}; last evaluation 0.20 at 100,000") in text.splitlines()
     # a marker left by a worker killed long ago, whose pid a later process has now
     (folder / RUNNING).write_text(json.dumps({"pid": os.getpid(), "started": 1.0}))
     assert run_state(running, tmp_path)[0] == "started"
