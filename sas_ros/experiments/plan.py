@@ -21,7 +21,7 @@ import numpy as np
 
 from sas_ros.errors import ConfigError
 from sas_ros.experiments.grid import TARGET_MEAN_LENGTH, RunSpec
-from sas_ros.experiments.runner import (STOP, default_jobs, equal_time_budget, result_path, running_run_ids,
+from sas_ros.experiments.runner import (STOP, checkpoint_wall_s, default_jobs, equal_time_budget, result_path, running_run_ids,
                                         runs_dir, unique_runs, vocab_path, worker_cores)
 from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
@@ -261,8 +261,15 @@ def run_state(run: RunSpec, out: Path) -> tuple[str, int]:
 
 def _running_line(run: RunSpec, steps: int, out: Path) -> str:
     """Where a running run stands: its env steps as of the last checkpoint and its latest evaluation."""
-    budget = "its reference's wall time" if run.equal_time_as is not None else f"{run.task.budget:,}"
-    line = f"running: {run.group} {run.method} s{run.seed} on {run.task.name}, {steps:,} env steps of {budget}"
+    line = f"running: {run.group} {run.method} s{run.seed} on {run.task.name}, {steps:,} env steps"
+    if run.equal_time_as is None:
+        line += f" of {run.task.budget:,}"
+    else:  # its budget is its reference's wall time
+        try:
+            wall, budget = checkpoint_wall_s(runs_dir(out) / run.run_id, run.method), equal_time_budget(out, run)
+            line += f" in {wall:,.0f} s of its reference's {budget:,.0f} s"
+        except (OSError, ValueError, KeyError, ConfigError):
+            line += " (its budget: its reference's wall time)"
     try:
         rows = list(csv.DictReader((runs_dir(out) / run.run_id / "progress.csv").open()))
         last = rows[-1]

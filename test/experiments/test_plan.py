@@ -169,6 +169,23 @@ def test_status_counts_finished_running_and_left(tmp_path: Path) -> None:
     assert "stop requested" in plan_text(runs, CAL, tmp_path, status=True).splitlines()[-1]
 
 
+def test_status_gives_a_running_equal_time_baseline_its_wall_time_against_its_budget(tmp_path: Path) -> None:
+    grid = build_grid("paper")
+    sas = next(r for r in grid if r.group == "d4rl-ant" and r.method == "sas-dist" and r.seed == 0)
+    baseline = next(r for r in grid if r.method == "sac-discrete" and r.takes_time_from(sas))
+    (runs_dir(tmp_path) / sas.run_id).mkdir(parents=True)
+    (runs_dir(tmp_path) / sas.run_id / "result.json").write_text(json.dumps(
+        {"run_id": sas.run_id, "spec": {"group": sas.group}, "train_wall_s": 3600.0}))
+    folder = runs_dir(tmp_path) / baseline.run_id
+    folder.mkdir()
+    (folder / RUNNING).write_text(json.dumps({"pid": os.getpid()}))
+    (folder / "checkpoint.json").write_text(json.dumps({"step": 50_000, "wall_s": 900.0}))
+    cal = {**CAL, "sim_steps_per_s": {**CAL["sim_steps_per_s"], sas.task.env_id: 2000.0}}
+    text = plan_text([sas, baseline], cal, tmp_path, status=True)
+    assert (f"running: d4rl-ant sac-discrete s0 on {baseline.task.name}, 50,000 env steps in 900 s of its "
+            "reference's 3,600 s") in text.splitlines()
+
+
 def test_n_max_is_chosen_for_a_mean_length_near_the_target() -> None:
     rng = np.random.default_rng(0)
     directions = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
