@@ -9,7 +9,6 @@ holds one. Evaluations are counted at full episode length, so the estimates lean
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 import time
@@ -21,8 +20,9 @@ import numpy as np
 
 from sas_ros.errors import ConfigError
 from sas_ros.experiments.grid import TARGET_MEAN_LENGTH, RunSpec
-from sas_ros.experiments.runner import (STOP, checkpoint_wall_s, default_jobs, equal_time_budget, result_path, running_run_ids,
-                                        runs_dir, unique_runs, vocab_path, worker_cores)
+from sas_ros.experiments.runner import (STOP, checkpoint_wall_s, default_jobs, equal_time_budget, read_curve,
+                                        result_path, running_run_ids, runs_dir, unique_runs, vocab_path,
+                                        worker_cores)
 from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
 from sas_ros.sim.mazes import MazeTask, make_env
@@ -271,9 +271,8 @@ def _running_line(run: RunSpec, steps: int, out: Path) -> str:
         except (OSError, ValueError, KeyError, ConfigError):
             line += " (its budget: its reference's wall time)"
     try:
-        rows = list(csv.DictReader((runs_dir(out) / run.run_id / "progress.csv").open()))
-        last = rows[-1]
-        return f"{line}; last evaluation {float(last['success_rate']):.2f} at {int(float(last['step'])):,}"
+        last = read_curve(runs_dir(out) / run.run_id / "progress.csv")[-1]
+        return f"{line}; last evaluation {last['success_rate']:.2f} at {int(last['step']):,}"
     except (OSError, IndexError, KeyError, ValueError):
         return line
 
