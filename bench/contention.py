@@ -23,9 +23,9 @@ import time
 import torch
 
 from host import cpu_model, machine, print_result  # bench/host.py, next to this file
-from sas_ros.sim.mazes import MazeTask
 
 from learning import antmaze_loop_rates, antmaze_skills, physics_only_env_steps  # bench/learning.py, next to this file
+from sas_ros.sim.mazes import MazeTask  # importable once bench/learning.py has put the repository on sys.path
 
 HIDDEN = (256, 256, 256, 256)
 LOOPS = {"tuned": None, "fixed2": (2,)}
@@ -40,6 +40,7 @@ def _physics(cpu: int, window_s: float, ready: mp.queues.Queue, start: mp.synchr
              out: mp.queues.Queue) -> None:
     """One physics-only window on ``cpu``, started with the others once every worker has built its model."""
     os.sched_setaffinity(0, {cpu})
+
     def ready_then_wait() -> None:
         ready.put(cpu)
         start.wait()
