@@ -260,16 +260,22 @@ def run_state(run: RunSpec, out: Path) -> tuple[str, int]:
 
 
 def _running_line(run: RunSpec, steps: int, out: Path) -> str:
-    """Where a running run stands: its env steps as of the last checkpoint and its latest evaluation."""
+    """Where a running run stands: its env steps as of the last checkpoint, the training wall time left at
+    its pace so far, and its latest evaluation."""
     line = f"running: {run.group} {run.method} s{run.seed} on {run.task.name}, {steps:,} env steps"
-    if run.equal_time_as is None:
-        line += f" of {run.task.budget:,}"
-    else:  # its budget is its reference's wall time
-        try:
-            wall, budget = checkpoint_wall_s(runs_dir(out) / run.run_id, run.method), equal_time_budget(out, run)
+    try:
+        wall = checkpoint_wall_s(runs_dir(out) / run.run_id, run.method)
+        if run.equal_time_as is None:
+            left = (run.task.budget - steps) * wall / steps if steps and wall > 0 else None  # None: no pace yet
+            line += f" of {run.task.budget:,}"
+        else:  # its budget is its reference's wall time
+            budget = equal_time_budget(out, run)
+            left = max(budget - wall, 0.0)
             line += f" in {wall:,.0f} s of its reference's {budget:,.0f} s"
-        except (OSError, ValueError, KeyError, ConfigError):
-            line += " (its budget: its reference's wall time)"
+        if left is not None:
+            line += f", ~{_hours(left)} left"
+    except (OSError, ValueError, KeyError, ConfigError):
+        pass
     try:
         last = read_curve(runs_dir(out) / run.run_id / "progress.csv")[-1]
         return f"{line}; last evaluation {last['success_rate']:.2f} at {int(last['step']):,}"

@@ -161,7 +161,11 @@ def test_status_counts_finished_running_and_left(tmp_path: Path) -> None:
     assert f"{per_run * 1.5:.1f} CPU-hours left (~" in text  # half of the running run, all of the remaining one
     assert "stop requested" not in text
     assert (f"running: agent-size {running.method} s{running.seed} on {running.task.name}, 100,000 env steps of "
-            f"{running.task.budget:,}; last evaluation 0.20 at 100,000") in text.splitlines()
+            f"{running.task.budget:,}; last evaluation 0.20 at 100,000") in text.splitlines()  # no checkpoint yet
+    (folder / "checkpoint.json").write_text(json.dumps({"step": 100_000, "wall_s": 600.0}))
+    text = plan_text(runs, CAL, tmp_path, status=True)
+    assert (f"running: agent-size {running.method} s{running.seed} on {running.task.name}, 100,000 env steps of "
+            f"{running.task.budget:,}, ~10 min left; last evaluation 0.20 at 100,000") in text.splitlines()
     # a marker left by a worker killed long ago, whose pid a later process has now
     (folder / RUNNING).write_text(json.dumps({"pid": os.getpid(), "started": 1.0}))
     assert run_state(running, tmp_path)[0] == "started"
@@ -183,7 +187,7 @@ def test_status_gives_a_running_equal_time_baseline_its_wall_time_against_its_bu
     cal = {**CAL, "sim_steps_per_s": {**CAL["sim_steps_per_s"], sas.task.env_id: 2000.0}}
     text = plan_text([sas, baseline], cal, tmp_path, status=True)
     assert (f"running: d4rl-ant sac-discrete s0 on {baseline.task.name}, 50,000 env steps in 900 s of its "
-            "reference's 3,600 s") in text.splitlines()
+            "reference's 3,600 s, ~45 min left") in text.splitlines()
 
 
 def test_n_max_is_chosen_for_a_mean_length_near_the_target() -> None:
