@@ -383,7 +383,8 @@ def _verdict(ours: list[float], expected_runs: int, *, paper: float) -> str:
     else:  # a claim of failure
         word = "agrees" if mean <= SUCCESS_MARGIN else "disagrees"
     suffix = "" if len(ours) == expected_runs else f" (so far: {len(ours)} of {expected_runs} runs)"
-    each = f" (runs: {', '.join(f'{v:.2f}' for v in ours)})" if len(ours) > 1 else ""  # a mean hides a 0/1 split
+    shown = [f"{v:.2f}" for v in ours]
+    each = f" (runs: {', '.join(shown)})" if len(set(shown)) > 1 else ""  # a mean hides a split between runs
     return f"{word}: ours {mean:.2f}{each} against the paper's {paper:.2f}{suffix}"
 
 

@@ -28,6 +28,7 @@ def test_a_verdict_says_how_many_runs_it_rests_on() -> None:
 def test_a_verdict_of_several_runs_shows_each_so_that_a_split_is_seen() -> None:
     assert _verdict([0.98, 0.0], 3, paper=0.76) == ("partly: ours 0.49 (runs: 0.98, 0.00) against the paper's 0.76 "
                                                     "(so far: 2 of 3 runs)")
+    assert _verdict([0.0] * 6, 6, paper=0.0) == "agrees: ours 0.00 against the paper's 0.00"  # no split to show
 
 
 def test_an_equal_time_baselines_budget_says_when_it_ran_on_another_cpu(tmp_path: Path) -> None:
