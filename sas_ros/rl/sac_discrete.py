@@ -211,7 +211,8 @@ class StackedMLP(nn.Module):
     def forward_train(self, x: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
         """Output (n, B, out) and the inputs of every layer (for :meth:`backward`); no autograd graph.
 
-        Both live in the workspace: valid until the next ``forward_train`` with the same batch size.
+        Both live in the workspace (with ``onednn``, fresh tensors): valid until the next ``forward_train`` with
+        the same batch size.
         """
         return self._forward(x, reuse=True)
 
