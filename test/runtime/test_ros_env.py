@@ -108,3 +108,28 @@ def test_each_test_has_its_own_domain(ros_domain: int) -> None:
     assert os.environ["ROS_DOMAIN_ID"] == str(ros_domain)
     assert 1 <= ros_domain <= 100
     assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+
+
+def test_a_held_domain_or_one_with_a_live_participant_is_not_handed_out(ros_domain: int) -> None:
+    """Two workers (or runs) reaching one domain at once would see each other's nodes."""
+    import itertools
+
+    import conftest
+
+    first, first_fd = conftest._claim_domain()  # noqa: SLF001
+    second, second_fd = conftest._claim_domain()  # noqa: SLF001
+    try:
+        assert len({ros_domain, first, second}) == 3
+        # first is held (by this test), second gets a live participant: a cycle of the three gives neither
+        os.close(second_fd)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as participant:  # its unicast discovery port
+            participant.bind(("127.0.0.1", 7410 + 250 * second))
+            assert conftest._domain_in_use(second)  # noqa: SLF001
+            free = next(d for d in range(1, 101) if d not in (ros_domain, first, second) and not conftest._domain_in_use(d))  # noqa: SLF001
+            domain, fd = conftest._claim_domain(itertools.cycle([first, second, free]), 3, timeout_s=5.0)  # noqa: SLF001
+            os.close(fd)
+            assert domain == free
+            with pytest.raises(RuntimeError, match="held or in use"):
+                conftest._claim_domain(itertools.cycle([first, second]), 2, timeout_s=0.0)  # noqa: SLF001
+    finally:
+        os.close(first_fd)
