@@ -114,22 +114,22 @@ def test_a_held_domain_or_one_with_a_live_participant_is_not_handed_out(ros_doma
     """Two workers (or runs) reaching one domain at once would see each other's nodes."""
     import itertools
 
-    import conftest
+    from ros_domains import claim_domain, domain_in_use
 
-    first, first_fd = conftest._claim_domain()  # noqa: SLF001
-    second, second_fd = conftest._claim_domain()  # noqa: SLF001
+    first, first_fd = claim_domain()
+    second, second_fd = claim_domain()
     try:
         assert len({ros_domain, first, second}) == 3
         # first is held (by this test), second gets a live participant: a cycle of the three gives neither
         os.close(second_fd)
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as participant:  # its unicast discovery port
             participant.bind(("127.0.0.1", 7410 + 250 * second))
-            assert conftest._domain_in_use(second)  # noqa: SLF001
-            free = next(d for d in range(1, 101) if d not in (ros_domain, first, second) and not conftest._domain_in_use(d))  # noqa: SLF001
-            domain, fd = conftest._claim_domain(itertools.cycle([first, second, free]), 3, timeout_s=5.0)  # noqa: SLF001
+            assert domain_in_use(second)
+            free = next(d for d in range(1, 101) if d not in (ros_domain, first, second) and not domain_in_use(d))
+            domain, fd = claim_domain(itertools.cycle([first, second, free]), 3, timeout_s=5.0)
             os.close(fd)
             assert domain == free
             with pytest.raises(RuntimeError, match="held or in use"):
-                conftest._claim_domain(itertools.cycle([first, second]), 2, timeout_s=0.0)  # noqa: SLF001
+                claim_domain(itertools.cycle([first, second]), 2, timeout_s=0.0)
     finally:
         os.close(first_fd)
