@@ -25,8 +25,9 @@ else:
 START = random.SystemRandom().randrange(len(POOL))  # not the pid: fresh containers repeat pids
 ORDER = itertools.cycle([*POOL[START:], *POOL[:START]])
 # A domain is held by a lock file for its test's duration: two workers, or two runs sharing /tmp, that
-# happen to reach the same domain at once would otherwise see each other's nodes.
-LOCKS = Path(tempfile.gettempdir()) / "sas_ros_test_domains"
+# happen to reach the same domain at once would otherwise see each other's nodes. Per user, so that
+# another user's files never refuse ours (the port probe still sees their participants).
+LOCKS = Path(tempfile.gettempdir()) / f"sas_ros_test_domains-{os.getuid()}"
 
 
 def domain_in_use(domain: int) -> bool:
