@@ -76,6 +76,7 @@ class MazeGeometry:
         self.free = [(int(r), int(c)) for r, c in zip(*np.nonzero(self.grid != 1))]
         self.start = maze.cell_rowcol_to_xy(np.array(task.start_cell))
         self.goal = maze.cell_rowcol_to_xy(np.array(task.goal_cell))
+        self.goal_cell = (int(task.goal_cell[0]), int(task.goal_cell[1]))
         self.x_half = maze.map_width * self.scale / 2
         self.y_half = maze.map_length * self.scale / 2
         env.close()
@@ -101,15 +102,26 @@ class MazeGeometry:
         xy = np.stack([x0 + (ix + 0.5) * size, y0 + (iy + 0.5) * size], axis=1)
         return Visits(xy, hist[ix, iy])
 
+    def cells(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The (row, column) of the maze cell of each position."""
+        rows = np.clip(np.floor((self.y_half - xy[:, 1]) / self.scale), 0, self.grid.shape[0] - 1).astype(int)
+        cols = np.clip(np.floor((xy[:, 0] + self.x_half) / self.scale), 0, self.grid.shape[1] - 1).astype(int)
+        return rows, cols
+
     def coverage(self, visits: Visits) -> float:
         """Fraction of the free cells visited at least once."""
         xy = visits.xy[visits.weight > 0]
         if len(xy) == 0:
             return 0.0
-        rows = np.clip(np.floor((self.y_half - xy[:, 1]) / self.scale), 0, self.grid.shape[0] - 1).astype(int)
-        cols = np.clip(np.floor((xy[:, 0] + self.x_half) / self.scale), 0, self.grid.shape[1] - 1).astype(int)
-        visited = {(r, c) for r, c in zip(rows, cols) if self.grid[r, c] != 1}
+        visited = {(r, c) for r, c in zip(*self.cells(xy)) if self.grid[r, c] != 1}
         return len(visited) / len(self.free)
+
+    def steps_in_goal_cell(self, visits: Visits) -> int:
+        """How many of the recorded env steps were spent in the goal's cell: one step there counts as a
+        visited cell, while the sparse reward needs the goal itself (within 0.45 m)."""
+        rows, cols = self.cells(visits.xy)
+        goal_row, goal_col = self.goal_cell
+        return int(visits.weight[(rows == goal_row) & (cols == goal_col)].sum())
 
     def draw(self, ax: Any, visits: Visits | None, title: str) -> Any:  # noqa: ANN401
         from matplotlib.colors import LogNorm  # noqa: PLC0415

@@ -180,13 +180,19 @@ class PaperReport(Report):
             hits = (f"{result.get('train_goal_hits', '?')}" if result is not None
                     else "—" if choice.goal_hits is None else f"{choice.goal_hits} so far")
             xy = load_visits(self.out, run)
-            coverage = "—" if xy is None else f"{self.geometry(run.task).coverage(xy):.2f}"
+            coverage = in_goal = "—"
+            if xy is not None:
+                geometry = self.geometry(run.task)
+                coverage = f"{geometry.coverage(xy):.2f}"
+                in_goal = f"{geometry.steps_in_goal_cell(xy):,} of {xy.steps:,}"
             rows.append([f"{run.group}: {run.variant}", f"{LABELS[run.method]} s{run.seed}", state,
                          f"{choice.steps_per_decision:.1f}", f"{choice.vocab_mean_length:.1f}",
                          f"{choice.policy_mean_length:.1f}", f"{choice.q_length_correlation:+.2f}",
-                         f"{choice.alpha:.1e}", _entropy(choice.policy_entropy, len(lengths)), coverage, hits])
+                         f"{choice.alpha:.1e}", _entropy(choice.policy_entropy, len(lengths)), coverage, in_goal,
+                         hits])
         return _table(["row", "run", "env steps", "steps per decision (training)", "vocabulary mean length",
-                       "final policy's mean length", "r(Q, length)", "α", "policy entropy, nats (share of uniform's)", "free cells visited (recorded part, so far)",
+                       "final policy's mean length", "r(Q, length)", "α", "policy entropy, nats (share of uniform's)",
+                       "free cells visited (recorded part, so far)", "env steps in the goal's cell (recorded part)",
                        "goal hits in training"], rows)
 
     def walks(self) -> tuple[str, list[Path]]:
@@ -479,7 +485,9 @@ def write_paper_report(out: Path) -> list[Path]:
         "policy near 0 % of the uniform one's picks its skills almost deterministically and explores only as far "
         "as its critics' noise takes it. Read from each run's latest checkpoint (the final policy at its newest "
         "5,000 replay observations); runs that log them at each evaluation draw α and the entropy over training "
-        "in the figures' `paper_agent_<task>.png`.",
+        "in the figures' `paper_agent_<task>.png`. A cell counts as visited after one env step in it, while the "
+        "sparse reward needs the goal itself, within 0.45 m: the env steps spent in the goal's cell tell a run "
+        "that passed by from one that stayed.",
         "",
         rep.skill_choices(),
         "## The returns variant (labelled: the authors' release's SMDP returns, not the paper's text)",
