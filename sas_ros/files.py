@@ -1,4 +1,5 @@
-"""Files that a reader never sees half written: write beside the target, then rename over it (ROS-free).
+"""Files that a reader never sees half written: write beside the target, then rename over it; and where
+the package's config/ files are (ROS-free).
 
 A rename within one folder is atomic: a reader, or a run resumed after a kill, finds the old file
 or the new one, never a mix. The temporary file is the target's name plus ``.tmp``.
@@ -15,11 +16,33 @@ Example::
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["atomic_path", "atomic_write", "temporary_path"]
+__all__ = ["atomic_path", "atomic_write", "config_file", "temporary_path"]
+
+
+def config_file(name: str) -> Path:
+    """``config/<name>`` of the source tree, of an installed package (``<prefix>/share/sas_ros/config``) or
+    of a colcon install found through AMENT_PREFIX_PATH; FileNotFoundError names every place looked in."""
+    here = Path(__file__).resolve()  # <root>/sas_ros/files.py
+    candidates = [here.parents[1] / "config", Path(sys.prefix) / "share" / "sas_ros" / "config"]
+    # installed as <prefix>/lib/pythonX.Y/site-packages/sas_ros/files.py: data_files went to <prefix>/share
+    if len(here.parents) > 4:  # noqa: PLR2004
+        candidates.insert(1, here.parents[4] / "share" / "sas_ros" / "config")
+    try:
+        from ament_index_python.packages import get_package_share_directory  # noqa: PLC0415
+
+        candidates.append(Path(get_package_share_directory("sas_ros")) / "config")
+    except (ImportError, LookupError, OSError):  # no ament index, or sas_ros not in it
+        pass
+    for folder in candidates:
+        if (folder / name).is_file():
+            return folder / name
+    msg = f"{name} not found in {[str(c) for c in candidates]}"
+    raise FileNotFoundError(msg)
 
 
 def temporary_path(path: str | os.PathLike[str]) -> Path:

@@ -28,7 +28,7 @@ ALLOWED: dict[str, frozenset[str]] = {
     "integrity": frozenset(),
     "interfaces": frozenset({"errors"}),
     "settings": frozenset({"errors"}),
-    "runtime": frozenset({"errors", "config"}),
+    "runtime": frozenset({"errors", "config", "files"}),
     "data": BASE,
     "skills": BASE | {"data"},
     "sim": BASE | {"skills"},

@@ -30,15 +30,18 @@ def check_layout(prefix: Path) -> None:
 
 
 def check_finds_maze_tasks(prefix: Path, env: dict[str, str], cwd: Path) -> None:
-    """The installed sas_ros reads the installed config/maze_tasks.yaml (MazeTask's defaults)."""
+    """The installed sas_ros reads the installed config/ files: maze_tasks.yaml (MazeTask's defaults) and
+    bringup.yaml (bringup's and the demo's default graph)."""
     site = next((prefix / "lib").glob("python3*/site-packages"))
-    code = "import sas_ros.sim.mazes as m; print(m.__file__); print(m.maze_tasks_path())"
+    code = ("import sas_ros.sim.mazes as m, sas_ros.runtime.graph as g; print(m.__file__); print(m.maze_tasks_path()); "
+            "print(g.default_graph())")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,  # noqa: S603
                             env=dict(env, PYTHONPATH=str(site)), cwd=cwd, check=False)
     assert result.returncode == 0, result.stderr[-3000:]
-    module, found = result.stdout.split()
+    module, mazes, graph = result.stdout.split()
     assert Path(module).is_relative_to(site), module
-    assert Path(found) == prefix / "share" / "sas_ros" / "config" / "maze_tasks.yaml"
+    assert Path(mazes) == prefix / "share" / "sas_ros" / "config" / "maze_tasks.yaml"
+    assert Path(graph) == prefix / "share" / "sas_ros" / "config" / "bringup.yaml"
 
 
 def copy_source(tmp_path: Path) -> Path:

@@ -37,6 +37,7 @@ import yaml
 
 from sas_ros.config import run_stamp
 from sas_ros.errors import ConfigError
+from sas_ros.files import config_file
 from sas_ros.runtime.process import check_cpus, check_fifo_priority, child_setup
 from sas_ros.runtime.ros_env import apply_network_defaults
 
@@ -271,9 +272,8 @@ def parse_overrides(items: list[str]) -> dict[str, dict[str, Any]]:
 
 
 def default_graph() -> Path:
-    """config/bringup.yaml of the installed package (share/sas_ros) or of the source tree."""
-    here = Path(__file__).resolve()
-    for candidate in (here.parents[1] / "config", Path(sys.prefix) / "share" / "sas_ros" / "config"):
-        if (candidate / "bringup.yaml").is_file():
-            return candidate / "bringup.yaml"
-    return here.parents[1] / "config" / "bringup.yaml"
+    """config/bringup.yaml of the source tree or of the installed package (share/sas_ros/config)."""
+    try:
+        return config_file("bringup.yaml")
+    except FileNotFoundError as err:
+        raise ConfigError(f"no default bringup graph: {err}") from None

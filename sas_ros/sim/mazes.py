@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import sys
 import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -34,7 +33,7 @@ import yaml
 
 from sas_ros.config import reject_unknown_keys
 from sas_ros.errors import ConfigError
-from sas_ros.files import atomic_write
+from sas_ros.files import atomic_write, config_file
 from sas_ros.interfaces import TaskState
 
 FloatArray = npt.NDArray[np.float64]
@@ -50,25 +49,10 @@ MAZE_TASKS_FILE = "maze_tasks.yaml"
 
 def maze_tasks_path() -> Path:
     """config/maze_tasks.yaml of the source tree, or of the installed package (share/sas_ros/config)."""
-    here = Path(__file__).resolve()
-    candidates = [here.parents[2] / "config", Path(sys.prefix) / "share" / "sas_ros" / "config"]
-    # installed as <prefix>/lib/pythonX.Y/site-packages/sas_ros/sim/mazes.py: data_files went to <prefix>/share
-    if len(here.parents) > 5:  # noqa: PLR2004
-        candidates.insert(1, here.parents[5] / "share" / "sas_ros" / "config")
-    for folder in candidates:
-        if (folder / MAZE_TASKS_FILE).is_file():
-            return folder / MAZE_TASKS_FILE
-    try:  # a colcon install elsewhere, found through AMENT_PREFIX_PATH
-        from ament_index_python.packages import get_package_share_directory  # noqa: PLC0415
-
-        folder = Path(get_package_share_directory("sas_ros")) / "config"
-        candidates.append(folder)
-        if (folder / MAZE_TASKS_FILE).is_file():
-            return folder / MAZE_TASKS_FILE
-    except (ImportError, LookupError, OSError):  # no ament index, or sas_ros not in it
-        pass
-    msg = f"{MAZE_TASKS_FILE} not found in {[str(c) for c in candidates]}"
-    raise ConfigError(msg)
+    try:
+        return config_file(MAZE_TASKS_FILE)
+    except FileNotFoundError as err:
+        raise ConfigError(str(err)) from None
 
 
 @functools.cache

@@ -9,7 +9,10 @@ import pytest
 import yaml
 
 from sas_ros.errors import ConfigError
-from sas_ros.runtime.graph import GraphSpec, NodeSpec, Supervisor, parse_overrides
+from sas_ros.files import config_file
+from sas_ros.runtime.graph import GraphSpec, NodeSpec, Supervisor, default_graph, load_graph, parse_overrides
+
+REPO = Path(__file__).resolve().parents[2]
 
 # Each child says it is up (a file) once its signal handlers are in place, as a node joins the graph.
 CHILD = """
@@ -48,6 +51,18 @@ class ChildSupervisor(Supervisor):
 def _graph(*names: str, startup_timeout_s: float = 20.0, shutdown_timeout_s: float = 10.0) -> GraphSpec:
     nodes = tuple(NodeSpec(executable="recorder", name=name) for name in names)
     return GraphSpec(nodes, startup_timeout_s=startup_timeout_s, shutdown_timeout_s=shutdown_timeout_s)
+
+
+def test_the_default_graph_is_the_source_trees_bringup_yaml() -> None:
+    """bringup and the demo (the README's main job) start it when given no graph file."""
+    assert default_graph() == REPO / "config" / "bringup.yaml"
+    graph = load_graph(default_graph())
+    assert {"recorder", "vocab_builder", "learner", "sim_bridge"} <= {node.name for node in graph.nodes}
+
+
+def test_a_missing_config_file_names_where_it_was_looked_for() -> None:
+    with pytest.raises(FileNotFoundError, match=r"nope\.yaml not found in .*config"):
+        config_file("nope.yaml")
 
 
 def test_command_names_the_node_its_parameter_files_and_remaps(tmp_path: Path) -> None:
