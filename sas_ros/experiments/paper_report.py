@@ -30,6 +30,7 @@ from sas_ros.experiments.runner import (SEGMENTS, load_snapshot, load_visits, re
                                         unique_runs, vocab_path)
 from sas_ros.experiments.walks import EXPERT_EPISODES, load_walks, walks_dir
 from sas_ros.skills import Vocabulary
+from sas_ros.sim.driver import ENV_SUCCESS_RADIUS
 from sas_ros.skills.paths import direction_counts
 
 PAPER_SUCCESS = {  # Yunis et al., Table 1 (10M env steps; mean ± std over 5 seeds)
@@ -486,7 +487,7 @@ def write_paper_report(out: Path) -> list[Path]:
         "as its critics' noise takes it. Read from each run's latest checkpoint (the final policy at its newest "
         "5,000 replay observations); runs that log them at each evaluation draw α and the entropy over training "
         "in the figures' `paper_agent_<task>.png`. A cell counts as visited after one env step in it, while the "
-        "sparse reward needs the goal itself, within 0.45 m: the env steps spent in the goal's cell tell a run "
+        f"sparse reward needs the goal itself, within {ENV_SUCCESS_RADIUS} m: the env steps spent in the goal's cell tell a run "
         "that passed by from one that stayed.",
         "",
         rep.skill_choices(),
