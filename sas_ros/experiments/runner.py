@@ -95,7 +95,7 @@ def demos_path(out: Path, task: TaskSpec) -> Path:
     """The bag of ``task``'s demonstrations: bundled, collected once under ``<out>/runs/demos``, or a
     dataset under the data folder (shared with ``make_demos``)."""
     if task.demos.startswith("dataset:"):
-        from sas_ros.collection.collect import dataset_name, default_data_dir  # noqa: PLC0415
+        from sas_ros.collection.dataset import dataset_name, default_data_dir  # noqa: PLC0415
 
         return default_data_dir() / dataset_name(_dataset_config(task))
     if not task.demos.startswith("collect:"):
@@ -107,7 +107,7 @@ def demos_path(out: Path, task: TaskSpec) -> Path:
 def ensure_demos(out: Path, task: TaskSpec) -> Path:
     path = demos_path(out, task)
     if task.demos.startswith("dataset:"):
-        from sas_ros.collection.collect import collect_dataset  # noqa: PLC0415
+        from sas_ros.collection.dataset import collect_dataset  # noqa: PLC0415
 
         print(f"demonstrations: {task.demos} on {task.env_id} -> {path} (collected or resumed if incomplete)",  # noqa: T201
               flush=True)

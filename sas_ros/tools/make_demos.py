@@ -23,14 +23,8 @@ from types import FrameType
 
 from tqdm import tqdm
 
-from sas_ros.collection.collect import (
-    MODES,
-    CollectConfig,
-    DatasetSummary,
-    collect_dataset,
-    dataset_name,
-    default_data_dir,
-)
+from sas_ros.collection.collect import MODES, CollectConfig
+from sas_ros.collection.dataset import DatasetSummary, collect_dataset, dataset_name, default_data_dir
 from sas_ros.data.reader import load_demonstrations
 from sas_ros.errors import SasError
 

@@ -14,11 +14,10 @@ from pathlib import Path
 import pytest
 
 from sas_ros.data.bag import read_metadata
-from sas_ros.collection.collect import (
+from sas_ros.collection.collect import CollectConfig, collect
+from sas_ros.collection.dataset import (
     PROVENANCE_FILE,
-    CollectConfig,
     DatasetSummary,
-    collect,
     collect_dataset,
     dataset_name,
     default_data_dir,
