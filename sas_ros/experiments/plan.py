@@ -284,14 +284,17 @@ def _running_line(run: RunSpec, steps: int, out: Path) -> str:
 
 
 def _progress_step(folder: Path) -> int:
-    """Steps as of the last checkpoint (the pipelined trainer's checkpoint.json), else of the last
-    evaluation."""
-    summary = folder / "checkpoint.json"
-    if summary.exists():
-        try:
-            return int(json.loads(summary.read_text())["step"])
-        except (ValueError, KeyError, TypeError):
-            pass
+    """Steps as of the last checkpoint (the pipelined trainer's checkpoint.json, SB3 SAC's wall file), else
+    of the last evaluation."""
+    from sas_ros.rl.baselines import SB3_WALL  # noqa: PLC0415
+
+    for name in ("checkpoint.json", SB3_WALL):
+        summary = folder / name
+        if summary.exists():
+            try:
+                return int(json.loads(summary.read_text())["step"])
+            except (ValueError, KeyError, TypeError):
+                pass
     path = folder / "progress.csv"
     if not path.exists():
         return 0

@@ -15,6 +15,7 @@ from sas_ros.experiments.grid import PAPER_AGENT, RunSpec, build_grid
 from sas_ros.experiments.plan import CALIBRATION, calibrate, estimate, plan_text, run_state
 from sas_ros.experiments.runner import RUNNING, request_stop, runs_dir, vocab_path, vocabulary_of_mean_length
 from sas_ros.skills import VocabConfig, build_vocabulary
+from sas_ros.rl.baselines import SB3_WALL
 
 CAL = {"format": 1, "cpu_model": "test CPU", "cores": 2, "measured_at": "now",
        "sim_steps_per_s": {"AntMaze_UMaze-v5": 2000.0, "AntMaze_Medium-v5": 2000.0, "PointMaze_Large-v3": 8000.0},
@@ -188,6 +189,15 @@ def test_status_gives_a_running_equal_time_baseline_its_wall_time_against_its_bu
     text = plan_text([sas, baseline], cal, tmp_path, status=True)
     assert (f"running: d4rl-ant sac-discrete s0 on {baseline.task.name}, 50,000 env steps in 900 s of its "
             "reference's 3,600 s, ~45 min left") in text.splitlines()
+    # SB3 SAC's checkpoint keeps its steps and wall time in its own file, before any evaluation
+    sb3 = next(r for r in grid if r.method == "sac" and r.takes_time_from(sas))
+    folder = runs_dir(tmp_path) / sb3.run_id
+    folder.mkdir()
+    (folder / RUNNING).write_text(json.dumps({"pid": os.getpid()}))
+    (folder / SB3_WALL).write_text(json.dumps({"wall_s": 954.8, "step": 24_774}))
+    text = plan_text([sas, sb3], cal, tmp_path, status=True)
+    assert (f"running: d4rl-ant sac s0 on {sb3.task.name}, 24,774 env steps in 955 s of its "
+            "reference's 3,600 s, ~44 min left") in text.splitlines()
 
 
 def test_n_max_is_chosen_for_a_mean_length_near_the_target() -> None:
