@@ -104,13 +104,14 @@ class CollectConfig:
             raise ConfigError(msg)
 
 
+@dataclass(kw_only=True)
 class Rates:
-    """What a collection's summary derives from its counts."""
+    """A collection's counts, and what its summary derives from them."""
 
-    episodes: int
-    transitions: int
-    successes: int
-    seconds: float
+    episodes: int = 0
+    transitions: int = 0
+    successes: int = 0
+    seconds: float = 0.0
 
     @property
     def success_rate(self) -> float:
@@ -121,15 +122,11 @@ class Rates:
         return self.transitions / self.seconds if self.seconds > 0 else 0.0
 
 
-@dataclass
+@dataclass(kw_only=True)
 class CollectSummary(Rates):
     """What a collection run produced."""
 
     path: Path
-    episodes: int = 0
-    transitions: int = 0
-    successes: int = 0
-    seconds: float = 0.0
     episode_info: list[dict[str, Any]] = field(default_factory=list)
 
 

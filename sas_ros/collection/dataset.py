@@ -102,19 +102,15 @@ def plan_shards(config: CollectConfig, shard_size: int, max_episode_steps: int) 
     ]
 
 
-@dataclass
+@dataclass(kw_only=True)
 class DatasetSummary(Rates):
-    """Where a collection stands (running totals while it runs, shards in flight included)."""
+    """Where a collection stands (running totals while it runs, shards in flight included; ``seconds``: the
+    wall time of every session, this one included)."""
 
     path: Path
     shards: int = 0
     """Shards written (this session and before)."""
     shards_total: int = 0
-    episodes: int = 0
-    transitions: int = 0
-    successes: int = 0
-    seconds: float = 0.0
-    """Wall time of every session, this one included."""
     collected_shards: int = 0
     """Shards this session wrote."""
     complete: bool = False

@@ -404,7 +404,7 @@ def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
         env.close()
     else:
         from sas_ros.rl.pipeline import MazeSkillEnv, PipelineTrainer  # noqa: PLC0415
-        from sas_ros.rl.sac_discrete import SkillPolicy  # noqa: PLC0415
+        from sas_ros.rl.policy import SkillPolicy  # noqa: PLC0415
 
         skills = run_skills(out, run)
         eval_env = MazeSkillEnv.of(task, skills)

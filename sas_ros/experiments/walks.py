@@ -241,7 +241,7 @@ def policy_walks(runs: list[Any], out: Path, kept: dict[tuple[str, str, int, int
                  seed: int = 0) -> list[Walk]:
     """The deterministic final policy of each finished SaS or SAC-discrete run of ``runs`` whose weights are
     still under runs/, from the start cell for :data:`EXPERT_EPISODES` episodes: where training's result goes."""
-    from sas_ros.rl.sac_discrete import SkillPolicy  # noqa: PLC0415
+    from sas_ros.rl.policy import SkillPolicy  # noqa: PLC0415
     from sas_ros.rl.skill_env import skill_actions  # noqa: PLC0415
 
     walks = []

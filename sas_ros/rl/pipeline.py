@@ -42,7 +42,8 @@ import torch
 from sas_ros.errors import ConfigError, SasError
 from sas_ros.files import atomic_write
 from sas_ros.rl.replay import ReplayBuffer
-from sas_ros.rl.sac_discrete import SacConfig, SacDiscrete, SkillPolicy
+from sas_ros.rl.policy import SkillPolicy
+from sas_ros.rl.sac_discrete import SacConfig, SacDiscrete
 from sas_ros.rl.schedule import UpdateSchedule
 from sas_ros.rl.skill_env import SkillEnv, skill_actions
 from sas_ros.rl.smdp import smdp_return
