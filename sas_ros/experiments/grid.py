@@ -436,6 +436,14 @@ def quick_task(task: TaskSpec) -> TaskSpec:
 GRIDS = ("quick", "reduced", "full", "paper")
 
 
+def grid_tasks(name: str) -> dict[str, TaskSpec]:
+    """The tasks a grid's vocabularies take their demonstrations from, by name: the quick grid's at its own
+    size (its transfer vocabulary's source is no run's task), the others' as declared."""
+    if name == "quick":
+        return {key: quick_task(task) for key, task in TASKS.items()}
+    return {**TASKS, **PAPER_TASKS}
+
+
 def build_grid(name: str) -> list[RunSpec]:
     """``quick`` (smoke test), ``reduced`` (what fits this machine now), ``full`` (5 seeds, all tasks) or
     ``paper`` (AntMaze at the paper's scale, with equal-compute baselines)."""

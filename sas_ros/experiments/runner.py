@@ -602,8 +602,11 @@ def run_order(runs: list[RunSpec], alone: set[str] | None = None) -> list[RunSpe
 
 
 def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None, pair: bool = False,
-             grid: list[RunSpec] | None = None) -> dict[str, Any]:
+             grid: list[RunSpec] | None = None, tasks: dict[str, TaskSpec] | None = None) -> dict[str, Any]:
     """Prepare vocabularies, then train every unfinished run on ``jobs`` workers (default: half the cores).
+
+    A vocabulary's demonstrations are those of its source task: a run's task of that name, else ``tasks``'s
+    (:func:`sas_ros.experiments.grid.grid_tasks`; by default the main grid's tasks).
 
     With ``pair``, two runs train side by side on half the cores each, except the runs whose wall time is a
     budget or spends one (:func:`timing_runs` of ``grid``, by default ``runs``), which train alone on all of them.
@@ -620,7 +623,7 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None, pair: b
         raise ConfigError(msg)
     jobs = 2 if pair else jobs or default_jobs()
     alone = timing_runs(unique_runs(grid if grid is not None else runs)) if pair else set()
-    tasks = {**TASKS, **{r.task.name: r.task for r in runs}}
+    tasks = {**(TASKS if tasks is None else tasks), **{r.task.name: r.task for r in runs}}
     todo_all = unique_runs(runs)
     vocabs = {r.vocab.name: r.vocab for r in todo_all if r.vocab is not None}
     for vocab in sorted(vocabs.values(), key=lambda v: v.source_task):  # one read of each bag

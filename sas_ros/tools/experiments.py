@@ -82,7 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    from sas_ros.experiments.grid import build_grid, select  # noqa: PLC0415
+    from sas_ros.experiments.grid import build_grid, grid_tasks, select  # noqa: PLC0415
 
     if args.command == "stop":
         return _stop(args.out, wait=args.wait)
@@ -118,7 +118,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             from sas_ros.experiments.walks import walk_new_final_policies  # noqa: PLC0415
 
             selected = select(grid, args.only)
-            summary = run_grid(selected, args.out, jobs=args.jobs, pair=args.pair, grid=grid)
+            summary = run_grid(selected, args.out, jobs=args.jobs, pair=args.pair, grid=grid,
+                               tasks=grid_tasks(grid_name))
             walk_new_final_policies(selected, args.out)  # where each newly finished policy goes from the start
             print(f"runs: {summary['total']} in grid, {summary['skipped']} skipped, {summary['ran']} ran, "  # noqa: T201
                   f"{len(summary['failed'])} failed, {len(summary['stopped'])} stopped, {len(summary['deferred'])} "
