@@ -276,7 +276,8 @@ def antmaze_loop_rates(task: MazeTask, vocab: Vocabulary, loop: str, hidden: tup
                        thread_choices: tuple[int, ...] | None = None) -> tuple[float, float]:
     """(env steps/s, updates/s) of one training loop ("serial" or "pipeline") over ``window_s`` at the paper's
     ratio (one update per decision, batch 256, replay 1M), the start-up and one final evaluation episode included."""
-    from sas_ros.rl.pipeline import MazeSkillEnv, PipelineTrainer  # noqa: PLC0415
+    from sas_ros.rl.actor import MazeSkillEnv  # noqa: PLC0415
+    from sas_ros.rl.pipeline import PipelineTrainer  # noqa: PLC0415
     from sas_ros.rl.trainer import DiscreteTrainer, TrainConfig  # noqa: PLC0415
 
     sac = SacConfig(hidden=hidden, batch_size=256, buffer_size=1_000_000, learning_starts=64, matmul_dtype=dtype)

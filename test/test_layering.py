@@ -138,13 +138,14 @@ def test_pure_modules_import_with_ros_blocked() -> None:
     assert result.returncode == 0, result.stderr[-3000:]
 
 
-ACTING_NODES = ("sas_ros.nodes.policy", "sas_ros.nodes.skill_executor", "sas_ros.nodes.sim_bridge")
-"""Nodes that act and never train: they start without torch (seconds of import, hundreds of MB)."""
+ACTING = ("sas_ros.nodes.policy", "sas_ros.nodes.skill_executor", "sas_ros.nodes.sim_bridge", "sas_ros.rl.actor")
+"""What acts and never trains (the nodes, and the pipelined loop's actor process): it starts without torch,
+seconds of imports and hundreds of MB."""
 
 
-def test_the_acting_nodes_import_without_torch() -> None:
+def test_what_acts_imports_without_torch() -> None:
     code = ("import importlib, sys; "
-            f"[importlib.import_module(m) for m in {ACTING_NODES!r}]; "
+            f"[importlib.import_module(m) for m in {ACTING!r}]; "
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('torch', 'stable_baselines3')))")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=180, check=True)  # noqa: S603
     assert result.stdout.strip() == "[]", result.stdout[:500]

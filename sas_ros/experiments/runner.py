@@ -403,7 +403,8 @@ def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
         extra["mean_skill_length"] = 1.0
         env.close()
     else:
-        from sas_ros.rl.pipeline import MazeSkillEnv, PipelineTrainer  # noqa: PLC0415
+        from sas_ros.rl.actor import MazeSkillEnv  # noqa: PLC0415
+        from sas_ros.rl.pipeline import PipelineTrainer  # noqa: PLC0415
         from sas_ros.rl.policy import SkillPolicy  # noqa: PLC0415
 
         skills = run_skills(out, run)

@@ -19,7 +19,8 @@ import numpy as np
 
 from sas_ros.files import atomic_write
 from sas_ros.rl.sac_discrete import SacConfig
-from sas_ros.rl.trainer import RunLogger, TrainConfig, evaluate
+from sas_ros.rl.actor import EVAL_SEED_OFFSET, evaluate
+from sas_ros.rl.trainer import RunLogger, TrainConfig
 from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options
 
 SB3_CHECKPOINT = "sb3_sac.zip"
@@ -122,7 +123,7 @@ def train_sb3_sac(task: MazeTask, sac: SacConfig, config: TrainConfig, *, resume
             final = model.num_timesteps >= config.total_steps or config.out_of_time(wall())
             if model.num_timesteps >= next_eval or final:
                 episodes = config.final_eval_episodes if final else None
-                result = evaluate_sb3(model, eval_env, episodes or config.eval_episodes, seed=config.seed + 7_919)
+                result = evaluate_sb3(model, eval_env, episodes or config.eval_episodes, seed=config.seed + EVAL_SEED_OFFSET)
                 row = {"step": model.num_timesteps, "episodes": model._episode_num,  # noqa: SLF001
                        "updates": model._n_updates, **result, "wall_s": wall()}  # noqa: SLF001
                 logger.evaluation(row)

@@ -18,10 +18,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 from sas_ros.errors import ConfigError, TrainingStoppedError
+from sas_ros.rl.actor import EVAL_SEED_OFFSET, episode_success, evaluate
 from sas_ros.rl.replay import ReplayBuffer
 from sas_ros.rl.sac_discrete import SacConfig, SacDiscrete
 from sas_ros.rl.schedule import UpdateSchedule
@@ -157,34 +157,6 @@ class RunLogger:
             self._tb.close()
 
 
-def episode_success(terminated: bool, info: dict[str, Any]) -> bool:  # noqa: FBT001
-    """Goal reached: the env's ``success`` flag if it reports one, else termination."""
-    return bool(info.get("success", terminated))
-
-
-def evaluate(env: gym.Env[Any, Any], act: Callable[[np.ndarray], Any], episodes: int, seed: int,
-             reset_options: dict[str, Any] | None = None) -> dict[str, float]:
-    """Run ``episodes`` deterministic episodes; success rate, mean return, mean primitive length.
-
-    ``env`` is a :class:`SkillEnv` (each step reports its ``primitive_steps``) or a plain env (1 each).
-    """
-    successes, returns, lengths = [], [], []
-    for i in range(episodes):
-        obs, _ = env.reset(seed=seed + i, options=reset_options)
-        total, steps, done, ok = 0.0, 0, False, False
-        while not done:
-            obs, reward, terminated, truncated, info = env.step(act(obs))
-            total += float(reward)
-            steps += int(info.get("primitive_steps", 1))
-            done = terminated or truncated
-            ok = episode_success(terminated, info) if done else ok
-        successes.append(ok)
-        returns.append(total)
-        lengths.append(steps)
-    return {"success_rate": float(np.mean(successes)), "mean_return": float(np.mean(returns)),
-            "mean_length": float(np.mean(lengths))}
-
-
 class DiscreteTrainer:
     """SAC-discrete on a :class:`SkillEnv` (SaS skills, or length-1 primitives as the baseline).
 
@@ -308,7 +280,7 @@ class DiscreteTrainer:
     def _evaluate(self, start: float, episodes: int | None = None) -> dict[str, float]:
         st = self.state
         result = evaluate(self.eval_env, lambda o: int(self.agent.predict(o, deterministic=True)),
-                          episodes or self.config.eval_episodes, seed=self.config.seed + 7_919, reset_options=self.reset_options)
+                          episodes or self.config.eval_episodes, seed=self.config.seed + EVAL_SEED_OFFSET, reset_options=self.reset_options)
         row = {"step": st["step"], "episodes": st["episodes"], "updates": self.agent.num_updates,
                **result, "wall_s": self._wall_s(start), **agent_columns(self.agent)}
         elapsed = max(row["wall_s"], 1e-9)

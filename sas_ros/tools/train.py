@@ -29,7 +29,8 @@ from sas_ros.config import SAC_PRESETS
 from sas_ros.errors import SasError, TrainingStoppedError
 from sas_ros.rl.sac_discrete import SacConfig
 from sas_ros.rl.skill_env import SkillEnv, primitive_skills
-from sas_ros.rl.pipeline import MazeSkillEnv, PipelineTrainer
+from sas_ros.rl.actor import MazeSkillEnv
+from sas_ros.rl.pipeline import PipelineTrainer
 from sas_ros.rl.trainer import DiscreteTrainer, TrainConfig
 from sas_ros.settings import add_options, describe_presets, given_options
 from sas_ros.sim.mazes import MAZE_DEFAULT, MazeTask, flatten_observation, make_env, reset_options

@@ -12,7 +12,8 @@ import torch
 
 from sas_ros.errors import SasError, TrainingStoppedError
 from sas_ros.rl import SacConfig, UpdateSchedule
-from sas_ros.rl.pipeline import MazeSkillEnv, PipelineTrainer, env_snapshot, restore_env
+from sas_ros.rl.actor import MazeSkillEnv, env_snapshot, restore_env
+from sas_ros.rl.pipeline import PipelineTrainer
 from sas_ros.rl.trainer import TrainConfig
 from sas_ros.sim.mazes import MazeTask, make_env, reset_options
 
