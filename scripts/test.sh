@@ -11,6 +11,6 @@ fi
 # Both cores: every test but the wall-clock-window ones on two workers, then those alone (a busy
 # second core would stretch their windows).
 status=0
-"$root/.venv/bin/python" -m pytest -n 2 -m "not timing" || status=$?
+"$root/.venv/bin/python" -m pytest -n 2 --dist worksteal -m "not timing" || status=$?
 "$root/.venv/bin/python" -m pytest -m timing || { code=$?; [ "$status" -ne 0 ] || status=$code; }
 exit "$status"
