@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sas_ros.rl.run_files import CHECKPOINT, CHECKPOINT_SUMMARY
+
 RECENT = 5_000
 """Observations of the replay buffer's newest transitions at which the final policy is read."""
 
@@ -47,7 +49,7 @@ def skill_choice(run_dir: Path, skill_lengths: Sequence[int]) -> SkillChoice | N
 
     from sas_ros.rl.sac_discrete import SacDiscrete  # noqa: PLC0415
 
-    meta_path, ckpt = run_dir / "checkpoint.json", run_dir / "checkpoint.pt"
+    meta_path, ckpt = run_dir / CHECKPOINT_SUMMARY, run_dir / CHECKPOINT
     if not (meta_path.exists() and ckpt.exists()):
         return None
     meta = json.loads(meta_path.read_text())

@@ -29,6 +29,7 @@ from sas_ros.experiments.results import COLORS, LABELS, Report, _mean_std, _tabl
 from sas_ros.experiments.runner import (SEGMENTS, load_snapshot, load_visits, read_curve, run_cpu_models, runs_dir,
                                         unique_runs, vocab_path)
 from sas_ros.experiments.walks import EXPERT_EPISODES, load_walks, walks_dir
+from sas_ros.rl.run_files import PROGRESS, checkpoint_summary
 from sas_ros.skills import Vocabulary
 from sas_ros.sim.driver import ENV_SUCCESS_RADIUS
 from sas_ros.skills.paths import direction_counts
@@ -167,9 +168,9 @@ class PaperReport(Report):
             result = self.results.get(run.run_id)
             lengths = [skill.length for skill in Vocabulary.load(vocab_path(self.out, run.vocab)).skills]
             snapshot = load_snapshot(self.out, run)
-            if (folder / "checkpoint.json").exists():
+            if (summary := checkpoint_summary(folder)) is not None:
                 choice = skill_choice(folder, lengths)
-                state = "finished" if result else f"at {json.loads((folder / 'checkpoint.json').read_text())['step']:,}"
+                state = "finished" if result else f"at {summary['step']:,}"
             elif result is not None and result.get("skill_choice") is not None:  # archived at its finish
                 choice, state = SkillChoice(**result["skill_choice"]), "finished"
             elif result is None and snapshot is not None and snapshot.get("skill_choice") is not None:
@@ -259,7 +260,7 @@ class PaperReport(Report):
         stopped) one's progress.csv so far."""
         curves = {}
         for run in unique_runs(self.grid):
-            progress = runs_dir(self.out) / run.run_id / "progress.csv"
+            progress = runs_dir(self.out) / run.run_id / PROGRESS
             if run.task.name != task:
                 continue
             if run.run_id in self.results:

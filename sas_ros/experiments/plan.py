@@ -20,11 +20,12 @@ import numpy as np
 
 from sas_ros.errors import ConfigError
 from sas_ros.experiments.grid import TARGET_MEAN_LENGTH, RunSpec
-from sas_ros.experiments.runner import (STOP, checkpoint_wall_s, default_jobs, equal_time_budget, read_curve,
+from sas_ros.experiments.runner import (STOP, default_jobs, equal_time_budget, read_curve,
                                         result_path, running_run_ids, runs_dir, unique_runs, vocab_path,
                                         worker_cores)
 from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
+from sas_ros.rl.run_files import PROGRESS, CHECKPOINT_SUMMARY, checkpoint_summary, checkpoint_wall_s
 from sas_ros.sim.mazes import MazeTask, make_env
 
 CALIBRATION = "calibration.json"
@@ -194,7 +195,7 @@ def mean_length(run: RunSpec, out: Path, row: list[RunSpec] | None = None) -> fl
 
 def steps_per_decision(run: RunSpec, out: Path) -> float | None:
     """Env steps per skill decision of a SaS run so far: at its latest checkpoint, else as archived."""
-    summary = runs_dir(out) / run.run_id / "checkpoint.json"
+    summary = runs_dir(out) / run.run_id / CHECKPOINT_SUMMARY
     try:
         meta = json.loads(summary.read_text())
         if meta.get("transitions"):
@@ -264,7 +265,7 @@ def _running_line(run: RunSpec, steps: int, out: Path) -> str:
     its pace so far, and its latest evaluation."""
     line = f"running: {run.group} {run.method} s{run.seed} on {run.task.name}, {steps:,} env steps"
     try:
-        wall = checkpoint_wall_s(runs_dir(out) / run.run_id, run.method)
+        wall = checkpoint_wall_s(runs_dir(out) / run.run_id)
         if run.equal_time_as is None:
             left = (run.task.budget - steps) * wall / steps if steps and wall > 0 else None  # None: no pace yet
             line += f" of {run.task.budget:,}"
@@ -277,25 +278,21 @@ def _running_line(run: RunSpec, steps: int, out: Path) -> str:
     except (OSError, ValueError, KeyError, ConfigError):
         pass
     try:
-        last = read_curve(runs_dir(out) / run.run_id / "progress.csv")[-1]
+        last = read_curve(runs_dir(out) / run.run_id / PROGRESS)[-1]
         return f"{line}; last evaluation {last['success_rate']:.2f} at {int(last['step']):,}"
     except (OSError, IndexError, KeyError, ValueError):
         return line
 
 
 def _progress_step(folder: Path) -> int:
-    """Steps as of the last checkpoint (the pipelined trainer's checkpoint.json, SB3 SAC's wall file), else
-    of the last evaluation."""
-    from sas_ros.rl.baselines import SB3_WALL  # noqa: PLC0415
-
-    for name in ("checkpoint.json", SB3_WALL):
-        summary = folder / name
-        if summary.exists():
-            try:
-                return int(json.loads(summary.read_text())["step"])
-            except (ValueError, KeyError, TypeError):
-                pass
-    path = folder / "progress.csv"
+    """Steps as of the last checkpoint, else of the last evaluation."""
+    try:
+        summary = checkpoint_summary(folder)
+        if summary is not None:
+            return int(summary["step"])
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    path = folder / PROGRESS
     if not path.exists():
         return 0
     lines = path.read_text().splitlines()

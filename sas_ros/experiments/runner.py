@@ -34,6 +34,8 @@ from sas_ros.experiments.grid import AUTO_N_MAX, TARGET_MEAN_LENGTH, RunSpec, Ta
 from sas_ros.experiments.recording import PositionLog, positions_from_sb3_buffer, recorded_positions
 from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
+from sas_ros.rl.run_files import (CHECKPOINT, CHECKPOINT_SUMMARY, PROGRESS, SB3_CHECKPOINT, SB3_REPLAY,
+                                  checkpoint_summary, checkpoint_wall_s)
 from sas_ros.runtime.process import die_with_parent
 
 RESULT = "result.json"
@@ -231,12 +233,12 @@ def training_goal_hits(run_dir: Path, method: str) -> int:
     if method == "sac":
         from stable_baselines3.common.save_util import load_from_pkl  # noqa: PLC0415
 
-        buffer = load_from_pkl(run_dir / "sb3_sac.replay.pkl")
+        buffer = load_from_pkl(run_dir / SB3_REPLAY)
         n = buffer.buffer_size if buffer.full else buffer.pos
         return int((buffer.rewards[:n] > 0).sum())
     from sas_ros.rl.sac_discrete import SacDiscrete  # noqa: PLC0415
 
-    _, replay, _ = SacDiscrete.load_with_extra(run_dir / "checkpoint.pt", device="cpu")
+    _, replay, _ = SacDiscrete.load_with_extra(run_dir / CHECKPOINT, device="cpu")
     return 0 if replay is None else replay.rewarded()
 
 
@@ -312,16 +314,6 @@ def request_stop(out: Path) -> Path:
     return path
 
 
-def checkpoint_wall_s(run_dir: Path, method: str) -> float:
-    """The training wall time a run in ``run_dir`` resumes from (0 with no checkpoint)."""
-    from sas_ros.rl.baselines import sb3_wall_s  # noqa: PLC0415
-
-    if method == "sac":
-        return sb3_wall_s(run_dir)
-    meta = run_dir / "checkpoint.json"
-    return float(json.loads(meta.read_text())["wall_s"]) if meta.exists() else 0.0
-
-
 def _start_segment(run_dir: Path, method: str, matmuls: str | None, cores: int) -> list[dict[str, Any]]:
     """Append this start's line to :data:`SEGMENTS`; the run's segments so far, each with the CPU model it ran
     on, the cores it held, its learner's matmul kernels (``matmuls``: SaS and SAC-discrete) and its span of
@@ -329,7 +321,7 @@ def _start_segment(run_dir: Path, method: str, matmuls: str | None, cores: int) 
     path = run_dir / SEGMENTS
     lines = path.read_text().splitlines() if path.exists() else []
     starts = [json.loads(line) for line in lines if line.strip()]
-    now = {"cpu_model": cpu_model(), "cores": cores, "from_wall_s": checkpoint_wall_s(run_dir, method),
+    now = {"cpu_model": cpu_model(), "cores": cores, "from_wall_s": checkpoint_wall_s(run_dir),
            "started": time.time(), **({"matmuls": matmuls} if matmuls is not None else {})}
     with path.open("a") as f:
         f.write(json.dumps(now) + "\n")
@@ -388,13 +380,13 @@ def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
     if run.method == "sac":
         from stable_baselines3 import SAC  # noqa: PLC0415
 
-        from sas_ros.rl.baselines import SB3_CHECKPOINT, make_flat_env, sb3_wall_s, train_sb3_sac  # noqa: PLC0415
+        from sas_ros.rl.baselines import make_flat_env, train_sb3_sac  # noqa: PLC0415
 
         train_sb3_sac(task, sac, train, resume=True)
-        wall = sb3_wall_s(run_dir)  # resumed runs' time included
+        wall = checkpoint_wall_s(run_dir)  # resumed runs' time included
         if not positions.exists():
             obs_dim = int(make_flat_env(task).observation_space.shape[0])  # type: ignore[index]
-            xy = positions_from_sb3_buffer(run_dir / "sb3_sac.replay.pkl", limit, slice(obs_dim - 4, obs_dim - 2))
+            xy = positions_from_sb3_buffer(run_dir / SB3_REPLAY, limit, slice(obs_dim - 4, obs_dim - 2))
             np.save(positions, xy.astype(np.float32))
         env = make_flat_env(task)
         obs, _ = env.reset(seed=0)
@@ -426,7 +418,7 @@ def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
         env.close()
         extra["mean_skill_length"] = float(np.mean([len(a) for a in eval_env.skills]))
     extra["train_goal_hits"] = training_goal_hits(run_dir, run.method)
-    curve = read_curve(run_dir / "progress.csv")
+    curve = read_curve(run_dir / PROGRESS)
     result = {"run_id": run.run_id, "spec": run.to_dict(), "final": curve[-1], "curve": curve,
               "train_wall_s": wall, "max_wall_s": max_wall_s, "cpu_model": cpu_model(), "cores": cores,
               "segments": [{**s, "to_wall_s": wall if s["to_wall_s"] is None else s["to_wall_s"]} for s in segments],
@@ -472,11 +464,11 @@ def archive_snapshot(out: Path, run: RunSpec) -> Path:
     from sas_ros.skills import Vocabulary  # noqa: PLC0415
 
     run_dir = runs_dir(out) / run.run_id
-    meta = json.loads((run_dir / "checkpoint.json").read_text())
+    meta = checkpoint_summary(run_dir) or {}
     folder = archive_dir(out) / run.run_id
     folder.mkdir(parents=True, exist_ok=True)
     snapshot: dict[str, Any] = {"run_id": run.run_id, "step": meta["step"], "cpu_model": cpu_model(),
-                                "curve": read_curve(run_dir / "progress.csv") if (run_dir / "progress.csv").exists()
+                                "curve": read_curve(run_dir / PROGRESS) if (run_dir / PROGRESS).exists()
                                 else []}
     if run.method.startswith("sas-") and run.vocab is not None:
         choice = skill_choice(run_dir, [s.length for s in Vocabulary.load(vocab_path(out, run.vocab)).skills])
@@ -490,7 +482,7 @@ def archive_snapshot(out: Path, run: RunSpec) -> Path:
 
 def archive_snapshots(out: Path, runs: list[RunSpec]) -> list[Path]:
     """Snapshot every unfinished run with a checkpoint under runs/ (see :func:`archive_snapshot`)."""
-    todo = [r for r in unique_runs(runs) if (runs_dir(out) / r.run_id / "checkpoint.json").exists()
+    todo = [r for r in unique_runs(runs) if (runs_dir(out) / r.run_id / CHECKPOINT_SUMMARY).exists()
             and not result_path(out, r).exists()]
     return [folder for r in todo if (folder := _archive_or_say(r.run_id, partial(archive_snapshot, out, r)))]
 

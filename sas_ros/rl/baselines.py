@@ -20,13 +20,9 @@ import numpy as np
 from sas_ros.files import atomic_write
 from sas_ros.rl.sac_discrete import SacConfig
 from sas_ros.rl.actor import EVAL_SEED_OFFSET, evaluate
+from sas_ros.rl.run_files import SB3_CHECKPOINT, SB3_REPLAY, SB3_WALL, checkpoint_wall_s
 from sas_ros.rl.trainer import RunLogger, TrainConfig
 from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options
-
-SB3_CHECKPOINT = "sb3_sac.zip"
-SB3_WALL = "sb3_wall.json"
-"""Training wall time and steps as of the last checkpoint (SB3's files keep no wall time)."""
-
 
 class FlatObservation(gym.ObservationWrapper[np.ndarray, Any, Any]):
     """The maze goal dict as the flat ``observation ⊕ achieved_goal ⊕ desired_goal`` vector."""
@@ -74,13 +70,6 @@ def evaluate_sb3(model: Any, env: gym.Env[Any, Any], episodes: int, seed: int) -
     return evaluate(env, lambda obs: model.predict(obs, deterministic=True)[0], episodes, seed)
 
 
-def sb3_wall_s(log_dir: str | Path) -> float:
-    """The training wall time of the SB3 run in ``log_dir`` as of its last checkpoint, resumed runs' time
-    included (0 before its first checkpoint)."""
-    path = Path(log_dir) / SB3_WALL
-    return float(json.loads(path.read_text())["wall_s"]) if path.exists() else 0.0
-
-
 def train_sb3_sac(task: MazeTask, sac: SacConfig, config: TrainConfig, *, resume: bool = False) -> list[dict[str, float]]:
     """Train SB3 SAC for ``config.total_steps`` primitive steps, evaluating every ``eval_every``.
 
@@ -96,7 +85,7 @@ def train_sb3_sac(task: MazeTask, sac: SacConfig, config: TrainConfig, *, resume
     resumed = resume and ckpt.exists()
     if resumed:
         model = SAC.load(ckpt, env=env, device=sac.device)
-        buffer_path = ckpt.with_suffix(".replay.pkl")
+        buffer_path = log_dir / SB3_REPLAY
         if buffer_path.exists():
             model.load_replay_buffer(buffer_path)
     else:
@@ -105,7 +94,7 @@ def train_sb3_sac(task: MazeTask, sac: SacConfig, config: TrainConfig, *, resume
     rows: list[dict[str, float]] = []
     start = last_checkpoint = time.perf_counter()
     wall_file = log_dir / SB3_WALL
-    wall_before = sb3_wall_s(log_dir) if resumed else 0.0
+    wall_before = checkpoint_wall_s(log_dir) if resumed else 0.0
 
     def wall() -> float:
         return wall_before + time.perf_counter() - start
@@ -135,7 +124,7 @@ def train_sb3_sac(task: MazeTask, sac: SacConfig, config: TrainConfig, *, resume
             if (final or overdue or stop
                     or (config.checkpoint_every is not None and rows and rows[-1]["step"] == model.num_timesteps)):
                 model.save(ckpt)
-                model.save_replay_buffer(ckpt.with_suffix(".replay.pkl"))
+                model.save_replay_buffer(log_dir / SB3_REPLAY)
                 atomic_write(wall_file, json.dumps({"wall_s": wall(), "step": model.num_timesteps}))
                 last_checkpoint = time.perf_counter()
                 if stop:

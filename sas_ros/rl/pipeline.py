@@ -41,7 +41,8 @@ from sas_ros.rl.sac_discrete import SacConfig, SacDiscrete
 from sas_ros.rl.schedule import UpdateSchedule
 from sas_ros.rl.skill_env import SkillEnv
 from sas_ros.rl.threads import ThreadTuner
-from sas_ros.rl.trainer import CHECKPOINT_NAME, RunLogger, TrainConfig, agent_columns
+from sas_ros.rl.run_files import CHECKPOINT, CHECKPOINT_SUMMARY
+from sas_ros.rl.trainer import RunLogger, TrainConfig, agent_columns
 
 FloatArray = npt.NDArray[np.float64]
 ROUND_DECISIONS = 64
@@ -125,7 +126,7 @@ class PipelineTrainer:
         self.on_positions = on_positions
         self.thread_choices = thread_choices
         self.log_dir = Path(config.log_dir)
-        self.checkpoint_path = self.log_dir / CHECKPOINT_NAME
+        self.checkpoint_path = self.log_dir / CHECKPOINT
         actor_cfg = ActorConfig(seed=config.seed, gamma=sac.gamma, authors_release_returns=sac.authors_release_returns,
                                 reset_options=reset_options, eval_episodes=config.eval_episodes)
         kind = ActorProcess if actor_process else InlineActor
@@ -278,7 +279,7 @@ class PipelineTrainer:
         self.agent.save(self.checkpoint_path, replay=self.buffer, extra={"trainer": dict(self.state), "actor": snap})
         # where the run stands, readable without loading the checkpoint (experiments status)
         summary = {k: self.state[k] for k in ("step", "episodes", "wall_s")}
-        atomic_write(self.checkpoint_path.with_suffix(".json"),
+        atomic_write(self.log_dir / CHECKPOINT_SUMMARY,
                      json.dumps({**summary, "updates": self.agent.num_updates, "transitions": self.buffer.added}))
 
     def close(self) -> None:

@@ -23,6 +23,7 @@ import numpy as np
 from sas_ros.errors import ConfigError, TrainingStoppedError
 from sas_ros.rl.actor import EVAL_SEED_OFFSET, episode_success, evaluate
 from sas_ros.rl.replay import ReplayBuffer
+from sas_ros.rl.run_files import CHECKPOINT, PROGRESS
 from sas_ros.rl.sac_discrete import SacConfig, SacDiscrete
 from sas_ros.rl.schedule import UpdateSchedule
 from sas_ros.rl.skill_env import SkillEnv
@@ -41,7 +42,6 @@ def agent_columns(agent: SacDiscrete) -> dict[str, float]:
     """progress.csv's temperature and policy-entropy columns for ``agent`` now."""
     return {"alpha": agent.alpha, "policy_entropy": agent.last_metrics.get("losses/entropy", math.nan)}
 
-CHECKPOINT_NAME = "checkpoint.pt"
 
 
 @dataclass(frozen=True)
@@ -123,7 +123,7 @@ class RunLogger:
 
     def __init__(self, log_dir: Path, *, tensorboard: bool, resume_step: int | None = None) -> None:
         log_dir.mkdir(parents=True, exist_ok=True)
-        self.csv_path = log_dir / "progress.csv"
+        self.csv_path = log_dir / PROGRESS
         kept: list[dict[str, str]] = []
         if resume_step is not None and self.csv_path.exists():
             with self.csv_path.open(newline="") as f:
@@ -176,7 +176,7 @@ class DiscreteTrainer:
         self.env = make_env()
         self.eval_env = make_env()
         self.log_dir = Path(config.log_dir)
-        self.checkpoint_path = self.log_dir / CHECKPOINT_NAME
+        self.checkpoint_path = self.log_dir / CHECKPOINT
         obs_dim = int(np.prod(self.env.observation_space.shape))  # type: ignore[arg-type]
         n_actions = len(self.env.skills)
         self.state: dict[str, Any] = {"step": 0, "episodes": 0, "wall_s": 0.0, "next_eval": config.eval_every,

@@ -15,7 +15,7 @@ from sas_ros.experiments.grid import PAPER_AGENT, RunSpec, build_grid
 from sas_ros.experiments.plan import CALIBRATION, calibrate, estimate, plan_text, run_state
 from sas_ros.experiments.runner import RUNNING, request_stop, runs_dir, vocab_path, vocabulary_of_mean_length
 from sas_ros.skills import VocabConfig, build_vocabulary
-from sas_ros.rl.baselines import SB3_WALL
+from sas_ros.rl.run_files import SB3_WALL
 
 CAL = {"format": 1, "cpu_model": "test CPU", "cores": 2, "measured_at": "now",
        "sim_steps_per_s": {"AntMaze_UMaze-v5": 2000.0, "AntMaze_Medium-v5": 2000.0, "PointMaze_Large-v3": 8000.0},

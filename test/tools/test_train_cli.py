@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from sas_ros.data.demos import Demonstrations, Episode
-from sas_ros.rl.baselines import sb3_wall_s
+from sas_ros.rl.run_files import checkpoint_wall_s
 from sas_ros.skills import VocabConfig, build_vocabulary
 from sas_ros.tools import train
 
@@ -57,12 +57,12 @@ def test_sb3_sac_baseline_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert summary["method"] == "sac" and summary["step"] == 200 and summary["updates"] > 0
     assert (tmp_path / "sac" / "sb3_sac.zip").exists()
     # The checkpoint's wall time includes writing the checkpoint, which the evaluation row's precedes.
-    first_wall = sb3_wall_s(tmp_path / "sac")
+    first_wall = checkpoint_wall_s(tmp_path / "sac")
     assert summary["wall_s"] <= first_wall < summary["wall_s"] + 30.0
     # Resumed, its wall time counts on from the first run's (an equal-time budget reads it).
     assert train.main([*args, "--total-steps", "300", "--resume"]) == 0
     resumed = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert resumed["step"] == 300 and resumed["wall_s"] <= sb3_wall_s(tmp_path / "sac") < resumed["wall_s"] + 30.0
+    assert resumed["step"] == 300 and resumed["wall_s"] <= checkpoint_wall_s(tmp_path / "sac") < resumed["wall_s"] + 30.0
     assert resumed["wall_s"] > first_wall
     # a stop file: it checkpoints, says so in one line and exits 3; resumed without it, it goes on
     stop = tmp_path / "stop"
