@@ -263,7 +263,7 @@ the CPU has them natively (elsewhere those rows' keys are null)."""
 def antmaze_skills() -> tuple[MazeTask, Vocabulary]:
     """Sparse AntMaze-UMaze and SaS-freq skills of mean length ~10 from the bundled bag."""
     from sas_ros.data.reader import load_demonstrations  # noqa: PLC0415
-    from sas_ros.experiments.runner import vocabulary_of_mean_length  # noqa: PLC0415
+    from sas_ros.experiments.inputs import vocabulary_of_mean_length  # noqa: PLC0415
     from sas_ros.skills import VocabConfig  # noqa: PLC0415
 
     bag = Path(__file__).resolve().parents[1] / "bags" / "ant_maze_umaze_diverse"

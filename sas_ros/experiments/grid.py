@@ -475,3 +475,11 @@ def select(runs: list[RunSpec], only: list[str] | None) -> list[RunSpec]:
         if any(fnmatch.fnmatch(key, pattern) for pattern in only for key in keys):
             keep.append(run)
     return keep
+
+
+def unique_runs(runs: list[RunSpec]) -> list[RunSpec]:
+    """One spec per run id (studies share their default variant with the main grid)."""
+    seen: dict[str, RunSpec] = {}
+    for run in runs:
+        seen.setdefault(run.run_id, run)
+    return list(seen.values())

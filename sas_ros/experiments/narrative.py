@@ -13,7 +13,7 @@ import numpy as np
 
 from sas_ros.experiments.grid import METHODS, TASKS, TRANSFER, VocabSpec
 from sas_ros.experiments.results import LABELS, Report
-from sas_ros.experiments.runner import load_visits
+from sas_ros.experiments.archive import load_visits
 
 
 

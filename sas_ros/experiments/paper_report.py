@@ -24,10 +24,12 @@ from sas_ros.experiments.grid import (
     RunSpec,
     VocabSpec,
     build_grid,
+    unique_runs,
 )
 from sas_ros.experiments.results import COLORS, LABELS, Report, _mean_std, _table
-from sas_ros.experiments.runner import (SEGMENTS, load_snapshot, load_visits, read_curve, run_cpu_models, runs_dir,
-                                        unique_runs, vocab_path)
+from sas_ros.experiments.archive import load_snapshot, load_visits
+from sas_ros.experiments.layout import SEGMENTS, read_curve, runs_dir, vocab_path
+from sas_ros.experiments.runner import run_cpu_models
 from sas_ros.experiments.walks import EXPERT_EPISODES, load_walks, walks_dir
 from sas_ros.rl.run_files import PROGRESS, checkpoint_summary
 from sas_ros.skills import Vocabulary

@@ -19,10 +19,9 @@ from typing import Any
 import numpy as np
 
 from sas_ros.errors import ConfigError
-from sas_ros.experiments.grid import TARGET_MEAN_LENGTH, RunSpec
-from sas_ros.experiments.runner import (STOP, default_jobs, equal_time_budget, read_curve,
-                                        result_path, running_run_ids, runs_dir, unique_runs, vocab_path,
-                                        worker_cores)
+from sas_ros.experiments.grid import TARGET_MEAN_LENGTH, RunSpec, unique_runs
+from sas_ros.experiments.layout import STOP, read_curve, result_path, runs_dir, vocab_path
+from sas_ros.experiments.runner import default_jobs, equal_time_budget, running_run_ids, worker_cores
 from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
 from sas_ros.rl.run_files import PROGRESS, CHECKPOINT_SUMMARY, checkpoint_summary, checkpoint_wall_s

@@ -10,10 +10,10 @@ from collections import defaultdict
 from pathlib import Path
 
 from sas_ros.errors import SasError
-from sas_ros.experiments.grid import METHODS, AgentSpec, RunSpec, build_grid
+from sas_ros.experiments.grid import METHODS, AgentSpec, RunSpec, build_grid, unique_runs
 from sas_ros.experiments.narrative import narrative
 from sas_ros.experiments.results import LABELS, Report, _table
-from sas_ros.experiments.runner import result_path, unique_runs
+from sas_ros.experiments.layout import result_path
 
 
 def _setup_text(rep: Report) -> str:

@@ -16,17 +16,11 @@ from typing import Any
 
 import numpy as np
 
-from sas_ros.experiments.grid import METHODS, RunSpec, TaskSpec, VocabSpec
+from sas_ros.experiments.grid import METHODS, RunSpec, TaskSpec, VocabSpec, unique_runs
 from sas_ros.experiments.geometry import MazeGeometry, Visits
-from sas_ros.experiments.runner import (
-    dedupe_curve,
-    load_visits,
-    result_path,
-    runs_dir,
-    training_goal_hits,
-    unique_runs,
-    vocab_path,
-)
+from sas_ros.experiments.archive import load_visits
+from sas_ros.experiments.layout import dedupe_curve, result_path, runs_dir, vocab_path
+from sas_ros.experiments.runner import training_goal_hits
 from sas_ros.sim.skill_render import render
 from sas_ros.skills import Vocabulary
 from sas_ros.skills.paths import direction_counts

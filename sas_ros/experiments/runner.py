@@ -1,13 +1,9 @@
-"""Run the grid: demonstrations, vocabularies, then every training run in worker processes.
+"""Run the grid: its inputs first (:mod:`sas_ros.experiments.inputs`), then every training run in worker
+processes.
 
 Each run writes ``<out>/runs/<run_id>/result.json`` last, atomically; a run whose result file
-exists is skipped, and an interrupted run resumes from the trainer's checkpoint in its folder.
-Everything under ``<out>/runs/`` is working data (checkpoints, logs, positions), not for git.
-
-A finished run is then archived under ``<out>/archive/<run_id>/`` for git: its result with the skill
-choice of its final policy, and its visited positions binned. A grid spans more sittings than one
-machine keeps its run folders, so the archive is what later sittings (and the report) start from: an
-archived run counts as finished, and an archived vocabulary is used as built.
+exists is skipped, and an interrupted run resumes from the trainer's checkpoint in its folder. A finished
+run is then archived for git (:mod:`sas_ros.experiments.archive`).
 """
 
 from __future__ import annotations
@@ -15,12 +11,10 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
 import time
 import traceback
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from dataclasses import asdict, replace
 from functools import partial
 from multiprocessing import get_context
 from pathlib import Path
@@ -28,173 +22,17 @@ from typing import Any
 
 import numpy as np
 
-from sas_ros.errors import ConfigError, SasError, TrainingStoppedError
-from sas_ros.experiments.geometry import MazeGeometry, Visits, maze_task
-from sas_ros.experiments.grid import AUTO_N_MAX, TARGET_MEAN_LENGTH, RunSpec, TaskSpec, VocabSpec
-from sas_ros.experiments.recording import PositionLog, positions_from_sb3_buffer, recorded_positions
-from sas_ros.files import atomic_write
+from sas_ros.errors import ConfigError, TrainingStoppedError
+from sas_ros.experiments.archive import archive_finished, archive_or_say, archive_run
+from sas_ros.experiments.geometry import maze_task
+from sas_ros.experiments.grid import RunSpec, TaskSpec, unique_runs
+from sas_ros.experiments.inputs import ensure_vocab, release_demos, run_skills
+from sas_ros.experiments.layout import (POSITIONS, RESULT, RUNNING, SEGMENTS, STOP, archive_dir, read_curve,
+                                        result_path, runs_dir, write_json)
+from sas_ros.experiments.recording import PositionLog, positions_from_sb3_buffer
 from sas_ros.machine import cpu_model
-from sas_ros.rl.run_files import (CHECKPOINT, CHECKPOINT_SUMMARY, PROGRESS, SB3_CHECKPOINT, SB3_REPLAY,
-                                  checkpoint_summary, checkpoint_wall_s)
+from sas_ros.rl.run_files import CHECKPOINT, PROGRESS, SB3_CHECKPOINT, SB3_REPLAY, checkpoint_wall_s
 from sas_ros.runtime.process import die_with_parent
-
-RESULT = "result.json"
-POSITIONS = "positions.npy"
-VISITS = "visits.npz"
-"""In an archived run's folder: its positions binned (:meth:`MazeGeometry.binned`)."""
-ARCHIVE = "archive"
-SNAPSHOT = "snapshot.json"
-"""In an unfinished run's archive folder: where it stood at its last checkpoint (step, evaluations, skill choice;
-its visits so far beside it), so that a report still shows it once the machine holding the run is gone."""
-RUNNING = "running.json"
-"""In a run's folder while a worker trains it: the worker's pid and start time."""
-STOP = "stop"
-"""Under ``runs/``: while it exists, running runs checkpoint and stop, and no run starts (``experiments stop``)."""
-SEGMENTS = "segments.jsonl"
-"""In a run's folder: one line per start or resume, with the CPU model and the wall time it resumed from."""
-
-
-def runs_dir(out: Path) -> Path:
-    return out / "runs"
-
-
-def archive_dir(out: Path) -> Path:
-    return out / ARCHIVE
-
-
-def _kept(working: Path, archived: Path) -> Path:
-    """The working copy, else the archived one where only that exists, else where the working one goes."""
-    return archived if not working.exists() and archived.exists() else working
-
-
-def result_path(out: Path, run: RunSpec) -> Path:
-    """The run's result file: under runs/, or the archive's where only that exists."""
-    return _kept(runs_dir(out) / run.run_id / RESULT, archive_dir(out) / run.run_id / RESULT)
-
-
-def vocab_path(out: Path, vocab: VocabSpec) -> Path:
-    """The vocabulary's file (its build statistics beside it as ``.stats.json``): under runs/, or the archive's."""
-    name = f"{vocab.name}.json"
-    return _kept(runs_dir(out) / "vocabs" / name, archive_dir(out) / "vocabs" / name)
-
-
-def _write_json(path: Path, data: Any) -> None:  # noqa: ANN401
-    path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(path, json.dumps(data, indent=1, default=float))
-
-
-# ---------------------------------------------------------------------------------------------
-# Demonstrations and vocabularies (in the parent process, before the runs)
-
-def _dataset_config(task: TaskSpec) -> Any:  # noqa: ANN401
-    from sas_ros.collection.collect import CollectConfig  # noqa: PLC0415
-
-    return CollectConfig(env_id=task.env_id, transitions=int(task.demos.split(":", 1)[1]), mode="diverse",
-                         noise=0.1, seed=0)
-
-
-def demos_path(out: Path, task: TaskSpec) -> Path:
-    """The bag of ``task``'s demonstrations: bundled, collected once under ``<out>/runs/demos``, or a
-    dataset under the data folder (shared with ``make_demos``)."""
-    if task.demos.startswith("dataset:"):
-        from sas_ros.collection.dataset import dataset_name, default_data_dir  # noqa: PLC0415
-
-        return default_data_dir() / dataset_name(_dataset_config(task))
-    if not task.demos.startswith("collect:"):
-        return Path(task.demos)
-    episodes = int(task.demos.split(":", 1)[1])
-    return runs_dir(out) / "demos" / f"{task.name}_diverse_{episodes}"
-
-
-def ensure_demos(out: Path, task: TaskSpec) -> Path:
-    path = demos_path(out, task)
-    if task.demos.startswith("dataset:"):
-        from sas_ros.collection.dataset import collect_dataset  # noqa: PLC0415
-
-        print(f"demonstrations: {task.demos} on {task.env_id} -> {path} (collected or resumed if incomplete)",  # noqa: T201
-              flush=True)
-        collect_dataset(_dataset_config(task), path)
-    elif task.demos.startswith("collect:") and not (path / "metadata.yaml").exists():
-        from sas_ros.collection.collect import CollectConfig, collect  # noqa: PLC0415
-
-        if path.exists():
-            shutil.rmtree(path)  # an interrupted collection
-        path.parent.mkdir(parents=True, exist_ok=True)
-        episodes = int(task.demos.split(":", 1)[1])
-        print(f"collecting {episodes} diverse expert episodes on {task.env_id} -> {path}", flush=True)  # noqa: T201
-        collect(CollectConfig(env_id=task.env_id, episodes=episodes, mode="diverse", noise=0.1, seed=0), path)
-    return path
-
-
-_loaded: dict[Path, Any] = {}
-
-
-def _load_demos(path: Path) -> Any:  # noqa: ANN401
-    """The demonstrations at ``path``, kept while the next vocabulary comes from the same bag (a 1M-step
-    dataset takes about a minute to read)."""
-    from sas_ros.data.reader import load_demonstrations  # noqa: PLC0415
-
-    if path not in _loaded:
-        _loaded.clear()
-        _loaded[path] = load_demonstrations(path)
-    return _loaded[path]
-
-
-def ensure_vocab(out: Path, vocab: VocabSpec, tasks: dict[str, TaskSpec]) -> Path:
-    """Build (once) and save the vocabulary of ``vocab``, with its build timings next to it."""
-    path = vocab_path(out, vocab)
-    if path.exists():
-        return path
-    from sas_ros.data.demos import Demonstrations  # noqa: PLC0415
-    from sas_ros.skills import VocabConfig, build_vocabulary  # noqa: PLC0415
-
-    demos = _load_demos(ensure_demos(out, tasks[vocab.source_task]))
-    if vocab.demo_fraction < 1.0:
-        n = len(demos.episodes)
-        keep = sorted(np.random.default_rng(0).permutation(n)[: max(1, math.ceil(vocab.demo_fraction * n))])
-        demos = Demonstrations(tuple(demos.episodes[i] for i in keep),
-                               provenance={**demos.provenance, "demo_fraction": vocab.demo_fraction})
-    config = VocabConfig(method=vocab.method, k=vocab.k_per_dof * demos.action_dim, n_max=vocab.n_max or 128,
-                         n_min=vocab.n_min, min_occurrences=vocab.min_occurrences)
-    start = time.perf_counter()
-    tried: dict[int, float] = {}
-    if vocab.n_max == AUTO_N_MAX:
-        built, tried = vocabulary_of_mean_length(demos, config, TARGET_MEAN_LENGTH)
-    else:
-        built = build_vocabulary(demos, config)
-    seconds = time.perf_counter() - start
-    path.parent.mkdir(parents=True, exist_ok=True)
-    built.save(path)
-    stats = built.stats()
-    stats.update(build_seconds=seconds, episodes=len(demos.episodes), transitions=demos.num_transitions,
-                 spec=asdict(vocab), n_max=built.config.n_max,
-                 **({"mean_length_by_n_max": {str(k): v for k, v in tried.items()}} if tried else {}))
-    _write_json(path.with_suffix(".stats.json"), stats)
-    print(f"vocabulary {vocab.name}: {stats['n_skills']} skills, length {stats['length_mean']:.1f} "  # noqa: T201
-          f"± {stats['length_std']:.1f}, built in {seconds:.2f} s", flush=True)
-    return path
-
-
-N_MAX_CANDIDATES = (16, 24, 32, 48, 64, 96, 128, 192, 256, 384, 512, 768, 1024)
-
-
-def vocabulary_of_mean_length(demos: Any, config: Any, target: float) -> tuple[Any, dict[int, float]]:  # noqa: ANN401
-    """The paper's rule for N_max: of :data:`N_MAX_CANDIDATES`, the vocabulary whose mean subword length
-    is closest to ``target`` (longer subwords come with larger N_max, so the search stops once past it)."""
-    from sas_ros.skills import build_vocabulary  # noqa: PLC0415
-
-    best, tried = None, {}
-    for n_max in N_MAX_CANDIDATES:
-        if n_max < config.n_min:
-            continue
-        built = build_vocabulary(demos, replace(config, n_max=n_max))
-        tried[n_max] = float(built.stats()["length_mean"])
-        if best is None or abs(tried[n_max] - target) < abs(float(best.stats()["length_mean"]) - target):
-            best = built
-        if tried[n_max] >= target:
-            break
-    assert best is not None  # noqa: S101 - N_MAX_CANDIDATES reach past n_min
-    return best, tried
 
 
 # ---------------------------------------------------------------------------------------------
@@ -206,26 +44,6 @@ def _time_calls(fn: Callable[[], Any], n: int = 300) -> float:
     for _ in range(n):
         fn()
     return (time.perf_counter() - start) / n * 1e3
-
-
-def dedupe_curve(rows: list[dict[str, float]]) -> list[dict[str, float]]:
-    """One row per evaluation step, the last one written winning, in step order.
-
-    A resumed trainer appends to progress.csv from its checkpoint, so evaluations an interrupted
-    run logged after its last checkpoint appear twice; the rerun's row is the one that counts.
-    """
-    by_step = {row["step"]: row for row in rows}
-    return [by_step[step] for step in sorted(by_step)]
-
-
-def read_curve(csv_path: Path) -> list[dict[str, float]]:
-    """A run's evaluations from its progress.csv (a running run's so far), one row per step; a column a
-    row leaves empty (the agent's, where it has none) is left out of that row."""
-    import csv  # noqa: PLC0415
-
-    with csv_path.open() as f:
-        return dedupe_curve([{k: float(v) for k, v in row.items() if v not in ("", None)}
-                             for row in csv.DictReader(f)])
 
 
 def training_goal_hits(run_dir: Path, method: str) -> int:
@@ -240,16 +58,6 @@ def training_goal_hits(run_dir: Path, method: str) -> int:
 
     _, replay, _ = SacDiscrete.load_with_extra(run_dir / CHECKPOINT, device="cpu")
     return 0 if replay is None else replay.rewarded()
-
-
-def run_skills(out: Path, run: RunSpec) -> Any:  # noqa: ANN401 - a Vocabulary or a list of skills
-    """What a discrete run chooses among: its vocabulary's subwords, or for SAC-discrete its k-means primitives."""
-    from sas_ros.rl.skill_env import primitive_skills  # noqa: PLC0415
-    from sas_ros.skills import Vocabulary  # noqa: PLC0415
-
-    assert run.vocab is not None  # noqa: S101 - grid invariant
-    vocab = Vocabulary.load(vocab_path(out, run.vocab))
-    return primitive_skills(vocab) if run.method == "sac-discrete" else vocab
 
 
 def equal_time_budget(out: Path, run: RunSpec) -> float:
@@ -340,7 +148,7 @@ def run_cpu_models(result: dict[str, Any]) -> set[str]:
 def execute(run: RunSpec, out: Path, *, cores: int = 1) -> dict[str, Any]:
     """Train ``run`` (resuming from its checkpoint if one exists) on ``cores`` cores and write its result file."""
     marker = runs_dir(out) / run.run_id / RUNNING
-    _write_json(marker, {"pid": os.getpid(), "started": time.time()})
+    write_json(marker, {"pid": os.getpid(), "started": time.time()})
     try:
         return _execute(run, out, cores)
     finally:
@@ -423,119 +231,9 @@ def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
               "train_wall_s": wall, "max_wall_s": max_wall_s, "cpu_model": cpu_model(), "cores": cores,
               "segments": [{**s, "to_wall_s": wall if s["to_wall_s"] is None else s["to_wall_s"]} for s in segments],
               **extra}
-    _write_json(run_dir / RESULT, result)
-    _archive_or_say(run.run_id, partial(archive_run, out, run))
+    write_json(run_dir / RESULT, result)
+    archive_or_say(run.run_id, partial(archive_run, out, run))
     return result
-
-
-# ---------------------------------------------------------------------------------------------
-# The archive (for git)
-
-def archive_run(out: Path, run: RunSpec) -> Path:
-    """Archive a finished run: its result with its final policy's skill choice (SaS), its visits binned,
-    and its vocabulary. Returns the run's archive folder."""
-    from sas_ros.experiments.diagnosis import skill_choice  # noqa: PLC0415 - loads torch
-    from sas_ros.skills import Vocabulary  # noqa: PLC0415
-
-    run_dir = runs_dir(out) / run.run_id
-    result = json.loads((run_dir / RESULT).read_text())
-    folder = archive_dir(out) / run.run_id
-    folder.mkdir(parents=True, exist_ok=True)
-    if run.vocab is not None:
-        built = Vocabulary.load(archive_vocab(out, run.vocab))
-        if run.method.startswith("sas-") and "skill_choice" not in result:
-            choice = skill_choice(run_dir, [s.length for s in built.skills])
-            result["skill_choice"] = None if choice is None else asdict(choice)
-    positions = run_dir / POSITIONS
-    if positions.exists():
-        _save_visits(folder, run, np.load(positions))
-    _write_json(folder / RESULT, result)  # last: a folder with its result is complete
-    (folder / SNAPSHOT).unlink(missing_ok=True)
-    return folder
-
-
-def _save_visits(folder: Path, run: RunSpec, xy: np.ndarray) -> None:
-    MazeGeometry(run.task).binned(Visits.of(xy)).save(folder / VISITS)
-
-
-def archive_snapshot(out: Path, run: RunSpec) -> Path:
-    """Archive where an unfinished run stands at its last checkpoint (:data:`SNAPSHOT`, its visits so far)."""
-    from sas_ros.experiments.diagnosis import skill_choice  # noqa: PLC0415 - loads torch
-    from sas_ros.skills import Vocabulary  # noqa: PLC0415
-
-    run_dir = runs_dir(out) / run.run_id
-    meta = checkpoint_summary(run_dir) or {}
-    folder = archive_dir(out) / run.run_id
-    folder.mkdir(parents=True, exist_ok=True)
-    snapshot: dict[str, Any] = {"run_id": run.run_id, "step": meta["step"], "cpu_model": cpu_model(),
-                                "curve": read_curve(run_dir / PROGRESS) if (run_dir / PROGRESS).exists()
-                                else []}
-    if run.method.startswith("sas-") and run.vocab is not None:
-        choice = skill_choice(run_dir, [s.length for s in Vocabulary.load(vocab_path(out, run.vocab)).skills])
-        snapshot["skill_choice"] = None if choice is None else asdict(choice)
-    positions = recorded_positions(run_dir / POSITIONS)
-    if positions is not None:
-        _save_visits(folder, run, positions)
-    _write_json(folder / SNAPSHOT, snapshot)
-    return folder
-
-
-def archive_snapshots(out: Path, runs: list[RunSpec]) -> list[Path]:
-    """Snapshot every unfinished run with a checkpoint under runs/ (see :func:`archive_snapshot`)."""
-    todo = [r for r in unique_runs(runs) if (runs_dir(out) / r.run_id / CHECKPOINT_SUMMARY).exists()
-            and not result_path(out, r).exists()]
-    return [folder for r in todo if (folder := _archive_or_say(r.run_id, partial(archive_snapshot, out, r)))]
-
-
-def load_snapshot(out: Path, run: RunSpec) -> dict[str, Any] | None:
-    """The archived snapshot of an unfinished run, or None."""
-    path = archive_dir(out) / run.run_id / SNAPSHOT
-    return json.loads(path.read_text()) if path.exists() else None
-
-
-def archive_vocab(out: Path, vocab: VocabSpec) -> Path:
-    """Archive a built vocabulary (once): its skills as trained on, its provenance as a new build has
-    it, its build statistics. Returns the archived file."""
-    from sas_ros.skills.vocabulary import Vocabulary, provenance_summary  # noqa: PLC0415
-
-    path = vocab_path(out, vocab)
-    kept = archive_dir(out) / "vocabs" / path.name
-    if path != kept and not kept.exists():
-        built = Vocabulary.load(path)
-        replace(built, provenance=provenance_summary(built.provenance)).save(kept)
-        shutil.copyfile(path.with_suffix(".stats.json"), kept.with_suffix(".stats.json"))
-    return kept
-
-
-def archive_finished(out: Path, runs: list[RunSpec]) -> list[Path]:
-    """Archive every vocabulary built and every run finished under runs/ that is not archived yet;
-    returns the runs' folders (a run that cannot be archived is named and left for the next try)."""
-    for vocab in sorted({r.vocab for r in runs if r.vocab is not None}, key=lambda v: v.name):
-        if vocab_path(out, vocab).exists():
-            _archive_or_say(vocab.name, partial(archive_vocab, out, vocab))
-    todo = [r for r in unique_runs(runs)
-            if (runs_dir(out) / r.run_id / RESULT).exists() and not (archive_dir(out) / r.run_id / RESULT).exists()]
-    return [folder for r in todo if (folder := _archive_or_say(r.run_id, partial(archive_run, out, r)))]
-
-
-def _archive_or_say(name: str, archive: Callable[[], Path]) -> Path | None:
-    """``archive()``, or one line saying why not: what it keeps is finished, its archive can wait."""
-    try:
-        return archive()
-    except (OSError, ValueError, KeyError, SasError) as err:
-        print(f"{name}: not archived ({type(err).__name__}: {err}); `experiments archive` retries",  # noqa: T201
-              flush=True)
-        return None
-
-
-def load_visits(out: Path, run: RunSpec) -> Visits | None:
-    """The run's visited positions: recorded under runs/ (a running run's so far), else the archive's bins;
-    None if neither."""
-    positions = recorded_positions(runs_dir(out) / run.run_id / POSITIONS)
-    if positions is not None:
-        return Visits.of(positions)
-    binned = archive_dir(out) / run.run_id / VISITS
-    return Visits.load(binned) if binned.exists() else None
 
 
 def _worker(run: RunSpec, out: str, cores: int) -> tuple[str, float, str | None]:
@@ -551,14 +249,6 @@ def _worker(run: RunSpec, out: str, cores: int) -> tuple[str, float, str | None]
 
 # ---------------------------------------------------------------------------------------------
 # The grid
-
-def unique_runs(runs: list[RunSpec]) -> list[RunSpec]:
-    """One spec per run id (studies share their default variant with the main grid)."""
-    seen: dict[str, RunSpec] = {}
-    for run in runs:
-        seen.setdefault(run.run_id, run)
-    return list(seen.values())
-
 
 def next_ready(queue: list[RunSpec], running: list[RunSpec]) -> RunSpec | None:
     """The first run of ``queue`` whose equal-time reference is neither queued nor running, so that a baseline
@@ -621,7 +311,7 @@ def run_grid(runs: list[RunSpec], out: Path, *, jobs: int | None = None, pair: b
     vocabs = {r.vocab.name: r.vocab for r in todo_all if r.vocab is not None}
     for vocab in sorted(vocabs.values(), key=lambda v: v.source_task):  # one read of each bag
         ensure_vocab(out, vocab, tasks)
-    _loaded.clear()
+    release_demos()
     archive_finished(out, todo_all)  # the vocabularies, and runs that finished under an older runner
     todo = [r for r in todo_all if not result_path(out, r).exists()]
     skipped = len(todo_all) - len(todo)

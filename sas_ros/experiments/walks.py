@@ -25,7 +25,8 @@ import numpy as np
 
 from sas_ros.experiments.geometry import MazeGeometry, Visits, maze_task
 from sas_ros.experiments.grid import TaskSpec
-from sas_ros.experiments.runner import archive_dir, run_skills, runs_dir, vocab_path
+from sas_ros.experiments.inputs import run_skills
+from sas_ros.experiments.layout import archive_dir, runs_dir, vocab_path
 from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
 

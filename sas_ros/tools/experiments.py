@@ -105,7 +105,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             walk_grid(select(grid, args.only), args.out, steps=args.steps, seed=args.seed)
             return 0
         if args.command == "archive":
-            from sas_ros.experiments.runner import archive_finished, archive_snapshots  # noqa: PLC0415
+            from sas_ros.experiments.archive import archive_finished, archive_snapshots  # noqa: PLC0415
 
             for folder in archive_finished(args.out, grid):
                 print(f"archived {folder}")  # noqa: T201

@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 
 from sas_ros.experiments.grid import build_grid
-from sas_ros.experiments.runner import archive_dir, archive_finished, result_path, runs_dir
+from sas_ros.experiments.archive import archive_finished
+from sas_ros.experiments.layout import archive_dir, result_path, runs_dir
 
 
 def test_a_run_that_cannot_be_archived_is_named_and_skipped(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -36,13 +37,9 @@ def test_an_unfinished_runs_snapshot_outlives_its_run_folder(tmp_path: Path) -> 
 
     from sas_ros.experiments.grid import TASKS
     from sas_ros.experiments.paper_report import PaperReport
-    from sas_ros.experiments.runner import (
-        POSITIONS,
-        archive_snapshots,
-        ensure_vocab,
-        load_snapshot,
-        load_visits,
-    )
+    from sas_ros.experiments.archive import archive_snapshots, load_snapshot, load_visits
+    from sas_ros.experiments.inputs import ensure_vocab
+    from sas_ros.experiments.layout import POSITIONS
     from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete
     from sas_ros.skills import Vocabulary
 
@@ -81,7 +78,7 @@ def test_an_unfinished_runs_snapshot_outlives_its_run_folder(tmp_path: Path) -> 
 def test_a_curve_reads_progress_rows_written_before_and_after_the_agent_columns(tmp_path: Path) -> None:
     """A run resumed under a trainer that logs the agent's temperature and entropy keeps its older rows,
     whose cells for those columns are empty: each row has the columns it has values for."""
-    from sas_ros.experiments.runner import read_curve
+    from sas_ros.experiments.layout import read_curve
     from sas_ros.rl.trainer import EVAL_FIELDS, RunLogger
 
     old = tmp_path / "progress.csv"

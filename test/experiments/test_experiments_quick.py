@@ -10,8 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from sas_ros.experiments.grid import build_grid, select
-from sas_ros.experiments.runner import unique_runs
+from sas_ros.experiments.grid import build_grid, select, unique_runs
 from sas_ros.experiments.walks import load_walks, policy_walk_name, walks_dir
 from sas_ros.tools.experiments import main
 

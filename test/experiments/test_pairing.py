@@ -10,8 +10,8 @@ import pytest
 
 from sas_ros.errors import ConfigError
 from sas_ros.experiments.grid import build_grid
-from sas_ros.experiments.runner import (SEGMENTS, next_start, result_path, run_grid, run_order, runs_dir,
-                                        timing_runs)
+from sas_ros.experiments.layout import SEGMENTS, result_path, runs_dir
+from sas_ros.experiments.runner import next_start, run_grid, run_order, timing_runs
 
 
 def test_the_runs_an_equal_compute_budget_ties_run_alone() -> None:

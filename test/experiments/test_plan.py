@@ -13,7 +13,9 @@ import pytest
 from sas_ros.data.demos import Demonstrations, Episode
 from sas_ros.experiments.grid import PAPER_AGENT, RunSpec, build_grid
 from sas_ros.experiments.plan import CALIBRATION, calibrate, estimate, plan_text, run_state
-from sas_ros.experiments.runner import RUNNING, request_stop, runs_dir, vocab_path, vocabulary_of_mean_length
+from sas_ros.experiments.inputs import vocabulary_of_mean_length
+from sas_ros.experiments.layout import RUNNING, runs_dir, vocab_path
+from sas_ros.experiments.runner import request_stop
 from sas_ros.skills import VocabConfig, build_vocabulary
 from sas_ros.rl.run_files import SB3_WALL
 

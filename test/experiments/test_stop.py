@@ -10,8 +10,9 @@ import pytest
 
 from sas_ros.errors import TrainingStoppedError
 from sas_ros.experiments.grid import TASKS, build_grid
-from sas_ros.experiments.runner import (STOP, ensure_vocab, execute, result_path, run_grid, running_run_ids,
-                                        runs_dir)
+from sas_ros.experiments.inputs import ensure_vocab
+from sas_ros.experiments.layout import STOP, result_path, runs_dir
+from sas_ros.experiments.runner import execute, run_grid, running_run_ids
 from sas_ros.tools.experiments import main
 
 

@@ -84,7 +84,7 @@ def test_a_finished_runs_policy_walks_from_the_start_and_a_run_without_weights_i
     from sas_ros.config import SacConfig
     from sas_ros.data.demos import Demonstrations, Episode
     from sas_ros.experiments.grid import build_grid
-    from sas_ros.experiments.runner import runs_dir, vocab_path
+    from sas_ros.experiments.layout import runs_dir, vocab_path
     from sas_ros.rl.policy import policy_weights_path
     from sas_ros.rl.sac_discrete import SacDiscrete
     from sas_ros.skills import VocabConfig, build_vocabulary
