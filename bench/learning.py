@@ -278,7 +278,8 @@ def antmaze_loop_rates(task: MazeTask, vocab: Vocabulary, loop: str, hidden: tup
     ratio (one update per decision, batch 256, replay 1M), the start-up and one final evaluation episode included."""
     from sas_ros.rl.actor import MazeSkillEnv  # noqa: PLC0415
     from sas_ros.rl.pipeline import PipelineTrainer  # noqa: PLC0415
-    from sas_ros.rl.trainer import DiscreteTrainer, TrainConfig  # noqa: PLC0415
+    from sas_ros.config import TrainConfig  # noqa: PLC0415
+    from sas_ros.rl.trainer import DiscreteTrainer  # noqa: PLC0415
 
     sac = SacConfig(hidden=hidden, batch_size=256, buffer_size=1_000_000, learning_starts=64, matmul_dtype=dtype)
     cfg = TrainConfig(total_steps=10**9, max_wall_s=window_s, eval_every=10**9, eval_episodes=1,

@@ -14,7 +14,7 @@ from sas_ros.experiments.grid import AgentSpec
 from sas_ros.nodes.common import defaults_of, from_ros, ros_description, to_ros
 from sas_ros.nodes.params import LearnerParams, VocabBuilderParams
 from sas_ros.rl import SacConfig
-from sas_ros.rl.trainer import TrainConfig
+from sas_ros.config import TrainConfig
 from sas_ros.settings import add_options, build, embed, given_options, param, settings_of
 from sas_ros.skills import VocabConfig
 from sas_ros.tools import train

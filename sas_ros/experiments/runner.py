@@ -161,7 +161,7 @@ def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
     # SB3 SAC's matmuls take the worker's cores (an equal-time budget is the wall of a SaS run that used
     # them); a pipelined run gives its learner threads itself and keeps a core for its actor.
     torch.set_num_threads(cores if run.method == "sac" else 1)
-    from sas_ros.rl.trainer import TrainConfig  # noqa: PLC0415
+    from sas_ros.config import TrainConfig  # noqa: PLC0415
     from sas_ros.sim.mazes import reset_options  # noqa: PLC0415
 
 

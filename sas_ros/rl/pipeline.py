@@ -42,7 +42,8 @@ from sas_ros.rl.schedule import UpdateSchedule
 from sas_ros.rl.skill_env import SkillEnv
 from sas_ros.rl.threads import ThreadTuner
 from sas_ros.rl.run_files import CHECKPOINT, CHECKPOINT_SUMMARY
-from sas_ros.rl.trainer import RunLogger, TrainConfig, agent_columns
+from sas_ros.config import TrainConfig
+from sas_ros.rl.trainer import RunLogger, agent_columns
 
 FloatArray = npt.NDArray[np.float64]
 ROUND_DECISIONS = 64

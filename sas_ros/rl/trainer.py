@@ -14,13 +14,13 @@ import csv
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from sas_ros.errors import ConfigError, TrainingStoppedError
+from sas_ros.config import TrainConfig
+from sas_ros.errors import ConfigError
 from sas_ros.rl.actor import EVAL_SEED_OFFSET, episode_success, evaluate
 from sas_ros.rl.replay import ReplayBuffer
 from sas_ros.rl.run_files import CHECKPOINT, PROGRESS
@@ -28,7 +28,6 @@ from sas_ros.rl.sac_discrete import SacConfig, SacDiscrete
 from sas_ros.rl.schedule import UpdateSchedule
 from sas_ros.rl.skill_env import SkillEnv
 from sas_ros.rl.smdp import smdp_return
-from sas_ros.settings import param
 
 AGENT_FIELDS = ("alpha", "policy_entropy")
 """progress.csv's columns of the agent at the evaluation (:func:`agent_columns`): the temperature and the
@@ -41,72 +40,6 @@ EVAL_FIELDS = ("step", "episodes", "updates", "success_rate", "mean_return", "me
 def agent_columns(agent: SacDiscrete) -> dict[str, float]:
     """progress.csv's temperature and policy-entropy columns for ``agent`` now."""
     return {"alpha": agent.alpha, "policy_entropy": agent.last_metrics.get("losses/entropy", math.nan)}
-
-
-
-@dataclass(frozen=True)
-class TrainConfig:
-    """What the headless trainer runs and records."""
-
-    total_steps: int = param(1_000_000, "budget in primitive env steps")
-    max_wall_s: float | None = param(
-        None, "also stop once training took this many seconds of wall time, resumed runs' time included (an "
-              "equal-compute budget; the steps reached are reported)", off="no limit")
-    eval_every: int = param(10_000, "primitive steps between deterministic evaluations (also at the end)")
-    eval_episodes: int = param(10, "episodes per evaluation")
-    final_eval_episodes: int | None = param(None, "episodes of the evaluation at the end of the budget",
-                                            off="eval_episodes")
-    checkpoint_every: int | None = param(50_000, "primitive steps between checkpoints (also at the end)",
-                                         off="only at the end")
-    checkpoint_minutes: float | None = param(
-        5.0, "also checkpoint after this much wall time since the last one (bounds what a kill loses)", off="off")
-    stop_file: str | None = param(None, "once this file exists, checkpoint and stop (resuming goes on from there)",
-                                  off="never")
-    seed: int = param(0, "seeds the agent, the replay sampler, exploration and the environments' resets")
-    log_dir: str = param("runs/sas", "where progress.csv, TensorBoard events and checkpoint.pt go")
-    log_every_updates: int = param(100, "updates between TensorBoard loss scalars")
-    progress_bar: bool = param(True, "show a tqdm bar over primitive steps")
-    tensorboard: bool = param(True, "write TensorBoard events next to the CSV")
-
-    @property
-    def first_checkpoint_step(self) -> int:
-        """The step of the first periodic checkpoint (past the budget without ``checkpoint_every``)."""
-        return self.total_steps + 1 if self.checkpoint_every is None else self.checkpoint_every
-
-    def checkpoint_overdue(self, seconds_since_last: float) -> bool:
-        """Whether ``checkpoint_minutes`` have passed since the last checkpoint (never when None)."""
-        return self.checkpoint_minutes is not None and seconds_since_last >= self.checkpoint_minutes * 60.0
-
-    def stop_requested(self) -> bool:
-        """Whether ``stop_file`` exists."""
-        return self.stop_file is not None and Path(self.stop_file).exists()
-
-    def stopped(self, step: int) -> TrainingStoppedError:
-        """The error that ends a run stopped on request at the checkpoint of ``step``."""
-        return TrainingStoppedError(f"stopped at the checkpoint of step {step:,} ({self.stop_file} exists); "
-                                    "resuming goes on from it")
-
-    def out_of_time(self, wall_s: float) -> bool:
-        """Whether ``wall_s`` of training (resumed runs' included) reached ``max_wall_s``."""
-        return self.max_wall_s is not None and wall_s >= self.max_wall_s
-
-    def __post_init__(self) -> None:
-        for name in ("total_steps", "eval_every", "eval_episodes", "log_every_updates"):
-            if getattr(self, name) < 1:
-                msg = f"{name} must be >= 1, got {getattr(self, name)}"
-                raise ConfigError(msg)
-        if self.max_wall_s is not None and not self.max_wall_s > 0:
-            msg = f"max_wall_s must be > 0, got {self.max_wall_s}"
-            raise ConfigError(msg)
-        if self.final_eval_episodes is not None and self.final_eval_episodes < 1:
-            msg = f"final_eval_episodes must be >= 1, got {self.final_eval_episodes}"
-            raise ConfigError(msg)
-        if self.checkpoint_every is not None and self.checkpoint_every < 1:
-            msg = f"checkpoint_every must be >= 1 (None: only at the end), got {self.checkpoint_every}"
-            raise ConfigError(msg)
-        if self.checkpoint_minutes is not None and not self.checkpoint_minutes > 0:
-            msg = f"checkpoint_minutes must be > 0 (None: off), got {self.checkpoint_minutes}"
-            raise ConfigError(msg)
 
 
 def _is_nan(value: object) -> bool:

@@ -23,15 +23,8 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-import torch
-
-from sas_ros.config import SAC_PRESETS
+from sas_ros.config import SAC_PRESETS, SacConfig, TrainConfig
 from sas_ros.errors import SasError, TrainingStoppedError
-from sas_ros.rl.sac_discrete import SacConfig
-from sas_ros.rl.skill_env import SkillEnv, primitive_skills
-from sas_ros.rl.actor import MazeSkillEnv
-from sas_ros.rl.pipeline import PipelineTrainer
-from sas_ros.rl.trainer import DiscreteTrainer, TrainConfig
 from sas_ros.settings import add_options, describe_presets, given_options
 from sas_ros.sim.mazes import MAZE_DEFAULT, MazeTask, flatten_observation, make_env, reset_options
 
@@ -84,6 +77,13 @@ def configs(args: argparse.Namespace) -> tuple[MazeTask, SacConfig, TrainConfig]
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
     """Train as ``args`` say; returns the final evaluation row plus the method."""
+    import torch  # noqa: PLC0415 - here, not at the top: `train --help` needs no torch
+
+    from sas_ros.rl.actor import MazeSkillEnv  # noqa: PLC0415
+    from sas_ros.rl.pipeline import PipelineTrainer  # noqa: PLC0415
+    from sas_ros.rl.skill_env import SkillEnv, primitive_skills  # noqa: PLC0415
+    from sas_ros.rl.trainer import DiscreteTrainer  # noqa: PLC0415
+
     task, sac, train = configs(args)
     if args.threads is not None:
         torch.set_num_threads(args.threads)

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from sas_ros.rl import SacConfig, SkillEnv
-from sas_ros.rl.trainer import DiscreteTrainer, TrainConfig
+from sas_ros.config import TrainConfig
+from sas_ros.rl.trainer import DiscreteTrainer
 
 # The sparse-maze entropy target and initial temperature: with the default 0.98·log|V| (Christodoulou 2019)
 # the temperature grows until the entropy bonus of staying alive outweighs the terminal reward of 1, and the

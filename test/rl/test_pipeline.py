@@ -14,7 +14,7 @@ from sas_ros.errors import SasError, TrainingStoppedError
 from sas_ros.rl import SacConfig, UpdateSchedule
 from sas_ros.rl.actor import MazeSkillEnv, env_snapshot, restore_env
 from sas_ros.rl.pipeline import PipelineTrainer
-from sas_ros.rl.trainer import TrainConfig
+from sas_ros.config import TrainConfig
 from sas_ros.sim.mazes import MazeTask, make_env, reset_options
 
 TASK = MazeTask(env_id="PointMaze_UMaze-v3", start_cell=(3, 1), goal_cell=(1, 1), max_episode_steps=150)
