@@ -24,7 +24,7 @@ from sas_ros.experiments.layout import STOP, read_curve, result_path, runs_dir, 
 from sas_ros.experiments.runner import default_jobs, equal_time_budget, running_run_ids, worker_cores
 from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
-from sas_ros.rl.run_files import PROGRESS, CHECKPOINT_SUMMARY, checkpoint_summary, checkpoint_wall_s
+from sas_ros.rl.run_files import CHECKPOINT_SUMMARY, PROGRESS, checkpoint_summary, checkpoint_wall_s
 from sas_ros.sim.mazes import MazeTask, make_env
 
 CALIBRATION = "calibration.json"

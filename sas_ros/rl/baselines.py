@@ -17,13 +17,14 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from sas_ros.config import TrainConfig
 from sas_ros.files import atomic_write
-from sas_ros.rl.sac_discrete import SacConfig
 from sas_ros.rl.actor import EVAL_SEED_OFFSET, evaluate
 from sas_ros.rl.run_files import SB3_CHECKPOINT, SB3_REPLAY, SB3_WALL, checkpoint_wall_s
-from sas_ros.config import TrainConfig
+from sas_ros.rl.sac_discrete import SacConfig
 from sas_ros.rl.trainer import RunLogger
 from sas_ros.sim.mazes import MazeTask, flatten_observation, make_env, reset_options
+
 
 class FlatObservation(gym.ObservationWrapper[np.ndarray, Any, Any]):
     """The maze goal dict as the flat ``observation ⊕ achieved_goal ⊕ desired_goal`` vector."""

@@ -33,16 +33,16 @@ import numpy as np
 import numpy.typing as npt
 import torch
 
+from sas_ros.config import TrainConfig
 from sas_ros.errors import ConfigError
 from sas_ros.files import atomic_write
 from sas_ros.rl.actor import ActorConfig, ActorProcess, InlineActor, RoundResult
 from sas_ros.rl.replay import ReplayBuffer
+from sas_ros.rl.run_files import CHECKPOINT, CHECKPOINT_SUMMARY
 from sas_ros.rl.sac_discrete import SacConfig, SacDiscrete
 from sas_ros.rl.schedule import UpdateSchedule
 from sas_ros.rl.skill_env import SkillEnv
 from sas_ros.rl.threads import ThreadTuner
-from sas_ros.rl.run_files import CHECKPOINT, CHECKPOINT_SUMMARY
-from sas_ros.config import TrainConfig
 from sas_ros.rl.trainer import RunLogger, agent_columns
 
 FloatArray = npt.NDArray[np.float64]

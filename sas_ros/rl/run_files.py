@@ -2,8 +2,8 @@
 
 Both SAC-discrete trainers write :data:`CHECKPOINT` (agent and replay) and :data:`PROGRESS`; the
 pipelined loop writes :data:`CHECKPOINT_SUMMARY` beside its checkpoint, and SB3 SAC writes
-:data:`SB3_CHECKPOINT`, :data:`SB3_REPLAY` and :data:`SB3_WALL`. Standard library only, so ``experiments status`` and the
-reports read where a run stands without importing torch or SB3.
+:data:`SB3_CHECKPOINT`, :data:`SB3_REPLAY` and :data:`SB3_WALL`. Standard library only, so
+``experiments status`` and the reports read where a run stands without importing torch or SB3.
 """
 
 from __future__ import annotations
