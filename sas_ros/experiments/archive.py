@@ -25,7 +25,7 @@ from sas_ros.experiments.layout import (POSITIONS, RESULT, SNAPSHOT, VISITS, arc
                                         runs_dir, vocab_path, write_json)
 from sas_ros.experiments.recording import recorded_positions
 from sas_ros.machine import cpu_model
-from sas_ros.rl.run_files import CHECKPOINT_SUMMARY, PROGRESS, checkpoint_summary
+from sas_ros.rl.run_files import CHECKPOINT_SUMMARY, PROGRESS
 
 
 def archive_run(out: Path, run: RunSpec) -> Path:
@@ -61,7 +61,7 @@ def archive_snapshot(out: Path, run: RunSpec) -> Path:
     from sas_ros.skills import Vocabulary  # noqa: PLC0415
 
     run_dir = runs_dir(out) / run.run_id
-    meta = checkpoint_summary(run_dir) or {}
+    meta = json.loads((run_dir / CHECKPOINT_SUMMARY).read_text())
     folder = archive_dir(out) / run.run_id
     folder.mkdir(parents=True, exist_ok=True)
     snapshot: dict[str, Any] = {"run_id": run.run_id, "step": meta["step"], "cpu_model": cpu_model(),
