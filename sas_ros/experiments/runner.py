@@ -164,7 +164,6 @@ def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
     from sas_ros.config import TrainConfig  # noqa: PLC0415
     from sas_ros.sim.mazes import reset_options  # noqa: PLC0415
 
-
     run_dir = runs_dir(out) / run.run_id
     run_dir.mkdir(parents=True, exist_ok=True)
     task = maze_task(run.task)
