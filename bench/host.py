@@ -16,7 +16,7 @@ import threading
 import time
 from pathlib import Path
 
-from sas_ros.machine import cpu_model
+from sas_ros.machine import CPU_TIMES, cpu_model
 
 __all__ = ["cpu_model"]  # re-exported: the bench scripts import it from here
 
@@ -51,7 +51,7 @@ def cpu_steal_ms() -> float | None:
         fields = Path("/proc/stat").read_text().splitlines()[0].split()
     except OSError:
         return None
-    return int(fields[8]) * 1000 / os.sysconf("SC_CLK_TCK")  # cpu user nice system idle iowait irq softirq steal
+    return int(fields[1 + CPU_TIMES.index("steal")]) * 1000 / os.sysconf("SC_CLK_TCK")
 
 
 def _kernel_thread_runtimes() -> dict[int, tuple[str, int]]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 VECTOR_UNITS = (("amx_tile", "AMX"), ("avx512f", "AVX-512"), ("avx2", "AVX2"))
@@ -29,3 +30,23 @@ def cpu_model(cpuinfo: str | None = None) -> str:
     detail = [f"family {fields['cpu family']} model {fields['model']}"] if "cpu family" in fields and "model" in fields else []
     detail += [label for flag, label in VECTOR_UNITS if flag in flags][:1]
     return f"{name} ({', '.join(detail)})" if detail and name != "unknown" else name
+
+
+CPU_TIMES = ("user", "nice", "system", "idle", "iowait", "irq", "softirq", "steal")
+"""The first columns of /proc/stat's cpu line, in clock ticks (guest time is counted in user already)."""
+
+
+def busy_core_seconds(stat: str | None = None) -> float | None:
+    """Seconds the cores have been busy since boot, summed over them: every process's CPU time, the kernel's
+    and the hypervisor's steal (/proc/stat's first line, less idle and iowait; ``stat``: its text, read when
+    None), or None where there is none (not Linux)."""
+    if stat is None:
+        try:
+            stat = Path("/proc/stat").read_text()
+        except OSError:
+            return None
+    first = stat.splitlines()[0].split() if stat.strip() else []
+    if len(first) <= len(CPU_TIMES) or first[0] != "cpu":
+        return None
+    spent = dict(zip(CPU_TIMES, map(int, first[1:])))
+    return sum(v for k, v in spent.items() if k not in ("idle", "iowait")) / os.sysconf("SC_CLK_TCK")

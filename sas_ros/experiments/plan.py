@@ -23,7 +23,7 @@ from sas_ros.experiments.grid import TARGET_MEAN_LENGTH, RunSpec, unique_runs
 from sas_ros.experiments.layout import STOP, read_curve, result_path, runs_dir, vocab_path
 from sas_ros.experiments.runner import default_jobs, equal_time_budget, running_run_ids, worker_cores
 from sas_ros.files import atomic_write
-from sas_ros.machine import cpu_model
+from sas_ros.machine import busy_core_seconds, cpu_model
 from sas_ros.rl.run_files import CHECKPOINT_SUMMARY, PROGRESS, checkpoint_summary, checkpoint_wall_s
 from sas_ros.sim.mazes import MazeTask, make_env
 
@@ -31,6 +31,8 @@ CALIBRATION = "calibration.json"
 CALIBRATION_FORMAT = 3
 """3: update rates of the learner's default matmul kernels (oneDNN's where ``matmul_backend`` auto picks them);
 2: SB3 SAC at its worker's cores. Rates of another format are measured again."""
+BUSY_CALIBRATION_CORES = 0.25
+"""Cores held by other work while calibrating from which ``experiments plan`` says its estimates run high."""
 PAIRED_SPEED = 0.75
 """A run's speed beside another in a paired grid (``experiments run --pair``), as a share of its speed alone
 (two pipelined 4 x 256 AntMaze runs on Zen 5, a core each: 0.71-0.80, docs/training.md)."""
@@ -134,6 +136,7 @@ def calibrate(runs: list[RunSpec], out: Path, *, seconds: float = 2.0, sb3_steps
                "sim_steps_per_s": {}, "updates_per_s": {}, "sb3_steps_per_s": {}}
     needs = _needs(runs)
     measured = False
+    busy, own, started = busy_core_seconds(), time.process_time(), time.monotonic()  # to tell others' share
     obs_dims = {}
     for env_id in sorted(needs["sim"]):
         if env_id not in cal["sim_steps_per_s"]:
@@ -155,10 +158,20 @@ def calibrate(runs: list[RunSpec], out: Path, *, seconds: float = 2.0, sb3_steps
             measured = True
     if measured:
         cal["measured_at"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
-        cal["load_average"] = os.getloadavg()[0]  # rates taken on busy cores come out low
+        cal["other_cores"] = _cores_held_by_others(busy, own, started)  # rates taken beside other work come out low
         path.parent.mkdir(parents=True, exist_ok=True)
         atomic_write(path, json.dumps(cal, indent=1))
     return cal
+
+
+def _cores_held_by_others(busy: float | None, own: float, started: float) -> float | None:
+    """How many cores, on average since ``started`` (``time.monotonic``), were busy with anything but this
+    process (other processes, the kernel, the hypervisor's steal); ``busy`` and ``own``: the cores' busy seconds
+    (:func:`~sas_ros.machine.busy_core_seconds`) and this process's CPU time then. None where /proc says nothing."""
+    now, elapsed = busy_core_seconds(), time.monotonic() - started
+    if busy is None or now is None or elapsed <= 0:
+        return None
+    return max(0.0, (now - busy - (time.process_time() - own)) / elapsed)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -342,10 +355,10 @@ def plan_text(runs: list[RunSpec], cal: dict[str, Any], out: Path, *, status: bo
     text.append(f"total: {len(runs)} runs, {total:.1f} CPU-hours on {cal['cores']} cores "
                 f"(~{_hours(total / max(cal['cores'], 1) * 3600)} wall), rates of {cal['cpu_model']} "
                 f"measured {cal.get('measured_at', '?')}")
-    load = cal.get("load_average")
-    if load is not None and load > 0.5 * cal["cores"]:
-        text.append(f"note: calibrated at load average {load:.1f} on {cal['cores']} cores, so the estimates run "
-                    f"high; delete runs/{CALIBRATION} and plan again on idle cores")
+    others = cal.get("other_cores")
+    if others is not None and others >= BUSY_CALIBRATION_CORES:
+        text.append(f"note: other work held {others:.1f} of the {cal['cores']} cores while calibrating, so the "
+                    f"estimates run high; delete runs/{CALIBRATION} and plan again on idle cores")
     if status:
         text.append(f"finished {counts['finished']}, running {counts['running']}, "
                     f"remaining {counts['started'] + counts['remaining']} ({counts['started']} with a checkpoint); "

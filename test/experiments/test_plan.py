@@ -328,6 +328,15 @@ def test_calibration_is_cached_per_cpu_and_a_corrupt_cache_is_measured_again(tmp
     cal = calibrate([run], tmp_path, seconds=0.05, log=said.append)
     assert said[0].startswith(f"calibrating again: {cache} is not a calibration")
     assert cal["sim_steps_per_s"][run.task.env_id] > 0 and cal["updates_per_s"]
+    assert cal["other_cores"] >= 0.0  # what else held the cores meanwhile (the other test worker, here)
     said.clear()
     assert calibrate([run], tmp_path, seconds=0.05, log=said.append) == json.loads(cache.read_text()) == cal
     assert said == []  # read back, nothing measured
+
+
+def test_the_plan_says_when_other_work_shared_the_cores_it_was_calibrated_on(tmp_path: Path) -> None:
+    runs = [r for r in build_grid("paper") if r.group == "agent-size"][:1]
+    note = "note: other work held 1.2 of the 2 cores while calibrating, so the estimates run high"
+    assert note in plan_text(runs, {**CAL, "other_cores": 1.2}, tmp_path)
+    assert "note:" not in plan_text(runs, {**CAL, "other_cores": 0.1}, tmp_path)
+    assert "note:" not in plan_text(runs, CAL, tmp_path)  # a calibration of an older runner does not say
