@@ -1,10 +1,11 @@
 """What a grid costs on this machine, and where it stands: ``experiments plan`` and ``experiments status``.
 
-The estimates come from rates measured here by a short calibration (simulator steps/s per maze,
-SAC-discrete updates/s per network size, SB3 SAC steps/s at one update per step), cached in
-``<out>/runs/calibration.json`` (working data, as the runs are) with the CPU model, and re-measured when the CPU differs. A pipelined run
-holds two cores (actor and learner) and takes the longer of its simulation and its learning; SB3 SAC
-holds one. Evaluations are counted at full episode length, so the estimates lean high.
+The estimates come from a row's finished runs on this CPU where it has some, else from rates measured here
+by a short calibration (simulator steps/s per maze, SAC-discrete updates/s per network size, SB3 SAC steps/s
+at one update per step), cached in ``<out>/runs/calibration.json`` (working data, as the runs are) with the
+CPU model, and re-measured when the CPU differs. A pipelined run holds two cores (actor and learner) and takes
+the longer of its simulation and its learning; SB3 SAC holds one. Evaluations are counted at full episode
+length, so the rates' estimates lean high.
 """
 
 from __future__ import annotations
@@ -67,7 +68,7 @@ def _update_rate(hidden: tuple[int, ...], batch_size: int, obs_dim: int, seconds
     from sas_ros.rl import ReplayBuffer, SacConfig, SacDiscrete  # noqa: PLC0415
 
     threads = torch.get_num_threads()
-    torch.set_num_threads(1)  # a pipelined run's learner, less the gain of its second thread (it shares the actor's core)
+    torch.set_num_threads(1)  # a pipelined run's learner, without its second thread's gain (it shares a core)
     try:
         agent = SacDiscrete(obs_dim, 16, SacConfig(hidden=hidden, batch_size=batch_size))
         buf = ReplayBuffer(obs_dim, 10_000)
@@ -226,14 +227,45 @@ def steps_per_decision(run: RunSpec, out: Path) -> float | None:
 
 def estimate(run: RunSpec, cal: dict[str, Any], out: Path, runs: list[RunSpec] | None = None, *,
              alone: set[str] | None = None) -> Estimate:
-    """Expected wall time of ``run`` from the calibration (an equal-time run: its reference's, or the wall
+    """Expected wall time of ``run``: the mean of its row's finished runs on this CPU with the cores it will
+    hold (:func:`measured_wall_s`), else from the calibration (an equal-time run: its reference's, or the wall
     time it trains for once that run has finished), at the steps per decision its row has shown so far
     (:func:`mean_length`). With ``alone`` (a paired grid's :func:`~sas_ros.experiments.runner.timing_runs`),
     a run not in it trains beside another on one core, at :data:`PAIRED_SPEED`."""
     est = _alone_estimate(run, cal, out, runs)
-    if alone is None or run.run_id in alone:
+    paired = alone is not None and run.run_id not in alone
+    if run.equal_time_as is None:
+        seen = measured_wall_s(_row(run, runs), out, cal["cpu_model"], 1 if paired else cal["cores"])
+        if seen is not None:
+            return Estimate(seen, 1 if paired else est.cores, est.mean_length)
+    if not paired:
         return est
     return Estimate(est.wall_s / PAIRED_SPEED, 1, est.mean_length)
+
+
+def measured_wall_s(row: list[RunSpec], out: Path, cpu: str, cores: int) -> float | None:
+    """The mean training wall time of the ``row``'s finished runs that trained on ``cpu`` holding ``cores``
+    cores in every segment, else None: a row's own runs foretell its next ones better than the rates, which
+    miss what a policy's choices cost (evaluations, episode resets, the learner's pace beside the actor)."""
+    walls = []
+    for run in row:
+        path = result_path(out, run)
+        try:
+            result = json.loads(path.read_text()) if path.exists() else None
+            if result is None:
+                continue
+            segments = result.get("segments") or [{"cpu_model": result.get("cpu_model"), "cores": result.get("cores")}]
+            if all(s.get("cpu_model") == cpu and s.get("cores") == cores for s in segments):
+                walls.append(float(result["train_wall_s"]))
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):  # an unreadable result: the rates
+            continue
+    return float(np.mean(walls)) if walls else None
+
+
+def _row(run: RunSpec, runs: list[RunSpec] | None) -> list[RunSpec]:
+    """The runs of ``runs`` in ``run``'s row of the plan: its group, variant, task and method."""
+    key = (run.group, run.variant, run.task.name, run.method)
+    return [r for r in runs or [] if (r.group, r.variant, r.task.name, r.method) == key]
 
 
 def _alone_estimate(run: RunSpec, cal: dict[str, Any], out: Path, runs: list[RunSpec] | None) -> Estimate:
@@ -252,9 +284,7 @@ def _alone_estimate(run: RunSpec, cal: dict[str, Any], out: Path, runs: list[Run
     if run.method == "sac":
         rate = cal["sb3_steps_per_s"][_key([task.env_id, list(run.agent.hidden)])]
         return Estimate(task.budget / rate + eval_s, 1, 1.0)
-    row = [r for r in runs or [] if (r.group, r.variant, r.task.name, r.method)
-           == (run.group, run.variant, run.task.name, run.method)]
-    length = mean_length(run, out, row)
+    length = mean_length(run, out, _row(run, runs))
     updates = task.budget / length * run.agent.updates_per_transition
     learn_s = updates / cal["updates_per_s"][_key([list(run.agent.hidden), run.agent.batch_size])]
     return Estimate(max(learn_s, task.budget / sim) * PIPELINE_OVERHEAD + eval_s, 2, length)
@@ -355,6 +385,7 @@ def plan_text(runs: list[RunSpec], cal: dict[str, Any], out: Path, *, status: bo
         lines.append(line)
     widths = [max(len(row[i]) for row in lines) for i in range(len(header))]
     text = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths)).rstrip() for row in lines]
+    text.append("wall/run: the mean of a row's finished runs on this CPU where it has some, else from the rates")
     text.append(f"total: {len(runs)} runs, {total:.1f} CPU-hours on {cal['cores']} cores "
                 f"(~{_hours(total / max(cal['cores'], 1) * 3600)} wall), rates of {cal['cpu_model']} "
                 f"measured {cal.get('measured_at', '?')}")

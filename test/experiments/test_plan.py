@@ -146,6 +146,41 @@ def test_estimates_take_the_steps_per_decision_a_row_has_shown(tmp_path: Path) -
     assert estimate(other, CAL, tmp_path, grid).mean_length == 10.0  # another row keeps its own
 
 
+def test_estimates_take_the_wall_time_a_row_has_measured_on_this_cpu(tmp_path: Path) -> None:
+    """A row's finished runs, on this CPU with the cores a run will hold, foretell its next runs; runs of
+    another CPU, of other cores or of another row do not."""
+    from sas_ros.experiments.plan import PAIRED_SPEED
+    from sas_ros.experiments.runner import timing_runs
+
+    grid = build_grid("paper")
+    alone = timing_runs(grid)
+    row = [r for r in grid if r.group == "paper" and r.method == "sas-freq" and r.task.name == "antmaze-umaze-diverse"]
+    rated = estimate(row[2], CAL, tmp_path, grid, alone=alone)
+
+    def finish(run: RunSpec, wall: float, segments: list[tuple[str, int]]) -> None:
+        folder = runs_dir(tmp_path) / run.run_id
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / "result.json").write_text(json.dumps({
+            "run_id": run.run_id, "spec": run.to_dict(), "train_wall_s": wall,
+            "segments": [{"cpu_model": cpu, "cores": cores} for cpu, cores in segments]}))
+
+    finish(row[0], 9000.0, [("test CPU", 1), ("another CPU", 1)])  # partly elsewhere
+    finish(row[1], 5000.0, [("test CPU", 2)])  # alone, where this paired row's runs hold one core
+    assert estimate(row[2], CAL, tmp_path, grid, alone=alone) == rated
+    finish(row[1], 5000.0, [("test CPU", 1), ("test CPU", 1)])
+    finish(row[3], 7000.0, [("test CPU", 1)])
+    paired = estimate(row[2], CAL, tmp_path, grid, alone=alone)
+    assert (paired.wall_s, paired.cores, paired.mean_length) == (6000.0, 1, rated.mean_length)
+    assert rated.wall_s != pytest.approx(6000.0)
+    # without pairing every run holds both cores, which no finished run of the row did
+    assert estimate(row[2], CAL, tmp_path, grid).wall_s == pytest.approx(rated.wall_s * PAIRED_SPEED)
+    other = next(r for r in grid if r.group == "returns" and r.method == "sas-freq")
+    assert estimate(other, CAL, tmp_path, grid, alone=alone).wall_s != 6000.0  # another row keeps the rates
+    text = plan_text(row, CAL, tmp_path, status=True, alone=alone)
+    assert "finished 3, running 0, remaining 2" in text
+    assert f"{2 * 6000.0 / 3600:.1f} CPU-hours left" in text
+
+
 def test_status_counts_finished_running_and_left(tmp_path: Path) -> None:
     runs = [r for r in build_grid("paper") if r.group == "agent-size"][:3]
     done, running, left = runs
