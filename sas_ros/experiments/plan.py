@@ -276,7 +276,7 @@ def _alone_estimate(run: RunSpec, cal: dict[str, Any], out: Path, runs: list[Run
         except ConfigError:  # its reference has not finished
             ref = next((r for r in runs or [] if run.takes_time_from(r)), None)
             if ref is not None:
-                return Estimate(_alone_estimate(ref, cal, out, runs).wall_s, cores, 1.0)
+                return Estimate(estimate(ref, cal, out, runs).wall_s, cores, 1.0)  # it trains alone
     task = run.task
     sim = cal["sim_steps_per_s"][task.env_id]
     episodes = (task.budget // task.eval_every) * task.eval_episodes + (task.final_eval_episodes or task.eval_episodes)

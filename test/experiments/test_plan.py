@@ -179,6 +179,12 @@ def test_estimates_take_the_wall_time_a_row_has_measured_on_this_cpu(tmp_path: P
     text = plan_text(row, CAL, tmp_path, status=True, alone=alone)
     assert "finished 3, running 0, remaining 2" in text
     assert f"{2 * 6000.0 / 3600:.1f} CPU-hours left" in text
+    # an equal-compute baseline whose SaS-dist run has not started: that row's measured wall time
+    dist = [r for r in grid if r.group == "paper" and r.method == "sas-dist" and r.task.name == row[0].task.name]
+    finish(dist[0], 8000.0, [("test CPU", 2)])
+    baseline = next(r for r in grid if r.equal_time_as and r.takes_time_from(dist[1]))
+    assert estimate(dist[1], CAL, tmp_path, grid, alone=alone).wall_s == 8000.0
+    assert estimate(baseline, CAL, tmp_path, grid, alone=alone).wall_s == 8000.0
 
 
 def test_status_counts_finished_running_and_left(tmp_path: Path) -> None:
