@@ -3,7 +3,8 @@ processes.
 
 Each run writes ``<out>/runs/<run_id>/result.json`` last, atomically; a run whose result file
 exists is skipped, and an interrupted run resumes from the trainer's checkpoint in its folder. A finished
-run is then archived for git (:mod:`sas_ros.experiments.archive`).
+run is then archived for git (:mod:`sas_ros.experiments.archive`), and its final policy walked from the start
+cell (:mod:`sas_ros.experiments.walks`).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from sas_ros.errors import ConfigError, TrainingStoppedError
+from sas_ros.errors import ConfigError, SasError, TrainingStoppedError
 from sas_ros.experiments.archive import archive_finished, archive_or_say, archive_run
 from sas_ros.experiments.geometry import maze_task
 from sas_ros.experiments.grid import RunSpec, TaskSpec, unique_runs
@@ -30,6 +31,7 @@ from sas_ros.experiments.inputs import ensure_vocab, release_demos, run_skills
 from sas_ros.experiments.layout import (POSITIONS, RESULT, RUNNING, SEGMENTS, STOP, archive_dir, read_curve,
                                         result_path, runs_dir, write_json)
 from sas_ros.experiments.recording import PositionLog, positions_from_sb3_buffer
+from sas_ros.experiments.walks import walk_new_final_policies
 from sas_ros.machine import cpu_model
 from sas_ros.rl.run_files import CHECKPOINT, PROGRESS, SB3_CHECKPOINT, SB3_REPLAY, checkpoint_wall_s
 from sas_ros.runtime.process import die_with_parent
@@ -232,7 +234,18 @@ def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
               **extra}
     write_json(run_dir / RESULT, result)
     archive_or_say(run.run_id, partial(archive_run, out, run))
+    _walk_or_say(run, out)
     return result
+
+
+def _walk_or_say(run: RunSpec, out: Path) -> None:
+    """Walk a finished run's final policy from the start cell (:func:`walk_new_final_policies`) while its weights
+    are at hand, or say in one line why not: the result stands without it, and `experiments walk` retries."""
+    try:
+        walk_new_final_policies([run], out)
+    except (OSError, ValueError, KeyError, SasError) as err:
+        print(f"{run.run_id}: final policy not walked ({type(err).__name__}: {err}); "  # noqa: T201
+              "`experiments walk` retries", flush=True)
 
 
 def _worker(run: RunSpec, out: str, cores: int) -> tuple[str, float, str | None]:

@@ -13,6 +13,7 @@ from sas_ros.experiments.grid import TASKS, build_grid
 from sas_ros.experiments.inputs import ensure_vocab
 from sas_ros.experiments.layout import STOP, result_path, runs_dir
 from sas_ros.experiments.runner import execute, run_grid, running_run_ids
+from sas_ros.experiments.walks import kept_walks, policy_walk_name
 from sas_ros.tools.experiments import main
 
 
@@ -36,6 +37,8 @@ def test_a_stopped_run_keeps_its_checkpoint_and_the_next_grid_run_finishes_it(tm
     assert "a stop request from before" in capsys.readouterr().out and not (runs_dir(tmp_path) / STOP).exists()
     assert summary["stopped"] == [] and summary["failed"] == []
     assert json.loads(result_path(tmp_path, run).read_text())["final"]["step"] >= run.task.budget
+    # finished, it was walked from the start cell while its weights were there, with no grid stop needed
+    assert (run.task.name, policy_walk_name(run)) in {key[:2] for key in kept_walks(tmp_path)}
 
 
 def test_a_bfloat16_run_waits_for_a_cpu_that_has_bfloat16_natively(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
