@@ -22,7 +22,7 @@ import numpy as np
 from sas_ros.errors import ConfigError
 from sas_ros.experiments.grid import TARGET_MEAN_LENGTH, RunSpec, unique_runs
 from sas_ros.experiments.layout import STOP, read_curve, result_path, runs_dir, vocab_path
-from sas_ros.experiments.runner import default_jobs, equal_time_budget, running_run_ids, worker_cores
+from sas_ros.experiments.runner import default_jobs, equal_time_budget, run_order, running_run_ids, worker_cores
 from sas_ros.files import atomic_write
 from sas_ros.machine import busy_core_seconds, cpu_model
 from sas_ros.rl.run_files import CHECKPOINT_SUMMARY, PROGRESS, checkpoint_summary, checkpoint_wall_s
@@ -41,6 +41,8 @@ PIPELINE_OVERHEAD = 1.1
 """Barriers, replay insertion and logging on top of the longer side of a pipelined run."""
 PACE_FRACTION = 0.05
 """Share of its budget a running run has done before ``experiments status`` extrapolates its own pace."""
+NEXT_SHOWN = 3
+"""Runs ``experiments status`` names as the next to start."""
 
 
 # ---------------------------------------------------------------------------------------------
@@ -328,6 +330,13 @@ def _running_line(run: RunSpec, steps: int, out: Path, planned: Estimate) -> str
         return line
 
 
+def _next_item(run: RunSpec, planned: Estimate, alone: set[str] | None) -> str:
+    """A run to start, as ``experiments status`` names it: what it is, whether it trains alone in a paired grid,
+    and its estimated wall time."""
+    how = "" if alone is None else ("alone, " if run.run_id in alone else "paired, ")
+    return f"{run.group} {run.method} s{run.seed} on {run.task.name} ({how}~{_hours(planned.wall_s)})"
+
+
 def _progress_step(folder: Path) -> int:
     """Steps as of the last checkpoint, else of the last evaluation."""
     try:
@@ -363,6 +372,7 @@ def plan_text(runs: list[RunSpec], cal: dict[str, Any], out: Path, *, status: bo
     total = left_total = 0.0
     counts = {"finished": 0, "running": 0, "started": 0, "remaining": 0}
     running: list[str] = []
+    waiting: dict[str, Estimate] = {}
     for (group, variant, task, method), members in rows.items():
         est = [estimate(r, cal, out, runs, alone=alone) for r in members]
         cpu_h = sum(e.cpu_hours for e in est)
@@ -378,6 +388,8 @@ def plan_text(runs: list[RunSpec], cal: dict[str, Any], out: Path, *, status: bo
             left_total += left
             for state, _ in states:
                 counts[state] += 1
+            waiting |= {r.run_id: e for r, e, (state, _) in zip(members, est, states)
+                        if state in ("started", "remaining")}
             running += [_running_line(r, steps, out, e)
                         for r, e, (state, steps) in zip(members, est, states) if state == "running"]
             line += [str(sum(s == "finished" for s, _ in states)), str(sum(s == "running" for s, _ in states)),
@@ -399,6 +411,9 @@ def plan_text(runs: list[RunSpec], cal: dict[str, Any], out: Path, *, status: bo
                     f"{left_total:.1f} CPU-hours left (~{_hours(left_total / max(cal['cores'], 1) * 3600)} wall on "
                     f"{cal['cores']} cores)")
         text += running
+        queue = [r for r in run_order(runs, alone) if r.run_id in waiting][:NEXT_SHOWN]
+        if queue:
+            text.append("next: " + "; ".join(_next_item(r, waiting[r.run_id], alone) for r in queue))
         if (runs_dir(out) / STOP).exists():
             text.append(f"stop requested ({runs_dir(out) / STOP}): no run starts until `experiments run`")
     return "\n".join(text)

@@ -204,6 +204,8 @@ def test_status_counts_finished_running_and_left(tmp_path: Path) -> None:
     per_run = estimate(left, CAL, tmp_path).cpu_hours
     assert f"{per_run * 1.5:.1f} CPU-hours left (~" in text  # half of the running run, all of the remaining one
     assert "stop requested" not in text
+    assert text.splitlines()[-1] == (f"next: agent-size {left.method} s{left.seed} on {left.task.name} "
+                                     f"(~{_hours(estimate(left, CAL, tmp_path).wall_s)})")
     planned = estimate(running, CAL, tmp_path).wall_s
     assert (f"running: agent-size {running.method} s{running.seed} on {running.task.name}, 100,000 env steps of "
             f"{running.task.budget:,}, ~{_hours(planned / 2)} left by the plan; last evaluation 0.20 at 100,000"
@@ -221,6 +223,27 @@ def test_status_counts_finished_running_and_left(tmp_path: Path) -> None:
     assert run_state(running, tmp_path)[0] == "started"
     request_stop(tmp_path)
     assert "stop requested" in plan_text(runs, CAL, tmp_path, status=True).splitlines()[-1]
+
+
+def test_status_names_the_next_runs_in_the_order_a_paired_grid_starts_them(tmp_path: Path) -> None:
+    from sas_ros.experiments.plan import NEXT_SHOWN
+    from sas_ros.experiments.runner import run_order, timing_runs
+
+    grid = build_grid("paper")
+    alone = timing_runs(grid)
+    order = run_order(grid, alone)
+    first = order[0]
+    (runs_dir(tmp_path) / first.run_id).mkdir(parents=True)
+    (runs_dir(tmp_path) / first.run_id / "result.json").write_text("{}")
+    cal = {**CAL, "sim_steps_per_s": {**CAL["sim_steps_per_s"], "AntMaze_UMaze_D4RL-v5": 2000.0,
+                                      "AntMaze_Medium_D4RL-v5": 2000.0}}
+    text = plan_text(grid, cal, tmp_path, status=True, alone=alone)
+    [line] = [x for x in text.splitlines() if x.startswith("next: ")]
+    named = line.removeprefix("next: ").split("; ")
+    assert len(named) == NEXT_SHOWN
+    for run, item in zip(order[1:], named):
+        how = "alone" if run.run_id in alone else "paired"
+        assert item.startswith(f"{run.group} {run.method} s{run.seed} on {run.task.name} ({how}, ~")
 
 
 def test_status_gives_a_running_equal_time_baseline_its_wall_time_against_its_budget(tmp_path: Path) -> None:
