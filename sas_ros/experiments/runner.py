@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from sas_ros.errors import ConfigError, SasError, TrainingStoppedError
+from sas_ros.errors import ConfigError, TrainingStoppedError
 from sas_ros.experiments.archive import archive_finished, archive_or_say, archive_run
 from sas_ros.experiments.geometry import maze_task
 from sas_ros.experiments.grid import RunSpec, TaskSpec, unique_runs
@@ -234,16 +234,16 @@ def _execute(run: RunSpec, out: Path, cores: int) -> dict[str, Any]:
               **extra}
     write_json(run_dir / RESULT, result)
     archive_or_say(run.run_id, partial(archive_run, out, run))
-    _walk_or_say(run, out)
+    walk_or_say(run, out)
     return result
 
 
-def _walk_or_say(run: RunSpec, out: Path) -> None:
+def walk_or_say(run: RunSpec, out: Path) -> None:
     """Walk a finished run's final policy from the start cell (:func:`walk_new_final_policies`) while its weights
     are at hand, or say in one line why not: the result stands without it, and `experiments walk` retries."""
     try:
         walk_new_final_policies([run], out)
-    except (OSError, ValueError, KeyError, SasError) as err:
+    except Exception as err:  # noqa: BLE001 - the run has finished whatever its walk does
         print(f"{run.run_id}: final policy not walked ({type(err).__name__}: {err}); "  # noqa: T201
               "`experiments walk` retries", flush=True)
 

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 
 from sas_ros.experiments import walks
-from sas_ros.experiments.grid import PAPER_TASKS, TASKS
+from sas_ros.experiments.grid import PAPER_TASKS, TASKS, build_grid
 from sas_ros.experiments.walks import EXPERT, UNIFORM, load_walks, random_walk, save_walk
 
 
@@ -122,3 +123,17 @@ def test_a_finished_runs_policy_walks_from_the_start_and_a_run_without_weights_i
     [flat_walk] = walks.policy_walks([flat], tmp_path, {})
     assert flat_walk.actions == f"{walks.POLICY} (robust sac-discrete s0)"
     assert flat_walk.decisions == flat_walk.env_steps == walks.EXPERT_EPISODES * 30
+
+
+def test_a_final_policy_walk_that_fails_says_so_in_a_line_and_leaves_its_finished_run_standing(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    from sas_ros.experiments import runner
+
+    def gone(runs: list[Any], out: Path) -> None:
+        raise RuntimeError("the simulator is gone")
+
+    monkeypatch.setattr(runner, "walk_new_final_policies", gone)
+    run = build_grid("paper")[0]
+    runner.walk_or_say(run, tmp_path)  # no raise: the run has finished
+    assert capsys.readouterr().out.splitlines() == [
+        f"{run.run_id}: final policy not walked (RuntimeError: the simulator is gone); `experiments walk` retries"]
