@@ -237,7 +237,8 @@ def estimate(run: RunSpec, cal: dict[str, Any], out: Path, runs: list[RunSpec] |
     est = _alone_estimate(run, cal, out, runs)
     paired = alone is not None and run.run_id not in alone
     if run.equal_time_as is None:
-        seen = measured_wall_s(_row(run, runs), out, cal["cpu_model"], 1 if paired else cal["cores"])
+        held = max(1, cal["cores"] // 2) if paired else cal["cores"]  # as run_grid gives them
+        seen = measured_wall_s(_row(run, runs), out, cal["cpu_model"], held)
         if seen is not None:
             return Estimate(seen, 1 if paired else est.cores, est.mean_length)
     if not paired:
