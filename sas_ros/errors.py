@@ -27,5 +27,10 @@ class CheckpointError(SasError):
     """A checkpoint or weight blob is malformed or incompatible."""
 
 
+class RunFileError(SasError, ValueError):
+    """A file an experiment grid keeps (a run's result, its snapshot, a kept walk, build statistics) is not
+    readable JSON of its kind."""
+
+
 class TrainingStoppedError(SasError):
     """Training stopped at a checkpoint because its stop file appeared; a resumed run goes on from there."""

@@ -21,8 +21,8 @@ import numpy as np
 from sas_ros.errors import SasError
 from sas_ros.experiments.geometry import MazeGeometry, Visits
 from sas_ros.experiments.grid import RunSpec, VocabSpec, unique_runs
-from sas_ros.experiments.layout import (POSITIONS, RESULT, SNAPSHOT, VISITS, archive_dir, read_curve, result_path,
-                                        runs_dir, vocab_path, write_json)
+from sas_ros.experiments.layout import (POSITIONS, RESULT, SNAPSHOT, VISITS, archive_dir, read_curve, read_json,
+                                        result_path, runs_dir, vocab_path, write_json)
 from sas_ros.experiments.recording import recorded_positions
 from sas_ros.machine import cpu_model
 from sas_ros.rl.run_files import CHECKPOINT_SUMMARY, PROGRESS
@@ -35,7 +35,7 @@ def archive_run(out: Path, run: RunSpec) -> Path:
     from sas_ros.skills import Vocabulary  # noqa: PLC0415
 
     run_dir = runs_dir(out) / run.run_id
-    result = json.loads((run_dir / RESULT).read_text())
+    result = read_json(run_dir / RESULT)
     folder = archive_dir(out) / run.run_id
     folder.mkdir(parents=True, exist_ok=True)
     if run.vocab is not None:
@@ -87,7 +87,7 @@ def archive_snapshots(out: Path, runs: list[RunSpec]) -> list[Path]:
 def load_snapshot(out: Path, run: RunSpec) -> dict[str, Any] | None:
     """The archived snapshot of an unfinished run, or None."""
     path = archive_dir(out) / run.run_id / SNAPSHOT
-    return json.loads(path.read_text()) if path.exists() else None
+    return read_json(path) if path.exists() else None
 
 
 def archive_vocab(out: Path, vocab: VocabSpec) -> Path:

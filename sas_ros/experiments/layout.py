@@ -12,6 +12,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from sas_ros.errors import RunFileError
 from sas_ros.experiments.grid import RunSpec, VocabSpec
 from sas_ros.files import atomic_write
 
@@ -58,6 +59,21 @@ def vocab_path(out: Path, vocab: VocabSpec) -> Path:
 def write_json(path: Path, data: Any) -> None:  # noqa: ANN401
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(path, json.dumps(data, indent=1, default=float))
+
+
+def read_json(path: Path) -> dict[str, Any]:
+    """The JSON object in ``path`` (every file a grid keeps holds one); a file that holds none (truncated, not
+    UTF-8, another JSON value) raises :class:`RunFileError` naming it and the way out: restore the archive's
+    from git, or remove a working copy to have it written again."""
+    try:
+        data = json.loads(path.read_text())
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        problem = f"not readable JSON ({err})"
+    else:
+        if isinstance(data, dict):
+            return data
+        problem = f"a JSON {type(data).__name__}, not an object"
+    raise RunFileError(f"{path}: {problem}; restore it from git or remove it to have it written again")
 
 
 def dedupe_curve(rows: list[dict[str, float]]) -> list[dict[str, float]]:

@@ -21,7 +21,7 @@ import numpy as np
 
 from sas_ros.errors import ConfigError
 from sas_ros.experiments.grid import TARGET_MEAN_LENGTH, RunSpec, unique_runs
-from sas_ros.experiments.layout import STOP, read_curve, result_path, runs_dir, vocab_path
+from sas_ros.experiments.layout import STOP, read_curve, read_json, result_path, runs_dir, vocab_path
 from sas_ros.experiments.runner import default_jobs, equal_time_budget, run_order, running_run_ids, worker_cores
 from sas_ros.files import atomic_write
 from sas_ros.machine import busy_core_seconds, cpu_model
@@ -206,7 +206,7 @@ def mean_length(run: RunSpec, out: Path, row: list[RunSpec] | None = None) -> fl
         return float(np.mean(seen))
     stats = vocab_path(out, run.vocab).with_suffix(".stats.json") if run.vocab is not None else None
     if stats is not None and stats.exists():
-        return float(json.loads(stats.read_text())["length_mean"])
+        return float(read_json(stats)["length_mean"])
     return TARGET_MEAN_LENGTH
 
 
@@ -221,7 +221,7 @@ def steps_per_decision(run: RunSpec, out: Path) -> float | None:
         pass
     result = result_path(out, run)
     if result.exists():
-        choice = json.loads(result.read_text()).get("skill_choice")
+        choice = read_json(result).get("skill_choice")
         if choice:
             return float(choice["steps_per_decision"])
     return None
@@ -254,7 +254,7 @@ def measured_wall_s(row: list[RunSpec], out: Path, cpu: str, cores: int) -> floa
     for run in row:
         path = result_path(out, run)
         try:
-            result = json.loads(path.read_text()) if path.exists() else None
+            result = read_json(path) if path.exists() else None
             if result is None:
                 continue
             segments = result.get("segments") or [{"cpu_model": result.get("cpu_model"), "cores": result.get("cores")}]

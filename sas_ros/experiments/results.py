@@ -8,7 +8,6 @@ or, where a run folder is gone, in the archive.
 from __future__ import annotations
 
 import csv
-import json
 import shutil
 from collections import defaultdict
 from pathlib import Path
@@ -19,7 +18,8 @@ import numpy as np
 from sas_ros.experiments.grid import METHODS, RunSpec, TaskSpec, VocabSpec, unique_runs
 from sas_ros.experiments.geometry import MazeGeometry, Visits
 from sas_ros.experiments.archive import load_visits
-from sas_ros.experiments.layout import dedupe_curve, result_path, runs_dir, vocab_path
+from sas_ros.errors import RunFileError
+from sas_ros.experiments.layout import dedupe_curve, read_json, result_path, runs_dir, vocab_path
 from sas_ros.experiments.runner import training_goal_hits
 from sas_ros.sim.skill_render import render
 from sas_ros.skills import Vocabulary
@@ -34,9 +34,13 @@ def _load(out: Path, run: RunSpec) -> dict[str, Any] | None:
     path = result_path(out, run)
     if not path.exists():
         return None
-    result = json.loads(path.read_text())
-    result["curve"] = dedupe_curve(result["curve"])
-    result["final"] = result["curve"][-1]
+    result = read_json(path)
+    try:
+        result["curve"] = dedupe_curve(result["curve"])
+        result["final"] = result["curve"][-1]
+    except (TypeError, KeyError, IndexError, AttributeError) as err:
+        msg = f"{path}: not a run's result (no evaluation curve: {type(err).__name__} {err}); restore it from git"
+        raise RunFileError(msg) from err
     return result
 
 
@@ -113,7 +117,7 @@ class Report:
 
     def vocab_stats(self, vocab: VocabSpec) -> dict[str, Any] | None:
         path = vocab_path(self.out, vocab).with_suffix(".stats.json")
-        return json.loads(path.read_text()) if path.exists() else None
+        return read_json(path) if path.exists() else None
 
     def save(self, fig: Any, name: str) -> Path:  # noqa: ANN401
         import matplotlib.pyplot as plt  # noqa: PLC0415

@@ -29,7 +29,7 @@ from sas_ros.experiments.geometry import maze_task
 from sas_ros.experiments.grid import RunSpec, TaskSpec, unique_runs
 from sas_ros.experiments.inputs import ensure_vocab, release_demos, run_skills
 from sas_ros.experiments.layout import (POSITIONS, RESULT, RUNNING, SEGMENTS, STOP, archive_dir, read_curve,
-                                        result_path, runs_dir, write_json)
+                                        read_json, result_path, runs_dir, write_json)
 from sas_ros.experiments.recording import PositionLog, positions_from_sb3_buffer
 from sas_ros.experiments.walks import walk_new_final_policies
 from sas_ros.machine import cpu_model
@@ -68,7 +68,7 @@ def equal_time_budget(out: Path, run: RunSpec) -> float:
     walls = {}
     for folder in (archive_dir(out), runs_dir(out)):  # a working copy wins over its archive
         for path in folder.glob(f"{run.task.name}__{run.equal_time_as}__*__s{run.seed}/{RESULT}"):
-            result = json.loads(path.read_text())
+            result = read_json(path)
             if result["spec"]["group"] == run.equal_time_group:
                 walls[result["run_id"]] = float(result["train_wall_s"])
     if not walls:

@@ -26,7 +26,7 @@ import numpy as np
 from sas_ros.experiments.geometry import MazeGeometry, Visits, maze_task
 from sas_ros.experiments.grid import TaskSpec
 from sas_ros.experiments.inputs import run_skills
-from sas_ros.experiments.layout import archive_dir, runs_dir, vocab_path
+from sas_ros.experiments.layout import archive_dir, read_json, runs_dir, vocab_path
 from sas_ros.files import atomic_write
 from sas_ros.machine import cpu_model
 
@@ -166,7 +166,7 @@ def load_walks(folder: Path) -> list[tuple[Walk, Visits]]:
     """Every whole walk in ``folder``, by task and actions."""
     out = []
     for path in sorted(folder.glob("*.json")) if folder.exists() else []:
-        out.append((Walk(**json.loads(path.read_text())), Visits.load(path.with_suffix(".npz"))))
+        out.append((Walk(**read_json(path)), Visits.load(path.with_suffix(".npz"))))
     return out
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from sas_ros.experiments.grid import build_grid
 from sas_ros.experiments.paper_report import TABLE1_GROUPS, PaperReport, _run_label, _verdict
 
@@ -69,3 +71,37 @@ def test_table_1_has_a_row_per_setting_of_its_groups_and_no_other(tmp_path: Path
     assert all(values == [] for values, _ in finals.values())  # nothing finished: every row pending
     assert table.count("pending (0 of") == len(rows)
     assert "exploration" not in table and "(paper, paper settings) | antmaze-umaze-d4rl |" in table
+
+
+def test_a_grid_file_that_holds_no_json_object_is_named_in_one_line(tmp_path: Path) -> None:
+    from sas_ros.errors import RunFileError
+    from sas_ros.experiments.layout import read_json
+
+    path = tmp_path / "result.json"
+    for content, problem in ((b'{"run_id": "x", "curve": [', "not readable JSON"), (b"\xff\xfe{", "not readable JSON"),
+                             (b"[1, 2]", "a JSON list, not an object")):
+        path.write_bytes(content)
+        with pytest.raises(RunFileError) as err:
+            read_json(path)
+        assert str(err.value).startswith(f"{path}: {problem}") and "\n" not in str(err.value)
+    path.write_text('{"run_id": "x"}')
+    assert read_json(path) == {"run_id": "x"}
+
+
+def test_a_corrupt_result_stops_the_report_with_a_line_naming_it(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A finished run is never dropped in silence: its unreadable result is an error, not a pending row."""
+    from sas_ros.experiments.layout import RESULT, archive_dir
+    from sas_ros.tools.experiments import main
+
+    run = next(r for r in build_grid("paper") if r.group == "d4rl-ant" and r.method == "sas-dist")
+    path = archive_dir(tmp_path) / run.run_id / RESULT
+    path.parent.mkdir(parents=True)
+    path.write_text('{"run_id": "%s", "curve": [{"step": 1' % run.run_id)  # cut off mid-write by a full disk
+    assert main(["report", "--grid", "paper", "--out", str(tmp_path)]) == 2
+    [line] = capsys.readouterr().err.splitlines()
+    assert line.startswith(f"experiments: error: {path}: not readable JSON")
+    path.write_text('{"run_id": "%s"}' % run.run_id)  # JSON, but no evaluations
+    assert main(["report", "--grid", "paper", "--out", str(tmp_path)]) == 2
+    [line] = capsys.readouterr().err.splitlines()
+    assert line.startswith(f"experiments: error: {path}: not a run's result (no evaluation curve")
