@@ -22,7 +22,8 @@ import numpy as np
 from sas_ros.errors import ConfigError
 from sas_ros.experiments.grid import TARGET_MEAN_LENGTH, RunSpec, unique_runs
 from sas_ros.experiments.layout import STOP, read_curve, read_json, result_path, runs_dir, vocab_path
-from sas_ros.experiments.runner import default_jobs, equal_time_budget, run_order, running_run_ids, worker_cores
+from sas_ros.experiments.runner import (default_jobs, equal_time_budget, result_segments, run_order, running_run_ids,
+                                        worker_cores)
 from sas_ros.files import atomic_write
 from sas_ros.machine import busy_core_seconds, cpu_model
 from sas_ros.rl.run_files import CHECKPOINT_SUMMARY, PROGRESS, checkpoint_summary, checkpoint_wall_s
@@ -253,12 +254,11 @@ def measured_wall_s(row: list[RunSpec], out: Path, cpu: str, cores: int) -> floa
     walls = []
     for run in row:
         path = result_path(out, run)
+        if not path.exists():
+            continue
         try:
-            result = read_json(path) if path.exists() else None
-            if result is None:
-                continue
-            segments = result.get("segments") or [{"cpu_model": result.get("cpu_model"), "cores": result.get("cores")}]
-            if all(s.get("cpu_model") == cpu and s.get("cores") == cores for s in segments):
+            result = read_json(path)
+            if all(s.get("cpu_model") == cpu and s.get("cores") == cores for s in result_segments(result)):
                 walls.append(float(result["train_wall_s"]))
         except (OSError, ValueError, KeyError, TypeError, AttributeError):  # an unreadable result: the rates
             continue

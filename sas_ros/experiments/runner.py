@@ -141,10 +141,14 @@ def _start_segment(run_dir: Path, method: str, matmuls: str | None, cores: int) 
     return [{**s, "to_wall_s": nxt["from_wall_s"]} for s, nxt in zip(kept, kept[1:])] + [{**kept[-1], "to_wall_s": None}]
 
 
+def result_segments(result: dict[str, Any]) -> list[dict[str, Any]]:
+    """A finished run's segments (:func:`_start_segment`), or for a run from before them one of its CPU and cores."""
+    return result.get("segments") or [{"cpu_model": result.get("cpu_model"), "cores": result.get("cores")}]
+
+
 def run_cpu_models(result: dict[str, Any]) -> set[str]:
     """The CPU models a finished run trained on: every segment's, or for runs without segments its one."""
-    segments = result.get("segments") or [{"cpu_model": result.get("cpu_model")}]
-    return {str(s["cpu_model"]) for s in segments}
+    return {str(s["cpu_model"]) for s in result_segments(result)}
 
 
 def execute(run: RunSpec, out: Path, *, cores: int = 1) -> dict[str, Any]:
